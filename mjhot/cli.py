@@ -1,0 +1,166 @@
+"""The `mjhot` command line: render, view, house, bench. Logic lives in the packages; this only parses."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from mjhot.house.spec import SIZE_CLASSES
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {value}")
+    return value
+
+
+def _add_house_args(p: argparse.ArgumentParser, default_size: str = "medium") -> None:
+    p.add_argument("--seed", type=_seed, default=0, help="house seed (non-negative integer)")
+    p.add_argument("--size", choices=sorted(SIZE_CLASSES), default=default_size, help="house size class")
+
+
+def _add_camera_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--width", type=_positive_int, default=256, help="camera width (px)")
+    p.add_argument("--height", type=_positive_int, default=256, help="camera height (px)")
+    p.add_argument("--fovy", type=float, default=90.0, help="camera vertical field of view (degrees)")
+
+
+def _camera(args: argparse.Namespace):
+    from mjhot.robot import CameraConfig
+
+    return CameraConfig(width=args.width, height=args.height, fovy=args.fovy)
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from mjhot.render.walk_video import render_walk
+
+    summary = render_walk(
+        args.out, seed=args.seed, size=args.size, steps=args.steps, camera=_camera(args), fps=args.fps
+    )
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "glfw")
+    from dm_control import viewer
+
+    from mjhot.env import make_roam_env
+    from mjhot.walk import RandomWalk
+
+    env = make_roam_env(args.seed, args.size, camera=_camera(args), max_steps=args.steps)
+    viewer.launch(env, policy=RandomWalk(args.seed) if not args.no_policy else None)
+    return 0
+
+
+def _cmd_house(args: argparse.Namespace) -> int:
+    from mjhot.house import generate_house
+
+    house = generate_house(args.seed, args.size)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"house_{args.size}_{args.seed}.xml").write_text(house.to_xml())
+        import imageio.v2 as imageio
+
+        from mjhot.render.topdown import TopDownMap
+
+        imageio.imwrite(out / f"house_{args.size}_{args.seed}_map.png", TopDownMap(house).draw())
+    print(json.dumps(house.summary(), indent=2))
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    if args.what == "world":
+        from mjhot.bench.world import run_world_benchmark, validate_houses
+
+        if args.validate:
+            result = validate_houses(args.validate, sizes=args.sizes, workers=args.workers)
+        else:
+            result = run_world_benchmark(repeats=args.repeats, seed=args.seed)
+    else:  # pragma: no cover - argparse restricts the choices
+        raise SystemExit(f"unknown benchmark {args.what!r}")
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + "\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mjhot", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("render", help="headless video of a random walk: rgb, depth and the top-down map")
+    _add_house_args(p)
+    _add_camera_args(p)
+    p.add_argument("--steps", type=_positive_int, default=200, help="number of moves")
+    p.add_argument("--fps", type=float, default=10.0)
+    p.add_argument("--out", default="walk.mp4", help="output MP4 path")
+    p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("view", help="open the dm_control viewer on a house with a wandering robot")
+    _add_house_args(p)
+    _add_camera_args(p)
+    p.add_argument("--steps", type=_positive_int, default=100000)
+    p.add_argument("--no-policy", action="store_true", help="start without the random walk")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("house", help="generate one house: print its summary, optionally save MJCF and map")
+    _add_house_args(p)
+    p.add_argument("--out", default=None, help="folder for the MJCF and the top-down map PNG")
+    p.set_defaults(func=_cmd_house)
+
+    p = sub.add_parser(
+        "bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work"
+    )
+    p.add_argument("what", choices=["world"])
+    p.add_argument("--repeats", type=_positive_int, default=5)
+    p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument(
+        "--validate",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="instead: generate and check N houses per size class",
+    )
+    p.add_argument("--sizes", nargs="+", choices=sorted(SIZE_CLASSES), default=sorted(SIZE_CLASSES))
+    p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
+    p.add_argument("--out", default=None, help="also write the JSON here")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, TypeError, FileNotFoundError) as e:
+        if os.environ.get("MJHOT_DEBUG"):
+            raise
+        print(f"mjhot {args.command}: error: {e} (set MJHOT_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Rendering: one-pass RGB-D cameras, top-down maps, episode videos."""

@@ -1,0 +1,98 @@
+"""RGB and depth (metres) from one render pass of a fixed MuJoCo camera, with a persistent scene.
+
+dm_control's stock camera observables build a new `MjvScene` per call and render twice for RGB plus depth
+(2.4-3.6x the raw cost, STACK-NOTES). This renders once with `mjr_render` and reads both buffers with one
+`mjr_readPixels`, through the physics' own GL and MuJoCo contexts, so it works under EGL, OSMesa and GLFW
+(the viewer) alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+# Geom groups the robot's camera sees: walls and furniture (0), visual decor (1), ceiling (2), props (3).
+CAMERA_GEOM_GROUPS = (1, 1, 1, 1, 0, 0)
+
+
+@dataclass(frozen=True)
+class RGBD:
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) float32, metres along the optical axis, clipped to the far plane
+
+
+def depth_to_metres(raw: np.ndarray, model: mujoco.MjModel) -> np.ndarray:
+    """Convert the [0, 1] window depth MuJoCo reads back (mjDEPTH_ZERONEAR) to metres, as dm_control does.
+
+    Computed in float64: the hyperbolic mapping loses centimetres at 10+ m in float32.
+    """
+    extent = model.stat.extent
+    near = model.vis.map.znear * extent
+    far = model.vis.map.zfar * extent
+    d = raw.astype(np.float64)
+    return np.minimum(near / (1.0 - d * (1.0 - near / far)), far).astype(np.float32)
+
+
+class RGBDCamera:
+    """Renders one named camera of a physics. Rebinds itself when the physics' model changes."""
+
+    def __init__(self, camera_name: str, width: int = 256, height: int = 256) -> None:
+        for arg, value in (("width", width), ("height", height)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+                raise ValueError(f"camera {arg} must be a positive integer number of pixels, got {value!r}")
+        self.camera_name = camera_name
+        self.width, self.height = int(width), int(height)
+        self._model_ptr: object | None = None
+        self._key: tuple | None = None
+        self._frame: RGBD | None = None
+        self.renders = 0  # passes actually rendered (cache misses), for benchmarks and tests
+
+    def _bind(self, physics) -> None:
+        model = physics.model.ptr
+        offw, offh = model.vis.global_.offwidth, model.vis.global_.offheight
+        if self.width > offw or self.height > offh:
+            raise ValueError(
+                f"camera size {self.width}x{self.height} exceeds the offscreen buffer {offw}x{offh}; "
+                "raise <visual><global offwidth/offheight> in the model"
+            )
+        cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, self.camera_name)
+        if cam_id < 0:
+            names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+            raise ValueError(f"no camera named {self.camera_name!r} in the model; cameras are {names}")
+        self._scene = mujoco.MjvScene(model, maxgeom=max(1000, model.ngeom + 200))
+        self._option = mujoco.MjvOption()
+        self._option.geomgroup[:] = CAMERA_GEOM_GROUPS
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = cam_id
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
+        self._model_ptr = model
+        self._key = None
+
+    def _render_on_gl_thread(self, context: mujoco.MjrContext, rgb: np.ndarray, depth: np.ndarray) -> None:
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
+        mujoco.mjr_render(self._rect, self._scene, context)
+        mujoco.mjr_readPixels(rgb, depth, self._rect, context)
+
+    def render(self, physics) -> RGBD:
+        """The current frame; rendered at most once per physics state (both observables share it)."""
+        model, data = physics.model.ptr, physics.data.ptr
+        if model is not self._model_ptr:
+            self._bind(physics)
+        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), model.geom_rgba.tobytes())
+        if key == self._key and self._frame is not None:
+            return self._frame
+        mujoco.mjv_updateScene(
+            model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+        )
+        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        raw = np.empty((self.height, self.width), dtype=np.float32)
+        with physics.contexts.gl.make_current() as ctx:
+            ctx.call(self._render_on_gl_thread, physics.contexts.mujoco.ptr, rgb, raw)
+        # The first buffer row is the bottom of the image.
+        self._frame = RGBD(np.ascontiguousarray(rgb[::-1]), depth_to_metres(raw[::-1], model))
+        self._key = key
+        self.renders += 1
+        return self._frame

@@ -1,0 +1,180 @@
+"""The differential-drive robot as a composer Entity: its MJCF (from xml/robot), its observables (one-pass
+RGB-D, odometry pose, wheel speeds) and the discrete moves it can execute."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+from dm_control import composer, mjcf
+from dm_control.composer.observation import observable
+
+from mjhot.assets import xml_path
+from mjhot.render.camera import RGBDCamera
+from mjhot.robot.drive import DiscreteDrive, DriveParams, Move, MoveResult
+from mjhot.robot.odometry import Odometry, OdometryNoise
+
+RADIUS = 0.18  # the collision cylinder: what the occupancy grid is inflated by
+HEIGHT = 1.0
+CAMERA_FORWARD = 0.13  # camera position ahead of the base centre (m)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    width: int = 256
+    height: int = 256
+    fovy: float = 90.0  # vertical field of view, degrees (= horizontal for square images)
+    mount_height: float = 0.9  # metres above the floor
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 1 <= v <= 1024:
+                raise ValueError(f"camera {name} must be an integer number of pixels in 1..1024, got {v!r}")
+        if not (isinstance(self.fovy, numbers.Real) and 10.0 <= self.fovy <= 170.0):
+            raise ValueError(f"camera fovy must be in [10, 170] degrees, got {self.fovy!r}")
+        if not (isinstance(self.mount_height, numbers.Real) and 0.15 <= self.mount_height <= 1.8):
+            raise ValueError(f"camera mount_height must be in [0.15, 1.8] m, got {self.mount_height!r}")
+
+    @property
+    def focal_px(self) -> float:
+        return (self.height / 2.0) / math.tan(math.radians(self.fovy) / 2.0)
+
+
+class DiffDriveRobot(composer.Entity):
+    """A tall differential-drive base with a head RGB-D camera."""
+
+    def _build(
+        self,
+        name: str = "robot",
+        camera: CameraConfig | None = None,
+        drive: DriveParams | None = None,
+        odometry_noise: OdometryNoise | None = None,
+    ) -> None:
+        self._camera_config = camera or CameraConfig()
+        self._drive_params = drive or DriveParams()
+        root = mjcf.from_path(str(xml_path("robot/diffdrive.xml")))
+        root.model = name
+        root.find("joint", "root").remove()  # the arena attaches the base as a free body
+        cam = root.find("camera", "head_camera")
+        h = self._camera_config.mount_height
+        cam.pos = (CAMERA_FORWARD, 0.0, h)
+        cam.fovy = self._camera_config.fovy
+        for geom in ("head", "visor"):
+            el = root.find("geom", geom)
+            el.pos = (el.pos[0], el.pos[1], h)
+        self._mjcf_root = root
+        self._camera_element = cam
+        self._rgbd = RGBDCamera(f"{name}/head_camera", self._camera_config.width, self._camera_config.height)
+        self._odometry = Odometry(odometry_noise)
+        self._drive: DiscreteDrive | None = None
+        self.last_move: MoveResult | None = None
+
+    def _build_observables(self) -> DiffDriveObservables:
+        return DiffDriveObservables(self)
+
+    @property
+    def mjcf_model(self) -> mjcf.RootElement:
+        return self._mjcf_root
+
+    @property
+    def camera(self) -> RGBDCamera:
+        return self._rgbd
+
+    @property
+    def camera_config(self) -> CameraConfig:
+        return self._camera_config
+
+    @property
+    def camera_element(self) -> mjcf.Element:
+        return self._camera_element
+
+    @property
+    def odometry(self) -> Odometry:
+        return self._odometry
+
+    @property
+    def base_body(self) -> mjcf.Element:
+        return self._mjcf_root.find("body", "base")
+
+    # -- compile-time caches ------------------------------------------------------------------------
+    def after_compile(self, physics, random_state) -> None:
+        freejoint = mjcf.get_frame_freejoint(self._mjcf_root)
+        if freejoint is None:
+            raise RuntimeError("the robot must be attached as a free body (arena.add_free_entity(robot))")
+        root = self._mjcf_root
+        model = physics.model.ptr
+        sensor_id = physics.bind(root.find("sensor", "bumper")).element_id
+        self._drive = DiscreteDrive(
+            model,
+            qpos_adr=int(physics.bind(freejoint).qposadr),
+            left_act=int(physics.bind(root.find("actuator", "left_wheel")).element_id),
+            right_act=int(physics.bind(root.find("actuator", "right_wheel")).element_id),
+            left_dof=int(physics.bind(root.find("joint", "left_wheel")).dofadr),
+            right_dof=int(physics.bind(root.find("joint", "right_wheel")).dofadr),
+            touch_adr=int(model.sensor_adr[sensor_id]),
+            params=self._drive_params,
+        )
+
+    def _require_drive(self) -> DiscreteDrive:
+        if self._drive is None:
+            raise RuntimeError("the robot's physics is not compiled yet: reset the environment first")
+        return self._drive
+
+    # -- state --------------------------------------------------------------------------------------
+    def true_pose(self, physics) -> tuple[float, float, float]:
+        return self._require_drive().pose(physics.data.ptr)
+
+    def place(self, physics, x: float, y: float, yaw: float) -> None:
+        """Put the base at rest on the floor at (x, y) facing ``yaw``, and restart odometry there."""
+        quat = np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+        self.set_pose(physics, position=np.array([x, y, 0.0]), quaternion=quat)
+        self.set_velocity(physics, velocity=np.zeros(3), angular_velocity=np.zeros(3))
+        self._require_drive().stop(physics.data.ptr)
+        self._odometry.reset(self.true_pose(physics))
+
+    def execute(self, physics, move: int | Move) -> MoveResult:
+        """Run one discrete move to completion over as many physics substeps as it takes."""
+        try:
+            move = Move(int(move))
+        except (ValueError, TypeError):
+            raise ValueError(
+                f"unknown move {move!r}: expected 0 FORWARD, 1 TURN_LEFT or 2 TURN_RIGHT"
+            ) from None
+        with physics.check_invalid_state():
+            self.last_move = self._require_drive().execute(physics.data.ptr, move)
+        return self.last_move
+
+    def set_wheel_velocity(self, physics, left: float, right: float) -> None:
+        self._require_drive().set_wheel_velocity(physics.data.ptr, float(left), float(right))
+
+    def stop(self, physics) -> None:
+        self._require_drive().stop(physics.data.ptr)
+
+    def update_odometry(self, physics, rng: np.random.Generator | None = None) -> None:
+        self._odometry.update(self.true_pose(physics), rng)
+
+
+class DiffDriveObservables(composer.Observables):
+    """rgb, depth (metres) and the odometry pose (x, y, yaw); wheel speeds for continuous control."""
+
+    _entity: DiffDriveRobot
+
+    @composer.observable
+    def rgb(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.camera.render(physics).rgb)
+
+    @composer.observable
+    def depth(self) -> observable.Generic:
+        return observable.Generic(lambda physics: self._entity.camera.render(physics).depth)
+
+    @composer.observable
+    def pose(self) -> observable.Generic:
+        return observable.Generic(lambda physics: np.asarray(self._entity.odometry.pose, dtype=np.float64))
+
+    @composer.observable
+    def wheel_velocity(self) -> observable.MJCFFeature:
+        joints = [self._entity.mjcf_model.find("joint", n) for n in ("left_wheel", "right_wheel")]
+        return observable.MJCFFeature("qvel", joints)

@@ -1,0 +1,115 @@
+"""`Roam`: the robot drives around a house. The world as a dm_env environment before any task rules."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from dm_control import composer
+from dm_env import specs
+
+from mjhot.arena import HouseArena
+from mjhot.house import House
+from mjhot.robot import DiffDriveRobot, Move
+
+PHYSICS_TIMESTEP = 0.01
+WHEEL_SPEED_LIMIT = 12.0  # rad/s, continuous mode
+VELOCITY_CONTROL_SUBSTEPS = 10
+
+
+class Roam(composer.Task):
+    """Discrete moves (0 FORWARD, 1 TURN_LEFT, 2 TURN_RIGHT) or wheel velocities, from a random start.
+
+    A discrete move is a closed-loop controller that runs until it settles, stalls or times out, so its
+    length in physics substeps varies; composer sees one control step per move (control timestep = physics
+    timestep, one substep, in whose ``before_substep`` the move runs).
+    """
+
+    def __init__(
+        self,
+        house: House,
+        robot: DiffDriveRobot | None = None,
+        *,
+        action_mode: str = "discrete",
+        max_steps: int = 500,
+        start: tuple[float, float, float] | None = None,
+    ) -> None:
+        if action_mode not in ("discrete", "wheel_velocity"):
+            raise ValueError(f"action_mode must be 'discrete' or 'wheel_velocity', got {action_mode!r}")
+        if not (isinstance(max_steps, int) and max_steps > 0):
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        self._house = house
+        self._arena = HouseArena(house)
+        self._robot = robot or DiffDriveRobot()
+        self._arena.add_free_entity(self._robot)
+        self._action_mode = action_mode
+        self._max_steps = max_steps
+        self._start = start
+        if start is not None and not house.is_reachable(np.asarray(start[:2])):
+            raise ValueError(f"start {start} is not in the reachable free space of the house")
+        for name in ("rgb", "depth", "pose"):
+            getattr(self._robot.observables, name).enabled = True
+        substeps = 1 if action_mode == "discrete" else VELOCITY_CONTROL_SUBSTEPS
+        self.set_timesteps(control_timestep=PHYSICS_TIMESTEP * substeps, physics_timestep=PHYSICS_TIMESTEP)
+        self._steps = 0
+        self.path: list[tuple[float, float]] = []
+        self.collisions = 0
+
+    @property
+    def root_entity(self) -> HouseArena:
+        return self._arena
+
+    @property
+    def robot(self) -> DiffDriveRobot:
+        return self._robot
+
+    @property
+    def house(self) -> House:
+        return self._house
+
+    def action_spec(self, physics):
+        if self._action_mode == "discrete":
+            return specs.DiscreteArray(num_values=len(Move), name="move")
+        return specs.BoundedArray(
+            (2,), np.float64, -WHEEL_SPEED_LIMIT, WHEEL_SPEED_LIMIT, name="wheel_velocity"
+        )
+
+    def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
+        rng = np.random.default_rng(random_state.randint(2**31))
+        self._odometry_rng = np.random.default_rng(random_state.randint(2**31))
+        if self._start is not None:
+            x, y, yaw = self._start
+        else:
+            (x, y), yaw = self._house.sample_reachable(rng)[0], float(rng.uniform(-math.pi, math.pi))
+        self._robot.place(physics, float(x), float(y), float(yaw))
+        self._steps = 0
+        self.collisions = 0
+        self.path = [(float(x), float(y))]
+
+    def before_step(self, physics, action, random_state) -> None:
+        if self._action_mode == "wheel_velocity":
+            action = np.asarray(action, dtype=np.float64)
+            if action.shape != (2,):
+                raise ValueError(f"wheel_velocity action must have shape (2,), got {action.shape}")
+            left, right = np.clip(action, -WHEEL_SPEED_LIMIT, WHEEL_SPEED_LIMIT)
+            self._robot.set_wheel_velocity(physics, left, right)
+
+    def before_substep(self, physics, action, random_state) -> None:
+        if self._action_mode == "discrete":
+            result = self._robot.execute(physics, action)
+            self.collisions += int(result.collided)
+
+    def after_step(self, physics, random_state) -> None:
+        self._steps += 1
+        self._robot.update_odometry(physics, self._odometry_rng)
+        x, y, _ = self._robot.true_pose(physics)
+        self.path.append((x, y))
+
+    def get_reward(self, physics) -> float:
+        return 0.0
+
+    def get_discount(self, physics) -> float:
+        return 1.0
+
+    def should_terminate_episode(self, physics) -> bool:
+        return self._steps >= self._max_steps
