@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -99,6 +100,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             result = run_world_benchmark(repeats=args.repeats, seed=args.seed)
     else:  # pragma: no cover - argparse restricts the choices
         raise SystemExit(f"unknown benchmark {args.what!r}")
+    result["command"] = shlex.join(["mjhot", *args.argv])
     text = json.dumps(result, indent=2)
     print(text)
     if args.out:
@@ -152,7 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
+    args.argv = argv
     try:
         return int(args.func(args) or 0)
     except (ValueError, TypeError, FileNotFoundError) as e:

@@ -1,4 +1,8 @@
-"""House -> MJCF: assets, default classes and one world geom per solid, written into a PyMJCF root."""
+"""House -> MJCF text: assets, default classes and one world geom per solid.
+
+Written as text rather than through PyMJCF, which costs ~0.2 ms an element (0.35 s for a large house);
+the composer arena parses this text once.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,6 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from dm_control import mjcf
 
 from mjhot.house.materials import ALL_MATERIALS, TEXTURES
 from mjhot.house.solids import (
@@ -27,40 +30,63 @@ FLOOR_CONTYPE = 1
 OBSTACLE_CONTYPE = 2
 
 
-def world_settings(root: mjcf.RootElement, extent: float = 10.0) -> None:
+def _f(v: float) -> str:
+    """Deterministic, exact-to-the-micrometre number formatting (the MJCF text is hashed by tests)."""
+    text = f"{float(v):.6f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+def _v(values) -> str:
+    return " ".join(_f(x) for x in values)
+
+
+def _attrs(**kw: object) -> str:
+    parts = []
+    for key, value in kw.items():
+        if value is None:
+            continue
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, (int, float, np.integer, np.floating)):
+            text = _f(value) if isinstance(value, (float, np.floating)) else str(value)
+        elif isinstance(value, str):
+            text = value
+        else:
+            text = _v(value)
+        parts.append(f'{key.rstrip("_")}="{text}"')
+    return " ".join(parts)
+
+
+def world_settings_xml(center: tuple[float, float, float] = (0.0, 0.0, 0.0), extent: float = 10.0) -> str:
     """Integrator, rendering quality and clip planes for a house-sized world.
 
     MuJoCo scales the near and far planes by the model extent: extent 10 with znear 0.002 / zfar 3 gives
     2 cm and 30 m, so a wall 0.3 m ahead stays visible in a 45 m house (see STACK-NOTES).
     """
-    root.compiler.angle = "radian"
-    root.option.timestep = 0.01
-    root.option.integrator = "implicitfast"
-    root.option.cone = "pyramidal"
-    root.option.noslip_iterations = 0
-    root.statistic.extent = extent
-    root.visual.quality.offsamples = 0
-    root.visual.quality.numslices = 8
-    root.visual.quality.numstacks = 4
-    root.visual.quality.numquads = 1
-    root.visual.map.znear = 0.002
-    root.visual.map.zfar = 3.0
-    root.visual.headlight.ambient = (0.45, 0.45, 0.45)
-    root.visual.headlight.diffuse = (0.45, 0.45, 0.45)
-    root.visual.headlight.specular = (0.05, 0.05, 0.05)
-    getattr(root.visual, "global").offwidth = 1024
-    getattr(root.visual, "global").offheight = 768
+    return "\n".join(
+        [
+            '  <compiler angle="radian" autolimits="true"/>',
+            '  <option timestep="0.01" integrator="implicitfast" cone="pyramidal" noslip_iterations="0"/>',
+            f'  <statistic extent="{_f(extent)}" center="{_v(center)}"/>',
+            "  <visual>",
+            '    <global offwidth="1024" offheight="768"/>',
+            '    <quality offsamples="0" numslices="8" numstacks="4" numquads="1"/>',
+            '    <map znear="0.002" zfar="3"/>',
+            '    <headlight ambient="0.45 0.45 0.45" diffuse="0.45 0.45 0.45" specular="0.05 0.05 0.05"/>',
+            "  </visual>",
+        ]
+    )
 
 
-def _add_assets(root: mjcf.RootElement, meshes: list[MeshAsset]) -> None:
+def _assets_xml(meshes: list[MeshAsset]) -> list[str]:
+    out = ["  <asset>"]
     for t in TEXTURES:
-        kw = {}
+        extra = {}
         if t.mark != "none":
-            kw.update(mark=t.mark, markrgb=t.markrgb)
+            extra.update(mark=t.mark, markrgb=t.markrgb)
         if t.random > 0:
-            kw.update(random=t.random)
-        root.asset.add(
-            "texture",
+            extra.update(random=t.random)
+        attrs = _attrs(
             name=t.name,
             type="2d",
             builtin=t.builtin,
@@ -68,102 +94,127 @@ def _add_assets(root: mjcf.RootElement, meshes: list[MeshAsset]) -> None:
             rgb2=t.rgb2,
             width=t.size,
             height=t.size,
-            **kw,
+            **extra,
         )
+        out.append(f"    <texture {attrs}/>")
     for m in ALL_MATERIALS:
-        kw = {}
+        extra = {}
         if m.texture is not None:
-            kw.update(texture=m.texture, texrepeat=m.texrepeat, texuniform=True)
+            extra.update(texture=m.texture, texrepeat=m.texrepeat, texuniform=True)
         if m.emission > 0:
-            kw.update(emission=m.emission)
-        root.asset.add("material", name=m.name, rgba=m.rgba, specular=m.specular, shininess=m.shininess, **kw)
+            extra.update(emission=m.emission)
+        attrs = _attrs(name=m.name, rgba=m.rgba, specular=m.specular, shininess=m.shininess, **extra)
+        out.append(f"    <material {attrs}/>")
     for mesh in meshes:
-        root.asset.add("mesh", name=mesh.name, vertex=mesh.vertices.ravel(), face=mesh.faces.ravel())
+        out.append(
+            f"    <mesh {_attrs(name=mesh.name, vertex=mesh.vertices.ravel(), face=mesh.faces.ravel())}/>"
+        )
+    out.append("  </asset>")
+    return out
 
 
-def _add_defaults(root: mjcf.RootElement) -> None:
-    house = root.default.add("default", dclass="house")
-    solid = house.add("default", dclass="solid")
-    solid.geom.set_attributes(
-        contype=OBSTACLE_CONTYPE, conaffinity=0, group=GROUP_SOLID, friction=(0.3, 0.005, 0.0001)
-    )
-    visual = house.add("default", dclass="visual")
-    visual.geom.set_attributes(contype=0, conaffinity=0, group=GROUP_VISUAL)
-    ceiling = house.add("default", dclass="ceiling")
-    ceiling.geom.set_attributes(contype=0, conaffinity=0, group=GROUP_CEILING)
+def _defaults_xml() -> list[str]:
+    return [
+        "  <default>",
+        '    <default class="house">',
+        '      <default class="solid">',
+        f'        <geom contype="{OBSTACLE_CONTYPE}" conaffinity="0" group="{GROUP_SOLID}"'
+        ' friction="0.3 0.005 0.0001"/>',
+        "      </default>",
+        '      <default class="visual">',
+        f'        <geom contype="0" conaffinity="0" group="{GROUP_VISUAL}"/>',
+        "      </default>",
+        '      <default class="ceiling">',
+        f'        <geom contype="0" conaffinity="0" group="{GROUP_CEILING}"/>',
+        "      </default>",
+        "    </default>",
+        "  </default>",
+    ]
 
 
 _CLASS_OF_GROUP = {GROUP_SOLID: "solid", GROUP_VISUAL: "visual", GROUP_CEILING: "ceiling"}
 
 
-def _add_solid(body: mjcf.Element, s: Solid, name: str) -> None:
-    kw: dict = {"name": name, "dclass": _CLASS_OF_GROUP[s.group], "material": s.material, "pos": s.pos}
+def _solid_xml(s: Solid, name: str) -> str:
+    kw: dict = {"name": name, "class_": _CLASS_OF_GROUP[s.group]}
+    if s.kind == "mesh":
+        assert s.mesh is not None
+        kw.update(type="mesh", mesh=s.mesh.name)
+    else:
+        kw.update(type=s.kind, size=s.size)
+    kw.update(material=s.material, pos=s.pos)
     if not s.collide and s.group == GROUP_SOLID:
         kw.update(contype=0, conaffinity=0)
     if s.yaw:
-        kw["quat"] = (round(math.cos(s.yaw / 2), 8), 0.0, 0.0, round(math.sin(s.yaw / 2), 8))
-    if s.kind == "mesh":
-        assert s.mesh is not None
-        body.add("geom", type="mesh", mesh=s.mesh.name, **kw)
-    else:
-        body.add("geom", type=s.kind, size=s.size, **kw)
+        kw["quat"] = (math.cos(s.yaw / 2), 0.0, 0.0, math.sin(s.yaw / 2))
+    return f"    <geom {_attrs(**kw)}/>"
 
 
-def build_house_mjcf(house: House, root: mjcf.RootElement) -> None:
-    """Add the house's assets, classes, geoms, lights and a top camera to ``root``."""
-    _add_assets(root, house.meshes)
-    _add_defaults(root)
-    wb = root.worldbody
+def house_body_xml(house: House) -> str:
+    """Everything of the house inside <mujoco>: assets, classes, world geoms, lights and a top camera."""
     L, W = house.spec.length, house.spec.width
-    wb.add(
-        "geom",
-        name="floor",
-        type="plane",
-        pos=(L / 2, W / 2, 0.0),
-        size=(L / 2 + 1, W / 2 + 1, 1.0),
-        contype=FLOOR_CONTYPE,
-        conaffinity=0,
-        group=GROUP_COLLISION_ONLY,
-        friction=(1.0, 0.005, 0.0001),
-        rgba=(0.5, 0.5, 0.5, 1.0),
+    lines = _assets_xml(house.meshes) + _defaults_xml() + ["  <worldbody>"]
+    lines.append(
+        "    <geom "
+        + _attrs(
+            name="floor",
+            type="plane",
+            pos=(L / 2, W / 2, 0.0),
+            size=(L / 2 + 1, W / 2 + 1, 1.0),
+            contype=FLOOR_CONTYPE,
+            conaffinity=0,
+            group=GROUP_COLLISION_ONLY,
+            friction=(1.0, 0.005, 0.0001),
+            rgba=(0.5, 0.5, 0.5, 1.0),
+        )
+        + "/>"
     )
     counts: dict[str, int] = {}
     for s in house.solids:
         label = s.label or s.kind
         counts[label] = counts.get(label, 0) + 1
-        _add_solid(wb, s, f"{label}_{counts[label] - 1}")
+        lines.append(_solid_xml(s, f"{label}_{counts[label] - 1}"))
     # Two soft lights from above, no shadows (they cost ~15x on a CPU renderer); the headlight does the rest.
-    wb.add(
-        "light",
-        name="sun",
-        directional=True,
-        pos=(L / 2, W / 2, 10.0),
-        dir=(0.3, 0.2, -1.0),
-        diffuse=(0.35, 0.35, 0.33),
-        specular=(0.05, 0.05, 0.05),
-        castshadow=False,
+    lines.append(
+        "    <light "
+        + _attrs(
+            name="sun",
+            directional=True,
+            pos=(L / 2, W / 2, 10.0),
+            dir=(0.3, 0.2, -1.0),
+            diffuse=(0.35, 0.35, 0.33),
+            specular=(0.05, 0.05, 0.05),
+            castshadow=False,
+        )
+        + "/>"
     )
-    wb.add(
-        "light",
-        name="fill",
-        directional=True,
-        pos=(L / 2, W / 2, 10.0),
-        dir=(-0.3, -0.2, -1.0),
-        diffuse=(0.2, 0.2, 0.22),
-        specular=(0, 0, 0),
-        castshadow=False,
+    lines.append(
+        "    <light "
+        + _attrs(
+            name="fill",
+            directional=True,
+            pos=(L / 2, W / 2, 10.0),
+            dir=(-0.3, -0.2, -1.0),
+            diffuse=(0.2, 0.2, 0.22),
+            specular=(0, 0, 0),
+            castshadow=False,
+        )
+        + "/>"
     )
     fovy = 60.0
     height = 0.5 * max(L, W * 4 / 3) / math.tan(math.radians(fovy) / 2) + 3.0
-    wb.add("camera", name="top", pos=(L / 2, W / 2, height), quat=(1, 0, 0, 0), fovy=fovy)
+    lines.append(
+        "    <camera " + _attrs(name="top", pos=(L / 2, W / 2, height), quat=(1, 0, 0, 0), fovy=fovy) + "/>"
+    )
+    lines.append("  </worldbody>")
+    return "\n".join(lines)
 
 
 def house_xml(house: House) -> str:
     """Stand-alone MJCF of the house (no robot), loadable by `mujoco.MjModel.from_xml_string`."""
-    root = mjcf.RootElement(model=f"house_{house.spec.size}_{house.spec.seed}")
-    world_settings(root)
-    build_house_mjcf(house, root)
-    return root.to_xml_string(precision=6, zero_threshold=1e-9)
+    name = f"house_{house.spec.size}_{house.spec.seed}"
+    center = (house.spec.length / 2, house.spec.width / 2, 1.0)
+    return f'<mujoco model="{name}">\n{world_settings_xml(center)}\n{house_body_xml(house)}\n</mujoco>\n'
 
 
 def mesh_vertex_count(house: House) -> int:

@@ -109,12 +109,6 @@ class House:
             self._xml = house_xml(self)
         return self._xml
 
-    def build_mjcf(self, root) -> None:
-        """Add the house to an existing PyMJCF root (e.g. a composer arena's)."""
-        from mjhot.house.emit import build_house_mjcf
-
-        build_house_mjcf(self, root)
-
 
 def _layout(spec: HouseSpec, base: np.random.SeedSequence) -> Floorplan:
     for attempt in range(MAX_LAYOUT_TRIES):

@@ -127,7 +127,7 @@ FURNITURE_MATERIALS: tuple[Material, ...] = (
 )
 
 SHELL_MATERIALS: tuple[Material, ...] = (
-    Material("ceiling", rgba=(0.95, 0.95, 0.94, 1.0), specular=0.0),
+    Material("ceiling", rgba=(0.95, 0.95, 0.94, 1.0), specular=0.0, emission=0.4),
     Material("lamp", rgba=(1.0, 0.97, 0.88, 1.0), emission=1.0),
     Material("exterior", rgba=(0.55, 0.55, 0.56, 1.0)),
     Material("trim", rgba=(0.95, 0.95, 0.93, 1.0), specular=0.2),

@@ -10,11 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# Geom groups. Group 0 is what the robot's body can hit; the others never collide.
+# Geom groups. Group 0 is what the robot's body can hit; the others never collide. MuJoCo's viewers show
+# groups 0-2 by default, so the ceiling sits in 3: a viewer looks into the house from above, while the
+# robot's camera (mjhot.render.camera) shows 0-3.
 GROUP_SOLID = 0  # walls, furniture: rendered and colliding
 GROUP_VISUAL = 1  # floors, rugs, trim, decor above the robot: rendered only
-GROUP_CEILING = 2  # ceiling and lamps: hidden in top-down renders
-GROUP_PROPS = 3  # task objects (targets, container, goal)
+GROUP_PROPS = 2  # task objects (targets, container, goal)
+GROUP_CEILING = 3  # ceiling and lamps
 GROUP_COLLISION_ONLY = 4  # the physics floor plane and the robot's collision shapes
 
 

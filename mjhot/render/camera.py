@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-# Geom groups the robot's camera sees: walls and furniture (0), visual decor (1), ceiling (2), props (3).
+# Geom groups the robot's camera sees: walls and furniture (0), visual decor (1), props (2), ceiling (3).
 CAMERA_GEOM_GROUPS = (1, 1, 1, 1, 0, 0)
 
 

@@ -27,10 +27,12 @@ class DriveParams:
     turn_rad: float = math.radians(30.0)
     wheel_radius: float = 0.05
     half_track: float = 0.13
-    max_speed: float = 0.5  # m/s
-    max_turn_rate: float = 2.0  # rad/s
-    k_dist: float = 6.0
-    k_yaw: float = 8.0
+    max_speed: float = 0.7  # m/s
+    max_turn_rate: float = 3.0  # rad/s
+    k_dist: float = 15.0  # 1/s: the linear law near the target
+    k_yaw: float = 10.0
+    decel: float = 2.5  # m/s^2: speed stays under sqrt(2 decel distance), so the approach is not exponential
+    turn_decel: float = 25.0  # rad/s^2
     k_lateral: float = 4.0
     substeps_per_tick: int = 2  # control runs at 50 Hz over 100 Hz physics
     max_substeps: int = 300
@@ -53,10 +55,6 @@ class MoveResult:
     rotation: float  # yaw change (rad)
 
 
-def yaw_of_quat(w: float, x: float, y: float, z: float) -> float:
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 def wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -67,7 +65,7 @@ class DiscreteDrive:
     def __init__(
         self,
         model: mujoco.MjModel,
-        qpos_adr: int,
+        pose_adr: tuple[int, int, int],
         left_act: int,
         right_act: int,
         left_dof: int,
@@ -77,15 +75,14 @@ class DiscreteDrive:
     ) -> None:
         self.model = model
         self.params = params or DriveParams()
-        self._q = qpos_adr
+        self._x, self._y, self._yaw = pose_adr
         self._al, self._ar = left_act, right_act
         self._dl, self._dr = left_dof, right_dof
         self._touch = touch_adr
 
     def pose(self, data: mujoco.MjData) -> tuple[float, float, float]:
-        q = self._q
         qp = data.qpos
-        return float(qp[q]), float(qp[q + 1]), yaw_of_quat(qp[q + 3], qp[q + 4], qp[q + 5], qp[q + 6])
+        return float(qp[self._x]), float(qp[self._y]), wrap(float(qp[self._yaw]))
 
     def stop(self, data: mujoco.MjData) -> None:
         data.ctrl[self._al] = 0.0
@@ -98,9 +95,9 @@ class DiscreteDrive:
 
     def execute(self, data: mujoco.MjData, move: Move) -> MoveResult:
         p = self.params
-        model, q = self.model, self._q
+        model, ix, iy, iyaw = self.model, self._x, self._y, self._yaw
         qp, qv, ctrl, sensordata = data.qpos, data.qvel, data.ctrl, data.sensordata
-        x0, y0, th0 = self.pose(data)
+        x0, y0, th0 = qp[ix], qp[iy], qp[iyaw]  # yaw unwrapped: the hinge angle accumulates
         c, s = math.cos(th0), math.sin(th0)
         if move == Move.FORWARD:
             target_d, target_th = p.forward_m, th0
@@ -120,12 +117,11 @@ class DiscreteDrive:
         along = 0.0
         ey = 0.0
         while substeps < p.max_substeps:
-            x, y = qp[q], qp[q + 1]
-            th = yaw_of_quat(qp[q + 3], qp[q + 4], qp[q + 5], qp[q + 6])
+            x, y, th = qp[ix], qp[iy], qp[iyaw]
             dx, dy = x - x0, y - y0
             along = dx * c + dy * s
             ed = target_d - along
-            ey = wrap(target_th - th)
+            ey = target_th - th
             if (
                 abs(ed) < p.dist_tol
                 and abs(ey) < p.yaw_tol
@@ -136,7 +132,7 @@ class DiscreteDrive:
             if sensordata[self._touch] > 0.0:
                 collided = True
             if substeps - last_check >= p.stall_window:
-                progress = abs(along) + abs(wrap(th - th0)) * b
+                progress = abs(along) + abs(th - th0) * b
                 if abs(progress - last_progress) < p.stall_progress:
                     stalled_windows += 1
                     # Touching and not moving: blocked. Free and not moving for long: stuck (e.g. wedged).
@@ -146,9 +142,10 @@ class DiscreteDrive:
                 else:
                     stalled_windows = 0
                 last_progress, last_check = progress, substeps
-            v = p.k_dist * ed
-            v = p.max_speed if v > p.max_speed else (-p.max_speed if v < -p.max_speed else v)
-            w = p.k_yaw * ey
+            speed = min(p.max_speed, p.k_dist * abs(ed), math.sqrt(2.0 * p.decel * abs(ed)))
+            v = speed if ed > 0 else -speed
+            rate = min(p.max_turn_rate, p.k_yaw * abs(ey), math.sqrt(2.0 * p.turn_decel * abs(ey)))
+            w = rate if ey > 0 else -rate
             if move == Move.FORWARD:
                 w -= p.k_lateral * (-dx * s + dy * c)  # steer back onto the start line
             w = p.max_turn_rate if w > p.max_turn_rate else (-p.max_turn_rate if w < -p.max_turn_rate else w)
@@ -158,12 +155,12 @@ class DiscreteDrive:
             substeps += tick
         ctrl[self._al] = 0.0
         ctrl[self._ar] = 0.0
-        x, y, th = self.pose(data)
+        x, y, th = qp[ix], qp[iy], qp[iyaw]
         return MoveResult(
             move=Move(move),
             substeps=substeps,
-            collided=collided or sensordata[self._touch] > 0.0,
+            collided=bool(collided or sensordata[self._touch] > 0.0),
             blocked=blocked,
-            distance=(x - x0) * c + (y - y0) * s,
-            rotation=wrap(th - th0),
+            distance=float((x - x0) * c + (y - y0) * s),
+            rotation=float(th - th0),
         )

@@ -7,6 +7,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
@@ -17,6 +18,7 @@ from mjhot.robot.drive import DiscreteDrive, DriveParams, Move, MoveResult
 from mjhot.robot.odometry import Odometry, OdometryNoise
 
 RADIUS = 0.18  # the collision cylinder: what the occupancy grid is inflated by
+REST_Z = -0.0006  # base height at rest: the wheels sink this far into the floor under the robot's weight
 HEIGHT = 1.0
 CAMERA_FORWARD = 0.13  # camera position ahead of the base centre (m)
 
@@ -57,7 +59,6 @@ class DiffDriveRobot(composer.Entity):
         self._drive_params = drive or DriveParams()
         root = mjcf.from_path(str(xml_path("robot/diffdrive.xml")))
         root.model = name
-        root.find("joint", "root").remove()  # the arena attaches the base as a free body
         cam = root.find("camera", "head_camera")
         h = self._camera_config.mount_height
         cam.pos = (CAMERA_FORWARD, 0.0, h)
@@ -101,15 +102,16 @@ class DiffDriveRobot(composer.Entity):
 
     # -- compile-time caches ------------------------------------------------------------------------
     def after_compile(self, physics, random_state) -> None:
-        freejoint = mjcf.get_frame_freejoint(self._mjcf_root)
-        if freejoint is None:
-            raise RuntimeError("the robot must be attached as a free body (arena.add_free_entity(robot))")
         root = self._mjcf_root
         model = physics.model.ptr
+        joints = {n: physics.bind(root.find("joint", f"root_{n}")) for n in ("x", "y", "z", "yaw")}
+        self._root_qpos = {n: int(j.qposadr) for n, j in joints.items()}
+        self._root_dof = [int(j.dofadr) for j in joints.values()]
         sensor_id = physics.bind(root.find("sensor", "bumper")).element_id
+        q = self._root_qpos
         self._drive = DiscreteDrive(
             model,
-            qpos_adr=int(physics.bind(freejoint).qposadr),
+            pose_adr=(q["x"], q["y"], q["yaw"]),
             left_act=int(physics.bind(root.find("actuator", "left_wheel")).element_id),
             right_act=int(physics.bind(root.find("actuator", "right_wheel")).element_id),
             left_dof=int(physics.bind(root.find("joint", "left_wheel")).dofadr),
@@ -129,10 +131,13 @@ class DiffDriveRobot(composer.Entity):
 
     def place(self, physics, x: float, y: float, yaw: float) -> None:
         """Put the base at rest on the floor at (x, y) facing ``yaw``, and restart odometry there."""
-        quat = np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
-        self.set_pose(physics, position=np.array([x, y, 0.0]), quaternion=quat)
-        self.set_velocity(physics, velocity=np.zeros(3), angular_velocity=np.zeros(3))
-        self._require_drive().stop(physics.data.ptr)
+        drive = self._require_drive()
+        data = physics.data.ptr
+        q = self._root_qpos
+        data.qpos[q["x"]], data.qpos[q["y"]], data.qpos[q["z"]], data.qpos[q["yaw"]] = x, y, REST_Z, yaw
+        data.qvel[self._root_dof] = 0.0
+        drive.stop(data)
+        mujoco.mj_forward(physics.model.ptr, data)
         self._odometry.reset(self.true_pose(physics))
 
     def execute(self, physics, move: int | Move) -> MoveResult:

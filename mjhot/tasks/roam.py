@@ -41,7 +41,7 @@ class Roam(composer.Task):
         self._house = house
         self._arena = HouseArena(house)
         self._robot = robot or DiffDriveRobot()
-        self._arena.add_free_entity(self._robot)
+        self._arena.attach(self._robot)
         self._action_mode = action_mode
         self._max_steps = max_steps
         self._start = start

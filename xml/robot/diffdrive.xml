@@ -12,19 +12,15 @@
       <default class="collision">
         <geom contype="0" conaffinity="2" group="4" friction="0.3 0.005 0.0001" rgba="0.2 0.6 0.9 0.4"/>
       </default>
-      <!-- Wheels and casters touch the floor (contype 1) and nothing else. -->
+      <!-- Wheels touch the floor (contype 1) and nothing else. -->
       <default class="wheel">
         <geom type="cylinder" size="0.05 0.012" contype="0" conaffinity="1" group="4" condim="3"
               friction="1.5 0.01 0.0001" mass="0.3" rgba="0.1 0.1 0.1 1"/>
-        <!-- Armature stops the spring-back after turns (see STACK-NOTES). -->
-        <joint type="hinge" axis="0 1 0" armature="0.01" damping="0.002"/>
-        <!-- Velocity servo on each wheel; forcerange keeps the base from climbing walls (STACK-NOTES). -->
-        <velocity kv="0.5" forcerange="-0.6 0.6"/>
-      </default>
-      <!-- Soft contacts: a stiff caster landing after the base pitches makes the robot hop. -->
-      <default class="caster">
-        <geom type="sphere" size="0.02" contype="0" conaffinity="1" group="4" condim="1" friction="0 0 0"
-              mass="0.05" solref="0.1 1"/>
+        <!-- Armature damps spring-back after turns (STACK-NOTES found 0.01; 0.003 accelerates 2x faster and the
+             closed loop corrects the rest). -->
+        <joint type="hinge" axis="0 1 0" armature="0.003" damping="0.002"/>
+        <!-- Velocity servo on each wheel; forcerange keeps the base from climbing walls (STACK-NOTES: 0.6). -->
+        <velocity kv="0.5" forcerange="-0.8 0.8"/>
       </default>
     </default>
   </default>
@@ -39,9 +35,14 @@
 
   <worldbody>
     <body name="base" childclass="diffdrive">
-      <!-- The composer entity removes this joint and lets the arena attach the base as a free body. -->
-      <freejoint name="root"/>
-      <inertial pos="0 0 0.2" mass="6" diaginertia="0.12 0.12 0.08"/>
+      <!-- A wheeled base on a flat floor: it slides in x, y, z and turns about z, but cannot roll or pitch.
+           With a free joint, bumping a chair back at 0.7 m tipped the 1 m body back 5 degrees (the push
+           times its height beats the weight times the caster lever), and caster impacts made it hop. -->
+      <joint name="root_x" type="slide" axis="1 0 0" damping="0" armature="0"/>
+      <joint name="root_y" type="slide" axis="0 1 0" damping="0" armature="0"/>
+      <joint name="root_z" type="slide" axis="0 0 1" damping="0" armature="0"/>
+      <joint name="root_yaw" type="hinge" axis="0 0 1" damping="0" armature="0"/>
+      <inertial pos="0 0 0.06" mass="6" diaginertia="0.12 0.12 0.08"/>
       <!-- One collision cylinder over the whole height band the occupancy grid covers (0.02-1.0 m), so the
            disc footprint is exactly what can touch an obstacle. -->
       <geom name="body_collision" class="collision" type="cylinder" size="0.18 0.475" pos="0 0 0.525"/>
@@ -65,9 +66,9 @@
         <joint name="right_wheel" class="wheel"/>
         <geom name="right_tyre" class="wheel" euler="1.5707963 0 0" material="tyre"/>
       </body>
-      <!-- Casters ride 3 mm above the wheels' contact height so the driven wheels carry the weight. -->
-      <geom name="front_caster" class="caster" pos="0.13 0 0.023"/>
-      <geom name="rear_caster" class="caster" pos="-0.13 0 0.023"/>
+      <!-- Casters are for looks: the base cannot pitch, so the driven wheels carry all the weight. -->
+      <geom name="front_caster" class="visual" type="sphere" size="0.02" pos="0.13 0 0.02" material="trim"/>
+      <geom name="rear_caster" class="visual" type="sphere" size="0.02" pos="-0.13 0 0.02" material="trim"/>
     </body>
   </worldbody>
 

@@ -1,0 +1,30 @@
+import json
+import subprocess
+import sys
+
+
+def _mjhot(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "mjhot.cli", *args],
+        capture_output=True,
+        text=True,
+        env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin"},
+    )
+
+
+def test_house_command_prints_a_summary_and_saves_files(tmp_path):
+    out = _mjhot("house", "--seed", "3", "--size", "small", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["seed"] == 3 and summary["size"] == "small"
+    assert (tmp_path / "house_small_3.xml").stat().st_size > 1000
+    assert (tmp_path / "house_small_3_map.png").stat().st_size > 1000
+
+
+def test_bad_arguments_name_the_accepted_values():
+    out = _mjhot("house", "--size", "huge")
+    assert out.returncode == 2 and "invalid choice: 'huge'" in out.stderr and "large" in out.stderr
+    out = _mjhot("render", "--seed", "x")
+    assert out.returncode == 2 and "seed must be a non-negative integer" in out.stderr
+    out = _mjhot("render", "--width", "0")
+    assert out.returncode == 2 and "positive integer" in out.stderr
