@@ -1,24 +1,33 @@
-"""mjhot: the Long-HOT object-transport benchmark on MuJoCo and dm_control."""
+"""mjhot: the Long-HOT object-transport benchmark on MuJoCo and dm_control.
+
+The top-level names load lazily, so `import mjhot.grid` (the planners' map type) does not pull in the
+house generator.
+"""
 
 import os as _os
+from importlib import import_module as _import
 
 # Headless by default: without a display, dm_control's default (GLFW) cannot open a context.
 if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
     _os.environ["MUJOCO_GL"] = "egl"
 
-from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
-from mjhot.house import GENERATOR_VERSION, SIZE_CLASSES, House, generate_house
-
 __version__ = "0.1.0"
 
-__all__ = [
-    "FREE",
-    "GENERATOR_VERSION",
-    "OCCUPIED",
-    "SIZE_CLASSES",
-    "UNKNOWN",
-    "House",
-    "OccupancyGrid",
-    "__version__",
-    "generate_house",
-]
+_LAZY = {
+    "FREE": "mjhot.grid",
+    "OCCUPIED": "mjhot.grid",
+    "UNKNOWN": "mjhot.grid",
+    "OccupancyGrid": "mjhot.grid",
+    "GENERATOR_VERSION": "mjhot.house",
+    "SIZE_CLASSES": "mjhot.house",
+    "House": "mjhot.house",
+    "generate_house": "mjhot.house",
+}
+
+__all__ = [*sorted(_LAZY), "__version__"]
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        return getattr(_import(_LAZY[name]), name)
+    raise AttributeError(f"module 'mjhot' has no attribute {name!r}")

@@ -130,8 +130,8 @@ class OccupancyGrid:
     def inflate(self, radius: float) -> OccupancyGrid:
         """Occupied wherever a cell centre is closer than ``radius`` to an occupied cell centre.
 
-        Unknown cells stay unknown unless inflated over. Results are cached per radius on this grid, so
-        mutate a grid only through a copy once it has been inflated.
+        Unknown cells stay unknown unless inflated over. Results are cached per radius on this grid: after
+        editing ``data`` in place, call `invalidate`.
         """
         if radius < 0:
             raise ValueError(f"inflation radius must be >= 0 metres, got {radius}")
@@ -145,6 +145,10 @@ class OccupancyGrid:
         out = OccupancyGrid(data, self.origin, self.resolution)
         self._inflated[key] = out
         return out
+
+    def invalidate(self) -> None:
+        """Forget cached derived grids; call after editing ``data`` in place (mapping does)."""
+        self._inflated.clear()
 
     def components(self, mask: np.ndarray | None = None) -> tuple[int, np.ndarray]:
         """8-connected components of ``mask`` (default: free cells): ``(count, labels)``, 0 = not in mask."""
