@@ -89,6 +89,59 @@ def _cmd_house(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from mjhot.episodes.dataset import DATA_DIR, SHIPPED, generate_dataset
+
+    command = shlex.join(["mjhot", *args.argv])
+    if args.shipped:
+        for name, spec in SHIPPED.items():
+            ds = generate_dataset(
+                name,
+                spec["split"],
+                spec["level"],
+                spec["sizes"],
+                spec["houses"],
+                spec["per_house"],
+                k=args.k,
+                workers=args.workers,
+                command=command,
+            )
+            path = ds.save(DATA_DIR / f"{name}.json.gz")
+            print(f"{name}: {len(ds)} episodes -> {path}")
+        return 0
+    if not args.out:
+        raise ValueError("--out is required (or pass --shipped to rebuild the datasets shipped in mjhot/data)")
+    name = args.name or Path(args.out).name.split(".")[0]
+    ds = generate_dataset(
+        name,
+        args.split,
+        args.level,
+        args.sizes,
+        args.houses,
+        args.episodes_per_house,
+        k=args.k,
+        workers=args.workers,
+        first_house=args.first_house,
+        command=command,
+    )
+    path = ds.save(args.out)
+    print(
+        json.dumps(
+            {
+                "name": name,
+                "episodes": len(ds),
+                "out": str(path),
+                "split": args.split,
+                "level": args.level,
+                "sizes": list(args.sizes),
+                "k": args.k,
+            },
+            indent=2,
+        )
+    )
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.what == "world":
@@ -133,9 +186,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="folder for the MJCF and the top-down map PNG")
     p.set_defaults(func=_cmd_house)
 
-    p = sub.add_parser(
-        "bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work"
-    )
+    p = sub.add_parser("generate", help="sample episode datasets (levels of Table 1, disjoint splits)")
+    p.add_argument("--out", default=None, help="output .json.gz")
+    p.add_argument("--name", default=None)
+    p.add_argument("--split", choices=["train", "val", "test"], default="train")
+    p.add_argument("--level", choices=["default", "hard", "harder"], default="default")
+    p.add_argument("--sizes", nargs="+", choices=sorted(SIZE_CLASSES), default=["small", "medium", "large"])
+    p.add_argument("--houses", type=_positive_int, default=10, help="houses per size class")
+    p.add_argument("--episodes-per-house", type=_positive_int, default=10)
+    p.add_argument("--first-house", type=_seed, default=0, help="index of the first house within the split")
+    p.add_argument("--k", type=int, default=4, help="target objects per episode (1..8)")
+    p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
+    p.add_argument("--shipped", action="store_true", help="rebuild the small datasets shipped in mjhot/data")
+    p.set_defaults(func=_cmd_generate)
+
+    p = sub.add_parser("bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work")
     p.add_argument("what", choices=["world"])
     p.add_argument("--repeats", type=_positive_int, default=5)
     p.add_argument("--seed", type=_seed, default=0)

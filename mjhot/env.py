@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dm_env
 import numpy as np
 from dm_control import composer
 
@@ -36,3 +37,118 @@ def make_roam_env(
     house = house or generate_house(seed, size)
     robot = DiffDriveRobot(camera=camera, odometry_noise=odometry_noise)
     return make_environment(Roam(house, robot, action_mode=action_mode, max_steps=max_steps), seed)
+
+
+class HouseSwitchingEnvironment(dm_env.Environment):
+    """A dm_env over episodes in several houses: one composer Environment per house, rebuilt when the next
+    episode is in another house (a new house costs one MJCF compile; episodes are grouped by house)."""
+
+    def __init__(self, episodes: list, make_task, seed: int = 0, order: str = "sequential") -> None:
+        from mjhot.house import generate_house
+
+        if not episodes:
+            raise ValueError("no episodes")
+        if order not in ("sequential", "random"):
+            raise ValueError(f"order must be 'sequential' or 'random', got {order!r}")
+        self._episodes = list(episodes)
+        self._make_task = make_task
+        self._rng = np.random.default_rng(seed)
+        self._seed = seed
+        self._order = order
+        self._cursor = 0
+        self._generate = generate_house
+        self._env: composer.Environment | None = None
+        self._key: tuple[str, int] | None = None
+        self._next = None
+        self._switch(self._episodes[0])
+
+    def _switch(self, episode) -> None:
+        key = (episode.house_size, episode.house_seed)
+        if key == self._key:
+            return
+        if self._env is not None:
+            self._env.close()
+        house = self._generate(episode.house_seed, episode.house_size)
+        mine = [e for e in self._episodes if (e.house_size, e.house_seed) == key]
+        self._env = make_environment(self._make_task(house, mine), int(self._rng.integers(2**31)))
+        self._key = key
+
+    @property
+    def env(self) -> composer.Environment:
+        assert self._env is not None
+        return self._env
+
+    @property
+    def task(self):
+        return self.env.task
+
+    @property
+    def physics(self):
+        return self.env.physics
+
+    def set_next_episode(self, episode) -> None:
+        self._next = episode
+
+    def reset(self) -> dm_env.TimeStep:
+        if self._next is not None:
+            episode, self._next = self._next, None
+        elif self._order == "random":
+            episode = self._episodes[int(self._rng.integers(len(self._episodes)))]
+        else:
+            episode = self._episodes[self._cursor % len(self._episodes)]
+            self._cursor += 1
+        self._switch(episode)
+        self.env.task.set_next_episode(episode)
+        return self.env.reset()
+
+    def step(self, action) -> dm_env.TimeStep:
+        return self.env.step(action)
+
+    def observation_spec(self):
+        return self.env.observation_spec()
+
+    def action_spec(self):
+        return self.env.action_spec()
+
+    def reward_spec(self):
+        return self.env.reward_spec()
+
+    def discount_spec(self):
+        return self.env.discount_spec()
+
+    def close(self) -> None:
+        if self._env is not None:
+            self._env.close()
+            self._env = None
+
+
+def make_longhot_env(
+    dataset: str | object = "standard",
+    *,
+    config=None,
+    camera: CameraConfig | None = None,
+    odometry_noise: OdometryNoise | None = None,
+    seed: int = 0,
+    order: str = "sequential",
+    episodes: list | None = None,
+) -> dm_env.Environment:
+    """Long-HOT over a dataset (a shipped name, a json.gz path, or an EpisodeDataset).
+
+    One house: the composer Environment itself. Several: a `HouseSwitchingEnvironment`.
+    """
+    from mjhot.episodes.dataset import EpisodeDataset, load_dataset
+    from mjhot.tasks.longhot import LongHOT
+
+    if episodes is None:
+        ds = dataset if isinstance(dataset, EpisodeDataset) else load_dataset(dataset)  # type: ignore[arg-type]
+        episodes = ds.episodes
+
+    def make_task(house: House, eps: list) -> LongHOT:
+        robot = DiffDriveRobot(camera=camera, odometry_noise=odometry_noise)
+        return LongHOT(house, eps, robot, config)
+
+    houses = {(e.house_size, e.house_seed) for e in episodes}
+    if len(houses) == 1:
+        first = episodes[0]
+        return make_environment(make_task(generate_house(first.house_seed, first.house_size), list(episodes)), seed)
+    return HouseSwitchingEnvironment(list(episodes), make_task, seed=seed, order=order)

@@ -94,9 +94,7 @@ class _RawRenderer:
 
     def one_pass(self, data: mujoco.MjData) -> None:
         self.gl.make_current()
-        mujoco.mjv_updateScene(
-            self.model, data, self.opt, None, self.cam, mujoco.mjtCatBit.mjCAT_ALL, self.scene
-        )
+        mujoco.mjv_updateScene(self.model, data, self.opt, None, self.cam, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         mujoco.mjr_render(self.rect, self.scene, self.ctx)
         mujoco.mjr_readPixels(self.rgb, self.depth, self.rect, self.ctx)
         depth_to_metres(self.depth[::-1], self.model)
@@ -105,9 +103,7 @@ class _RawRenderer:
         """What a pair of separate RGB and depth renders costs (each updates the scene and renders)."""
         self.gl.make_current()
         for rgb, depth in ((self.rgb, None), (None, self.depth)):
-            mujoco.mjv_updateScene(
-                self.model, data, self.opt, None, self.cam, mujoco.mjtCatBit.mjCAT_ALL, self.scene
-            )
+            mujoco.mjv_updateScene(self.model, data, self.opt, None, self.cam, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
             mujoco.mjr_render(self.rect, self.scene, self.ctx)
             mujoco.mjr_readPixels(rgb, depth, self.rect, self.ctx)
         depth_to_metres(self.depth[::-1], self.model)
@@ -269,9 +265,7 @@ def validate_houses(n: int, sizes: list[str] | None = None, workers: int = 1, ra
     reports: list[dict] = []
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
-            for r in tqdm(
-                pool.map(_validate_one, jobs, chunksize=8), total=len(jobs), desc="validate houses"
-            ):
+            for r in tqdm(pool.map(_validate_one, jobs, chunksize=8), total=len(jobs), desc="validate houses"):
                 reports.append(r)
     else:
         for job in tqdm(jobs, desc="validate houses"):

@@ -106,9 +106,7 @@ def _assets_xml(meshes: list[MeshAsset]) -> list[str]:
         attrs = _attrs(name=m.name, rgba=m.rgba, specular=m.specular, shininess=m.shininess, **extra)
         out.append(f"    <material {attrs}/>")
     for mesh in meshes:
-        out.append(
-            f"    <mesh {_attrs(name=mesh.name, vertex=mesh.vertices.ravel(), face=mesh.faces.ravel())}/>"
-        )
+        out.append(f"    <mesh {_attrs(name=mesh.name, vertex=mesh.vertices.ravel(), face=mesh.faces.ravel())}/>")
     out.append("  </asset>")
     return out
 
@@ -203,9 +201,7 @@ def house_body_xml(house: House) -> str:
     )
     fovy = 60.0
     height = 0.5 * max(L, W * 4 / 3) / math.tan(math.radians(fovy) / 2) + 3.0
-    lines.append(
-        "    <camera " + _attrs(name="top", pos=(L / 2, W / 2, height), quat=(1, 0, 0, 0), fovy=fovy) + "/>"
-    )
+    lines.append("    <camera " + _attrs(name="top", pos=(L / 2, W / 2, height), quat=(1, 0, 0, 0), fovy=fovy) + "/>")
     lines.append("  </worldbody>")
     return "\n".join(lines)
 

@@ -197,9 +197,7 @@ def _room_kinds(rects: list[Rect], spec: HouseSpec, rng: np.random.Generator) ->
                 kinds[i] = others[int(rng.integers(len(others)))]
     else:
         kinds[by_area[0]] = "lounge"
-        pool = (
-            ["office"] * 9 + ["meeting"] * 3 + ["storage"] * 2 + ["bathroom"] * 2 + ["kitchen", "lab", "lab"]
-        )
+        pool = ["office"] * 9 + ["meeting"] * 3 + ["storage"] * 2 + ["bathroom"] * 2 + ["kitchen", "lab", "lab"]
         for i in by_area:
             if not kinds[i]:
                 kinds[i] = pool[int(rng.integers(len(pool)))]
@@ -246,9 +244,7 @@ def shared_walls(rooms: list[Room]) -> list[SharedWall]:
                 if abs(line_a - line_b) > EPS:
                     continue
                 lo, hi = (
-                    (max(ra.y0, rb.y0), min(ra.y1, rb.y1))
-                    if axis == "y"
-                    else (max(ra.x0, rb.x0), min(ra.x1, rb.x1))
+                    (max(ra.y0, rb.y0), min(ra.y1, rb.y1)) if axis == "y" else (max(ra.x0, rb.x0), min(ra.x1, rb.x1))
                 )
                 if hi - lo > EPS:
                     out.append(SharedWall((a.index, b.index), axis, line_a, lo, hi))
@@ -289,9 +285,7 @@ class _UnionFind:
         return True
 
 
-def make_doors(
-    rooms: list[Room], walls: list[SharedWall], spec: HouseSpec, rng: np.random.Generator
-) -> list[Door]:
+def make_doors(rooms: list[Room], walls: list[SharedWall], spec: HouseSpec, rng: np.random.Generator) -> list[Door]:
     kinds = [r.kind for r in rooms]
     uf = _UnionFind(len(rooms))
     doors: list[Door] = []

@@ -30,9 +30,7 @@ class Part:
     collide: bool = True
 
 
-def _box(
-    cx: float, cy: float, z0: float, sx: float, sy: float, sz: float, mat: str, collide: bool = True
-) -> Part:
+def _box(cx: float, cy: float, z0: float, sx: float, sy: float, sz: float, mat: str, collide: bool = True) -> Part:
     return Part("box", (cx, cy, z0 + sz / 2), (sx / 2, sy / 2, sz / 2), mat, collide=collide)
 
 
@@ -136,15 +134,11 @@ def _bed(w: float, d: float, rng: Rng, lib: MeshLibrary) -> list[Part]:
         _mesh(lib.rounded_box(w - 0.1, d * 0.6, 0.08, 0.03), 0.0, -d * 0.15, 0.58, _pick(FABRICS, rng)),
     ]
     for sx in (-1, 1) if w > 1.2 else (0,):
-        parts.append(
-            _mesh(lib.rounded_box(0.55, 0.35, 0.14, 0.06), sx * w / 4, d / 2 - 0.3, 0.58, "linen_white")
-        )
+        parts.append(_mesh(lib.rounded_box(0.55, 0.35, 0.14, 0.06), sx * w / 4, d / 2 - 0.3, 0.58, "linen_white"))
     return parts
 
 
-def _cabinet(
-    w: float, d: float, rng: Rng, lib: MeshLibrary, height: float, mat: str | None = None
-) -> list[Part]:
+def _cabinet(w: float, d: float, rng: Rng, lib: MeshLibrary, height: float, mat: str | None = None) -> list[Part]:
     mat = mat or _pick(WOODS, rng)
     return [
         _box(0.0, 0.0, 0.0, w, d, height, mat),
@@ -300,9 +294,7 @@ def _clutter(w: float, d: float, rng: Rng, lib: MeshLibrary) -> list[Part]:
             )
         ]
     if choice == 2:
-        return [
-            _mesh(lib.frustum(min(w, d) / 2 * 0.8, min(w, d) / 2, 0.45), 0.0, 0.0, 0.0, _pick(FABRICS, rng))
-        ]
+        return [_mesh(lib.frustum(min(w, d) / 2 * 0.8, min(w, d) / 2, 0.45), 0.0, 0.0, 0.0, _pick(FABRICS, rng))]
     return _stool(w, d, rng, lib)
 
 
@@ -554,12 +546,7 @@ def furnish_room(
                     x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
                 x, y = float(x), float(y)
                 poly = _footprint(x, y, yaw, w, d)
-                if (
-                    poly[:, 0].min() < x0
-                    or poly[:, 0].max() > x1
-                    or poly[:, 1].min() < y0
-                    or poly[:, 1].max() > y1
-                ):
+                if poly[:, 0].min() < x0 or poly[:, 0].max() > x1 or poly[:, 1].min() < y0 or poly[:, 1].max() > y1:
                     continue
                 cells = mask.cells_of(_footprint(x, y, yaw, w + 0.1, d + 0.1))
                 if (cells & (mask.taken.astype(bool) | mask.reserved)).any():

@@ -36,18 +36,14 @@ class Material:
 
 TEXTURES: tuple[Texture, ...] = (
     Texture("wood_oak", "checker", (0.62, 0.45, 0.29), (0.58, 0.41, 0.26), "random", (0.48, 0.33, 0.2), 0.08),
-    Texture(
-        "wood_walnut", "checker", (0.38, 0.25, 0.16), (0.34, 0.22, 0.14), "random", (0.27, 0.17, 0.1), 0.08
-    ),
+    Texture("wood_walnut", "checker", (0.38, 0.25, 0.16), (0.34, 0.22, 0.14), "random", (0.27, 0.17, 0.1), 0.08),
     Texture("wood_ash", "checker", (0.78, 0.68, 0.54), (0.74, 0.64, 0.5), "random", (0.65, 0.55, 0.42), 0.06),
     Texture("tile_white", "checker", (0.88, 0.88, 0.86), (0.84, 0.84, 0.82), "edge", (0.6, 0.6, 0.6)),
     Texture("tile_slate", "checker", (0.35, 0.37, 0.4), (0.31, 0.33, 0.36), "edge", (0.2, 0.2, 0.22)),
     Texture("tile_terracotta", "checker", (0.7, 0.38, 0.25), (0.66, 0.35, 0.23), "edge", (0.85, 0.8, 0.72)),
     Texture("carpet_grey", "flat", (0.5, 0.5, 0.52), (0.5, 0.5, 0.52), "random", (0.42, 0.42, 0.44), 0.25),
     Texture("carpet_blue", "flat", (0.3, 0.36, 0.5), (0.3, 0.36, 0.5), "random", (0.24, 0.29, 0.42), 0.25),
-    Texture(
-        "carpet_beige", "flat", (0.72, 0.66, 0.55), (0.72, 0.66, 0.55), "random", (0.64, 0.58, 0.48), 0.25
-    ),
+    Texture("carpet_beige", "flat", (0.72, 0.66, 0.55), (0.72, 0.66, 0.55), "random", (0.64, 0.58, 0.48), 0.25),
     Texture("concrete", "flat", (0.6, 0.6, 0.58), (0.6, 0.6, 0.58), "random", (0.52, 0.52, 0.5), 0.15),
 )
 

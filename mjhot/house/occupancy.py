@@ -15,9 +15,7 @@ from mjhot.house.solids import Solid
 MARGIN = 0.5  # grid margin around the footprint (m)
 
 
-def _mark_polygon(
-    occ: np.ndarray, grid: OccupancyGrid, xs: np.ndarray, ys: np.ndarray, poly: np.ndarray
-) -> None:
+def _mark_polygon(occ: np.ndarray, grid: OccupancyGrid, xs: np.ndarray, ys: np.ndarray, poly: np.ndarray) -> None:
     """Set cells whose centres lie inside the convex counter-clockwise polygon ``poly``."""
     res, (ox, oy) = grid.resolution, grid.origin
     c0 = max(int(np.floor((poly[:, 0].min() - ox) / res)), 0)

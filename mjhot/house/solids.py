@@ -72,9 +72,7 @@ class Solid:
             local = self.size[0] * np.stack([np.cos(t), np.sin(t)], axis=1)
         else:
             assert self.mesh is not None
-            local = _convex_slice_xy(
-                self.mesh.vertices + np.array([0.0, 0.0, self.pos[2]]), self.mesh.faces, band
-            )
+            local = _convex_slice_xy(self.mesh.vertices + np.array([0.0, 0.0, self.pos[2]]), self.mesh.faces, band)
             if local is None:
                 return None
         return local @ rot.T + np.array(self.pos[:2])

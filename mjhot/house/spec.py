@@ -89,9 +89,7 @@ def resolve_spec(
         accepted = "; ".join(c.describe() for c in SIZE_CLASSES.values())
         raise ValueError(f"unknown size class {size!r}: accepted values are {accepted}")
     if not (isinstance(grid_resolution, numbers.Real) and 0.01 <= grid_resolution <= 0.25):
-        raise ValueError(
-            f"grid_resolution must be a number of metres in [0.01, 0.25], got {grid_resolution!r}"
-        )
+        raise ValueError(f"grid_resolution must be a number of metres in [0.01, 0.25], got {grid_resolution!r}")
     cls = SIZE_CLASSES[size]
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EC]))
     length = _snap(rng.uniform(*cls.length))

@@ -99,9 +99,7 @@ def wall_solids(pieces: list[WallPiece], wall_materials: list[str], thickness: f
     return out
 
 
-def shell_solids(
-    plan: Floorplan, floor_materials: list[str], wall_height: float, thickness: float
-) -> list[Solid]:
+def shell_solids(plan: Floorplan, floor_materials: list[str], wall_height: float, thickness: float) -> list[Solid]:
     """Room floors, the exterior corner posts, the ceiling and one lamp per room (more in long rooms)."""
     half = thickness / 2
     out: list[Solid] = []

@@ -51,9 +51,7 @@ def compile_house(house: House) -> tuple[mujoco.MjModel, list[str]]:
     return model, warnings
 
 
-def ray_occupancy(
-    model: mujoco.MjModel, data: mujoco.MjData, xy: np.ndarray, band: tuple[float, float]
-) -> np.ndarray:
+def ray_occupancy(model: mujoco.MjModel, data: mujoco.MjData, xy: np.ndarray, band: tuple[float, float]) -> np.ndarray:
     """Whether a solid geom crosses the height band above each point, by two vertical `mj_ray`s.
 
     A ray down from the band's top and one up from its bottom: the band is occupied when either hits inside
@@ -74,9 +72,7 @@ def ray_occupancy(
     return out
 
 
-def check_house(
-    house: House, rays: int = 1000, seed: int = 0, model: mujoco.MjModel | None = None
-) -> HouseReport:
+def check_house(house: House, rays: int = 1000, seed: int = 0, model: mujoco.MjModel | None = None) -> HouseReport:
     """Run every check; ``rays`` cells are sampled, half of them next to an obstacle boundary."""
     import time
 

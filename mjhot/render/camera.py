@@ -84,9 +84,7 @@ class RGBDCamera:
         key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), model.geom_rgba.tobytes())
         if key == self._key and self._frame is not None:
             return self._frame
-        mujoco.mjv_updateScene(
-            model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
-        )
+        mujoco.mjv_updateScene(model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         raw = np.empty((self.height, self.width), dtype=np.float32)
         with physics.contexts.gl.make_current() as ctx:

@@ -117,8 +117,7 @@ class TopDownMap:
             c = np.round(self.world_to_px((x, y)) * scale).astype(int)
             r = max(3, int(round(robot_radius * self.px_per_m * scale)))
             tip = np.round(
-                self.world_to_px((x + 2.2 * robot_radius * np.cos(yaw), y + 2.2 * robot_radius * np.sin(yaw)))
-                * scale
+                self.world_to_px((x + 2.2 * robot_radius * np.cos(yaw), y + 2.2 * robot_radius * np.sin(yaw))) * scale
             ).astype(int)
             cv2.circle(img, tuple(c), r, (230, 60, 40), -1, cv2.LINE_AA, shift=s)
             cv2.line(img, tuple(c), tuple(tip), (230, 60, 40), 2, cv2.LINE_AA, shift=s)

@@ -34,9 +34,7 @@ def render_walk(
     try:
         with VideoWriter(out, fps=fps) as video:
             ts = env.reset()
-            for _ in tqdm(
-                range(steps + 1), desc=f"render {size} house {seed}", disable=not progress, unit="step"
-            ):
+            for _ in tqdm(range(steps + 1), desc=f"render {size} house {seed}", disable=not progress, unit="step"):
                 obs = ts.observation
                 pose = task.robot.true_pose(env.physics)
                 frame = side_by_side(

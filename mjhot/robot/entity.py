@@ -145,9 +145,7 @@ class DiffDriveRobot(composer.Entity):
         try:
             move = Move(int(move))
         except (ValueError, TypeError):
-            raise ValueError(
-                f"unknown move {move!r}: expected 0 FORWARD, 1 TURN_LEFT or 2 TURN_RIGHT"
-            ) from None
+            raise ValueError(f"unknown move {move!r}: expected 0 FORWARD, 1 TURN_LEFT or 2 TURN_RIGHT") from None
         with physics.check_invalid_state():
             self.last_move = self._require_drive().execute(physics.data.ptr, move)
         return self.last_move

@@ -70,9 +70,7 @@ class Roam(composer.Task):
     def action_spec(self, physics):
         if self._action_mode == "discrete":
             return specs.DiscreteArray(num_values=len(Move), name="move")
-        return specs.BoundedArray(
-            (2,), np.float64, -WHEEL_SPEED_LIMIT, WHEEL_SPEED_LIMIT, name="wheel_velocity"
-        )
+        return specs.BoundedArray((2,), np.float64, -WHEEL_SPEED_LIMIT, WHEEL_SPEED_LIMIT, name="wheel_velocity")
 
     def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
         rng = np.random.default_rng(random_state.randint(2**31))

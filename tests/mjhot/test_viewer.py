@@ -42,9 +42,7 @@ def test_viewer_runs_and_shows_the_house(xvfb, tmp_path):
     env = dict(os.environ, DISPLAY=xvfb, MUJOCO_GL="glfw", MESA_SHADER_CACHE_DISABLE="true")
     env.pop("PYOPENGL_PLATFORM", None)
     log = open(tmp_path / "viewer.log", "w")
-    viewer = subprocess.Popen(
-        [sys.executable, "-c", VIEWER_SCRIPT], env=env, stdout=log, stderr=subprocess.STDOUT
-    )
+    viewer = subprocess.Popen([sys.executable, "-c", VIEWER_SCRIPT], env=env, stdout=log, stderr=subprocess.STDOUT)
     try:
         shot = None
         for _ in range(60):  # up to ~30 s for the window to draw the scene

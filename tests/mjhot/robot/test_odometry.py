@@ -23,9 +23,7 @@ def test_noiseless_odometry_tracks_the_true_pose_over_many_steps():
     pose = (1.0, 2.0, 0.3)
     odo.reset(pose)
     for _ in range(10_000):
-        pose = compose(
-            pose, (rng.uniform(0, 0.25), rng.normal(0, 0.002), rng.choice([-1, 0, 1]) * math.radians(30))
-        )
+        pose = compose(pose, (rng.uniform(0, 0.25), rng.normal(0, 0.002), rng.choice([-1, 0, 1]) * math.radians(30)))
         odo.update(pose)
     assert np.allclose(odo.pose[:2], pose[:2], atol=1e-6)
     assert abs(math.atan2(math.sin(odo.pose[2] - pose[2]), math.cos(odo.pose[2] - pose[2]))) < 1e-6

@@ -1,0 +1,1 @@
+"""Long-HOT episodes: levels, sampling, datasets."""

@@ -1,0 +1,245 @@
+"""Episode datasets: a versioned json.gz file, train/val/test splits on disjoint house seeds, the shipped
+sets, and parallel generation with a progress bar.
+
+Loading checks the schema version, the house generator version and every record, so a stale or damaged
+file fails with a message that says what is wrong and how to rebuild it.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from mjhot.episodes.episode import DatasetError, Episode
+from mjhot.episodes.levels import get_level
+from mjhot.house import GENERATOR_VERSION, generate_house
+from mjhot.house.spec import SIZE_CLASSES
+
+SCHEMA_VERSION = 1
+SPLITS = {"train": 0, "val": 1_000_000, "test": 2_000_000}  # house seeds of a split start here
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+
+# The shipped sets (mjhot/data/NAME.json.gz) and the commands that make their full-size versions.
+SHIPPED: dict[str, dict] = {
+    "standard": dict(split="test", level="default", sizes=("small", "medium"), houses=10, per_house=5),
+    "large_default": dict(split="test", level="default", sizes=("large",), houses=10, per_house=5),
+    "large_hard": dict(split="test", level="hard", sizes=("large",), houses=10, per_house=5),
+    "large_harder": dict(split="test", level="harder", sizes=("large",), houses=10, per_house=5),
+    "train_mini": dict(split="train", level="default", sizes=("small", "medium", "large"), houses=6, per_house=3),
+    "val_mini": dict(split="val", level="default", sizes=("small", "medium", "large"), houses=6, per_house=3),
+}
+
+
+def house_seed(split: str, index: int) -> int:
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}: accepted splits are {', '.join(SPLITS)}")
+    if not 0 <= index < 1_000_000:
+        raise ValueError(f"house index {index} out of range 0..999999")
+    return SPLITS[split] + index
+
+
+def split_of(seed: int) -> str:
+    for name, base in sorted(SPLITS.items(), key=lambda kv: -kv[1]):
+        if seed >= base:
+            return name
+    raise ValueError(f"house seed {seed} belongs to no split")
+
+
+@dataclass
+class EpisodeDataset:
+    name: str
+    split: str
+    level: str
+    k: int
+    episodes: list[Episode]
+    sizes: tuple[str, ...] = ()
+    command: str = ""
+    schema_version: int = SCHEMA_VERSION
+    generator_version: str = GENERATOR_VERSION
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.episodes)
+
+    def by_house(self) -> dict[tuple[str, int], list[Episode]]:
+        """Episodes grouped by house, in dataset order (an evaluation builds each house once)."""
+        out: dict[tuple[str, int], list[Episode]] = {}
+        for ep in self.episodes:
+            out.setdefault((ep.house_size, ep.house_seed), []).append(ep)
+        return out
+
+    def to_json(self) -> dict:
+        return {
+            "schema_version": self.schema_version,
+            "generator_version": self.generator_version,
+            "name": self.name,
+            "split": self.split,
+            "level": self.level,
+            "k": self.k,
+            "sizes": list(self.sizes),
+            "command": self.command,
+            "meta": self.meta,
+            "episodes": [ep.to_json() for ep in self.episodes],
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write json.gz deterministically (no timestamp in the gzip header): same data, same bytes."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        raw = json.dumps(self.to_json(), sort_keys=True, separators=(",", ":")).encode()
+        buf = io.BytesIO()
+        with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0, filename="") as gz:
+            gz.write(raw)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_bytes(buf.getvalue())
+        tmp.replace(path)
+        return path
+
+
+def resolve_dataset_path(name_or_file: str | Path) -> Path:
+    p = Path(name_or_file)
+    if p.suffix in (".gz", ".json") or p.exists():
+        if not p.exists():
+            raise FileNotFoundError(f"dataset file {p} does not exist")
+        return p
+    shipped = DATA_DIR / f"{name_or_file}.json.gz"
+    if shipped.exists():
+        return shipped
+    known = sorted(q.name.removesuffix(".json.gz") for q in DATA_DIR.glob("*.json.gz"))
+    raise FileNotFoundError(
+        f"no dataset named {str(name_or_file)!r}: shipped datasets are {known}; or pass a .json.gz path "
+        "made by `mjhot generate`"
+    )
+
+
+def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
+    path = resolve_dataset_path(name_or_file)
+    try:
+        with gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb") as f:
+            data = json.loads(f.read())
+    except (OSError, EOFError, json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{path}: not a readable json.gz episode dataset ({type(e).__name__}: {e})") from None
+    if not isinstance(data, dict):
+        raise DatasetError(f"{path}: expected a JSON object at the top level")
+    version = data.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise DatasetError(
+            f"{path}: schema_version {version!r}, this mjhot reads {SCHEMA_VERSION}; regenerate it "
+            "with `mjhot generate`"
+        )
+    gen = data.get("generator_version")
+    if gen != GENERATOR_VERSION:
+        raise DatasetError(
+            f"{path}: made with house generator {gen!r}, this mjhot generates houses with {GENERATOR_VERSION!r}, "
+            "so its points may not be in the same houses; regenerate it with `mjhot generate`"
+        )
+    try:
+        k = int(data["k"])
+        level = get_level(data["level"])
+        episodes = [Episode.from_json(rec, f"{path.name}: episodes[{i}]") for i, rec in enumerate(data["episodes"])]
+    except KeyError as e:
+        raise DatasetError(f"{path}: missing field {e.args[0]!r}") from None
+    except ValueError as e:
+        if isinstance(e, DatasetError):
+            raise
+        raise DatasetError(f"{path}: {e}") from None
+    for ep in episodes:
+        if ep.k != k:
+            raise DatasetError(f"{path}: episode {ep.episode_id} has {ep.k} objects, the dataset says k={k}")
+    ids = [ep.episode_id for ep in episodes]
+    if len(set(ids)) != len(ids):
+        raise DatasetError(f"{path}: duplicate episode ids")
+    return EpisodeDataset(
+        name=str(data.get("name", path.stem)),
+        split=str(data.get("split", "")),
+        level=level.name,
+        k=k,
+        episodes=episodes,
+        sizes=tuple(data.get("sizes", ())),
+        command=str(data.get("command", "")),
+        meta=dict(data.get("meta", {})),
+    )
+
+
+def check_episode_points(ep: Episode) -> None:
+    """Regenerate the episode's house and check every point is in its reachable free space."""
+    house = generate_house(ep.house_seed, ep.house_size)
+    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
+    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
+    for what, pt in named:
+        if not bool(house.is_reachable(np.asarray(pt))):
+            raise DatasetError(
+                f"episode {ep.episode_id}: {what} {tuple(round(v, 3) for v in pt)} is not in the reachable free space "
+                f"of house {ep.house_size}/{ep.house_seed} (in an obstacle or cut off); regenerate the dataset"
+            )
+
+
+# ------------------------------------------------------------------------------------------------------
+# Generation
+
+
+def _episodes_for_house(job: tuple) -> list[dict]:
+    from mjhot.episodes.sampling import sample_episode
+    from mjhot.geodesic import GeodesicCache
+
+    split, size, index, level_name, k, per_house = job
+    seed = house_seed(split, index)
+    house = generate_house(seed, size)
+    cache = GeodesicCache(house.grid, house.reachable)
+    level = get_level(level_name)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, sum(map(ord, size)), sum(map(ord, level_name)), k]))
+    return [
+        sample_episode(house, level, k, rng, f"{split}-{size}-{seed}-{level_name}-k{k}-{j:03d}", cache).to_json()
+        for j in range(per_house)
+    ]
+
+
+def generate_dataset(
+    name: str,
+    split: str,
+    level: str,
+    sizes: tuple[str, ...] | list[str],
+    houses: int,
+    per_house: int,
+    k: int = 4,
+    workers: int = 1,
+    first_house: int = 0,
+    progress: bool = True,
+    command: str = "",
+) -> EpisodeDataset:
+    """``houses`` houses per size class, ``per_house`` episodes each; the same arguments give the same bytes."""
+    from mjhot.episodes.levels import check_k
+
+    check_k(k)
+    get_level(level)
+    house_seed(split, first_house)
+    for size in sizes:
+        if size not in SIZE_CLASSES:
+            raise ValueError(f"unknown size class {size!r}: accepted values are {sorted(SIZE_CLASSES)}")
+    if houses < 1 or per_house < 1:
+        raise ValueError("houses and per_house must be positive")
+    jobs = [(split, size, first_house + i, level, k, per_house) for size in sizes for i in range(houses)]
+    desc = f"generate {name}"
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            results = list(tqdm(pool.map(_episodes_for_house, jobs), total=len(jobs), desc=desc, disable=not progress))
+    else:
+        results = [_episodes_for_house(j) for j in tqdm(jobs, desc=desc, disable=not progress)]
+    episodes = [Episode.from_json(rec) for batch in results for rec in batch]
+    return EpisodeDataset(
+        name=name,
+        split=split,
+        level=level,
+        k=k,
+        episodes=episodes,
+        sizes=tuple(sizes),
+        command=command,
+        meta={"houses_per_size": houses, "episodes_per_house": per_house},
+    )

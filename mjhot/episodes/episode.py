@@ -1,0 +1,102 @@
+"""One Long-HOT episode as data: house, level, start pose, goal, container, objects, reference path."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mjhot.episodes.levels import LEVELS, check_k
+from mjhot.house.spec import SIZE_CLASSES
+
+Point = tuple[float, float]
+
+
+class DatasetError(ValueError):
+    """A dataset or episode record is malformed; the message names the field and what is expected."""
+
+
+@dataclass(frozen=True)
+class Episode:
+    episode_id: str
+    house_seed: int
+    house_size: str
+    level: str
+    start: tuple[float, float, float]  # x, y, yaw
+    goal: Point
+    container: Point
+    objects: tuple[Point, ...]
+    reference_path_length: float  # G_ref, appendix B.4
+    reference_order: tuple[int, ...]  # the order G_ref visits the objects in (after the container)
+    object_goal_distances: tuple[float, ...]  # geodesic object-to-goal distances at the start
+
+    @property
+    def k(self) -> int:
+        return len(self.objects)
+
+    def to_json(self) -> dict:
+        r = lambda v: round(float(v), 4)  # noqa: E731 - 0.1 mm is far below the 5 cm grid
+        return {
+            "episode_id": self.episode_id,
+            "house": {"seed": self.house_seed, "size": self.house_size},
+            "level": self.level,
+            "start": [r(self.start[0]), r(self.start[1]), r(self.start[2])],
+            "goal": [r(v) for v in self.goal],
+            "container": [r(v) for v in self.container],
+            "objects": [[r(x), r(y)] for x, y in self.objects],
+            "reference_path_length": r(self.reference_path_length),
+            "reference_order": list(self.reference_order),
+            "object_goal_distances": [r(d) for d in self.object_goal_distances],
+        }
+
+    @classmethod
+    def from_json(cls, rec: object, where: str = "episode") -> Episode:
+        if not isinstance(rec, dict):
+            raise DatasetError(f"{where}: expected an object, got {type(rec).__name__}")
+        try:
+            house = rec["house"]
+            size = house["size"]
+            if size not in SIZE_CLASSES:
+                raise DatasetError(f"{where}: house.size {size!r} is not one of {sorted(SIZE_CLASSES)}")
+            level = rec["level"]
+            if level not in LEVELS:
+                raise DatasetError(f"{where}: level {level!r} is not one of {sorted(LEVELS)}")
+            objects = tuple(_point(p, f"{where}.objects[{i}]") for i, p in enumerate(rec["objects"]))
+            check_k(len(objects))
+            start = tuple(float(v) for v in rec["start"])
+            if len(start) != 3 or not all(math.isfinite(v) for v in start):
+                raise DatasetError(f"{where}: start must be [x, y, yaw] finite numbers, got {rec['start']!r}")
+            order = tuple(int(i) for i in rec["reference_order"])
+            if sorted(order) != list(range(len(objects))):
+                raise DatasetError(f"{where}: reference_order must be a permutation of the object indices")
+            dists = tuple(float(d) for d in rec["object_goal_distances"])
+            if len(dists) != len(objects):
+                raise DatasetError(f"{where}: object_goal_distances needs one value per object")
+            return cls(
+                episode_id=str(rec["episode_id"]),
+                house_seed=int(house["seed"]),
+                house_size=size,
+                level=level,
+                start=start,  # type: ignore[arg-type]
+                goal=_point(rec["goal"], f"{where}.goal"),
+                container=_point(rec["container"], f"{where}.container"),
+                objects=objects,
+                reference_path_length=float(rec["reference_path_length"]),
+                reference_order=order,
+                object_goal_distances=dists,
+            )
+        except KeyError as e:
+            raise DatasetError(f"{where}: missing field {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            if isinstance(e, DatasetError):
+                raise
+            raise DatasetError(f"{where}: {e}") from None
+
+
+def _point(value: object, where: str) -> Point:
+    try:
+        x, y = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise DatasetError(f"{where}: expected [x, y], got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise DatasetError(f"{where}: coordinates must be finite, got {value!r}")
+    return (x, y)

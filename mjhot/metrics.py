@@ -1,0 +1,98 @@
+"""Long-HOT metrics (section 5.1, appendix B.4, DESIGN.md section 2), per episode and aggregated.
+
+SPL = Success x min(G_ref / G_pl, 1) and PPL = Progress x min(G_ref / G_pl, 1), with G_pl the robot's whole
+path length: the paper prints the ratio upside down, and its own sentence (a path no longer than G_ref
+weighs 1.0) fixes the direction. Episode energy is the remaining object-to-goal geodesic distance over the
+starting one (delivered objects count 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    episode_id: str
+    success: bool
+    progress: float  # fraction of K delivered
+    spl: float
+    ppl: float
+    energy: float
+    picked: float  # fraction of K picked at least once
+    path_length: float  # G_pl (m)
+    reference_path_length: float  # G_ref (m)
+    steps: int
+    collisions: int = 0
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def path_weight(reference: float, path: float) -> float:
+    """min(G_ref / G_pl, 1); a robot that never moved weighs 1 only if nothing had to be walked."""
+    if path <= 0.0:
+        return 1.0 if reference <= 0.0 else 0.0
+    return min(reference / path, 1.0)
+
+
+def episode_metrics(
+    episode_id: str,
+    k: int,
+    delivered: int,
+    picked: int,
+    path_length: float,
+    reference_path_length: float,
+    start_distances: Sequence[float],
+    end_distances: Sequence[float],
+    steps: int,
+    collisions: int = 0,
+) -> EpisodeMetrics:
+    if not 0 <= delivered <= k or not 0 <= picked <= k:
+        raise ValueError(f"delivered={delivered} and picked={picked} must lie in 0..K={k}")
+    if len(start_distances) != k or len(end_distances) != k:
+        raise ValueError("start_distances and end_distances need one value per target object")
+    success = delivered == k
+    progress = delivered / k
+    w = path_weight(reference_path_length, path_length)
+    start = float(np.sum(start_distances))
+    energy = float(np.sum(end_distances)) / start if start > 0 else 0.0
+    return EpisodeMetrics(
+        episode_id,
+        success,
+        progress,
+        float(success) * w,
+        progress * w,
+        energy,
+        picked / k,
+        float(path_length),
+        float(reference_path_length),
+        int(steps),
+        int(collisions),
+    )
+
+
+TABLE_COLUMNS = ("%Success", "%Progress", "SPL", "PPL", "Episode energy", "%Picked")
+
+
+def aggregate(results: Sequence[EpisodeMetrics | dict]) -> dict[str, float]:
+    """Plain means over episodes in the paper's units: percent, SPL/PPL x 100, energy as a fraction."""
+    rows = [r.as_dict() if isinstance(r, EpisodeMetrics) else r for r in results]
+    if not rows:
+        raise ValueError("no episodes to aggregate")
+    mean = lambda key: float(np.mean([float(r[key]) for r in rows]))  # noqa: E731
+    return {
+        "%Success": 100 * mean("success"),
+        "%Progress": 100 * mean("progress"),
+        "SPL": 100 * mean("spl"),
+        "PPL": 100 * mean("ppl"),
+        "Episode energy": mean("energy"),
+        "%Picked": 100 * mean("picked"),
+        "episodes": len(rows),
+        "mean_steps": mean("steps"),
+        "mean_path_length_m": mean("path_length"),
+        "mean_reference_path_length_m": mean("reference_path_length"),
+    }

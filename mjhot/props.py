@@ -1,0 +1,83 @@
+"""Task props as composer entities: target cylinders in distinct colours, the yellow container and the green
+goal marker. Each is attached to the arena on a mocap frame, so moving one needs no recompile.
+
+Props do not collide (the pick and drop are abstract, as in the paper and MultiON): the robot can pass
+through them, and geodesic distances never route around them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dm_control import composer, mjcf
+
+from mjhot.house.solids import GROUP_PROPS
+
+# Saturated hues at least 30 degrees apart, none near the container's yellow or the goal's green, and none
+# among the furniture materials, so colour alone tells a target apart (issue 5 segments by colour).
+TARGET_PALETTE: tuple[tuple[str, tuple[float, float, float]], ...] = (
+    ("red", (0.9, 0.05, 0.05)),
+    ("blue", (0.1, 0.2, 0.95)),
+    ("orange", (1.0, 0.5, 0.0)),
+    ("violet", (0.55, 0.1, 0.9)),
+    ("cyan", (0.0, 0.85, 0.9)),
+    ("magenta", (0.95, 0.05, 0.75)),
+    ("azure", (0.1, 0.55, 1.0)),
+    ("rose", (1.0, 0.35, 0.5)),
+)
+CONTAINER_RGB = (1.0, 0.85, 0.0)
+GOAL_RGB = (0.1, 0.8, 0.15)
+HIDDEN_Z = -5.0  # where a carried prop waits, below the floor and out of every camera's view
+
+
+class Prop(composer.Entity):
+    """A vertical cylinder standing on the floor."""
+
+    def _build(self, name: str, radius: float, height: float, rgb: tuple[float, float, float]) -> None:
+        root = mjcf.RootElement(model=name)
+        root.asset.add("material", name="paint", rgba=(*rgb, 1.0), emission=0.25, specular=0.3)
+        body = root.worldbody.add("body", name="body")
+        body.add(
+            "geom",
+            name="shape",
+            type="cylinder",
+            size=(radius, height / 2),
+            pos=(0.0, 0.0, height / 2),
+            material="paint",
+            contype=0,
+            conaffinity=0,
+            group=GROUP_PROPS,
+        )
+        self._root = root
+        self.radius, self.height, self.rgb = radius, height, rgb
+        self._frame: mjcf.Element | None = None
+
+    @property
+    def mjcf_model(self) -> mjcf.RootElement:
+        return self._root
+
+    def attach_to(self, arena: composer.Arena) -> None:
+        self._frame = arena.attach(self)
+        self._frame.mocap = True
+
+    def move_to(self, physics, x: float, y: float, z: float = 0.0) -> None:
+        if self._frame is None:
+            raise RuntimeError(f"prop {self._root.model} is not attached to an arena")
+        physics.bind(self._frame).mocap_pos = np.array([x, y, z])
+
+    def hide(self, physics) -> None:
+        self.move_to(physics, 0.0, 0.0, HIDDEN_Z)
+
+
+def target_object(index: int) -> Prop:
+    if not 0 <= index < len(TARGET_PALETTE):
+        raise ValueError(f"target index {index} out of range: the palette has {len(TARGET_PALETTE)} colours (K <= 8)")
+    name, rgb = TARGET_PALETTE[index]
+    return Prop(name=f"object_{index}_{name}", radius=0.12, height=0.5, rgb=rgb)
+
+
+def container() -> Prop:
+    return Prop(name="container", radius=0.22, height=0.35, rgb=CONTAINER_RGB)
+
+
+def goal_marker() -> Prop:
+    return Prop(name="goal", radius=0.18, height=1.0, rgb=GOAL_RGB)
