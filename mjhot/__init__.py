@@ -27,6 +27,19 @@ _LAZY = {
 __all__ = [*sorted(_LAZY), "__version__"]
 
 
+def _register_gymnasium_ids() -> None:
+    """``gymnasium.make("mjhot/LongHOT-v0")`` after ``import mjhot``; the env itself loads on make."""
+    try:
+        import gymnasium
+    except ImportError:  # gymnasium is a dependency, but keep mjhot importable without it
+        return
+    if "mjhot/LongHOT-v0" not in gymnasium.registry:
+        gymnasium.register(id="mjhot/LongHOT-v0", entry_point="mjhot.gym:make_longhot_gym", disable_env_checker=True)
+
+
+_register_gymnasium_ids()
+
+
 def __getattr__(name: str) -> object:
     if name in _LAZY:
         return getattr(_import(_LAZY[name]), name)

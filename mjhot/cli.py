@@ -142,6 +142,29 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from mjhot.evaluate import evaluate, markdown_table
+    from mjhot.tasks.longhot import LongHOTConfig
+
+    config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False,
+                           max_steps=args.max_steps)
+    agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
+    summary = evaluate(
+        args.agent,
+        args.dataset,
+        args.out,
+        episodes=args.episodes,
+        workers=args.workers,
+        video=args.video,
+        agent_kwargs=agent_kwargs,
+        config=config,
+    )
+    print(markdown_table(summary["title"], summary))
+    print(f"results: {Path(args.out) / 'results.jsonl'}; tables: summary.md / summary.csv / summary.json")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.what == "world":
@@ -199,6 +222,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
     p.add_argument("--shipped", action="store_true", help="rebuild the small datasets shipped in mjhot/data")
     p.set_defaults(func=_cmd_generate)
+
+    p = sub.add_parser("evaluate", help="run an agent over a dataset: paper-style table, resumable JSONL")
+    p.add_argument("--agent", default="oracle", help="a registered agent name or package.module:Class")
+    p.add_argument("--agent-kwargs", default=None, help="JSON object of constructor arguments")
+    p.add_argument("--dataset", default="standard", help="a shipped dataset name or a .json.gz path")
+    p.add_argument("--episodes", type=_positive_int, default=None, help="the first N episodes (default: all)")
+    p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
+    p.add_argument("--out", default="runs/eval", help="output folder (a rerun with the same folder resumes)")
+    p.add_argument("--video", type=int, default=0, metavar="N", help="save videos of the first N episodes")
+    p.add_argument("--wrong-pickup-terminates", action="store_true", help="appendix A.2's early termination")
+    p.add_argument("--max-steps", type=_positive_int, default=2500, help="episode step limit T")
+    p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work")
     p.add_argument("what", choices=["world"])

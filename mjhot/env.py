@@ -62,16 +62,17 @@ class HouseSwitchingEnvironment(dm_env.Environment):
         self._next = None
         self._switch(self._episodes[0])
 
-    def _switch(self, episode) -> None:
+    def _switch(self, episode) -> bool:
         key = (episode.house_size, episode.house_seed)
         if key == self._key:
-            return
+            return False
         if self._env is not None:
             self._env.close()
         house = self._generate(episode.house_seed, episode.house_size)
         mine = [e for e in self._episodes if (e.house_size, e.house_seed) == key]
-        self._env = make_environment(self._make_task(house, mine), int(self._rng.integers(2**31)))
+        self._env = make_environment(self._make_task(house, mine), 0)  # reseeded on every reset
         self._key = key
+        return True
 
     @property
     def env(self) -> composer.Environment:
@@ -86,6 +87,13 @@ class HouseSwitchingEnvironment(dm_env.Environment):
     def physics(self):
         return self.env.physics
 
+    def seed(self, seed: int) -> None:
+        """Restart the episode order and the inner environment's random state from ``seed``."""
+        self._rng = np.random.default_rng(seed)
+        self._cursor = 0
+        self._seed = seed
+        self.env.random_state.seed(seed)
+
     def set_next_episode(self, episode) -> None:
         self._next = episode
 
@@ -97,7 +105,10 @@ class HouseSwitchingEnvironment(dm_env.Environment):
         else:
             episode = self._episodes[self._cursor % len(self._episodes)]
             self._cursor += 1
+        # Drawn on every reset, whether or not the house changes, so the sequence depends only on the seed.
+        state_seed = int(self._rng.integers(2**31))
         self._switch(episode)
+        self.env.random_state.seed(state_seed)
         self.env.task.set_next_episode(episode)
         return self.env.reset()
 

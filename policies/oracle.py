@@ -46,6 +46,10 @@ class OracleAgent:
         self._geodesics: GeodesicCache | None = None
         self.reset()
 
+    def seed(self, seed: int) -> None:
+        """Re-seed the wiggle used when no path comes back (evaluation seeds each episode)."""
+        self._rng = np.random.default_rng(seed)
+
     def reset(self) -> None:
         self._target: tuple[str, int] | None = None
         self._follower.set_path(None)

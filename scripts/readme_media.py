@@ -43,9 +43,7 @@ def main() -> None:
     _, rgb, depth, pose = best
     imageio.imwrite(out / "frame.png", side_by_side([rgb, colourise_depth(depth)]))
     task = env.task
-    imageio.imwrite(
-        out / "topdown.png", TopDownMap(task.house, max_side_px=900).draw(pose=pose, path=task.path)
-    )
+    imageio.imwrite(out / "topdown.png", TopDownMap(task.house, max_side_px=900).draw(pose=pose, path=task.path))
     env.close()
     print(f"wrote {out / 'frame.png'} and {out / 'topdown.png'}")
 

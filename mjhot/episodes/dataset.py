@@ -28,7 +28,7 @@ DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
 # The shipped sets (mjhot/data/NAME.json.gz) and the commands that make their full-size versions.
 SHIPPED: dict[str, dict] = {
-    "standard": dict(split="test", level="default", sizes=("small", "medium"), houses=10, per_house=5),
+    "standard": dict(split="test", level="default", sizes=("small", "medium"), houses=5, per_house=5),
     "large_default": dict(split="test", level="default", sizes=("large",), houses=10, per_house=5),
     "large_hard": dict(split="test", level="hard", sizes=("large",), houses=10, per_house=5),
     "large_harder": dict(split="test", level="harder", sizes=("large",), houses=10, per_house=5),

@@ -111,7 +111,6 @@ class LongHOT(composer.Task):
         self.set_timesteps(control_timestep=PHYSICS_TIMESTEP, physics_timestep=PHYSICS_TIMESTEP)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._next_episode: Episode | None = None
-        self._episode_cursor = 0
         self._task_observables = self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
@@ -213,9 +212,8 @@ class LongHOT(composer.Task):
     def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
         if self._next_episode is not None:
             episode, self._next_episode = self._next_episode, None
-        else:
-            episode = self._episodes[self._episode_cursor % len(self._episodes)]
-            self._episode_cursor += 1
+        else:  # drawn from the environment's random state, so a seeded reset repeats itself
+            episode = self._episodes[int(random_state.randint(len(self._episodes)))]
         self._reset_episode_state(episode)
         self._odometry_rng = np.random.default_rng(random_state.randint(2**31))
         x, y, yaw = episode.start
@@ -350,7 +348,9 @@ class LongHOT(composer.Task):
         return self._reward
 
     def get_discount(self, physics) -> float:
-        return 0.0 if self._terminate and self._state.success() else 1.0
+        """0 when the episode really ends (success, or a wrong pickup under appendix A.2); 1 at the time limit,
+        which truncates rather than terminates."""
+        return 0.0 if self._terminate and self._steps < self.config.max_steps else 1.0
 
     def should_terminate_episode(self, physics) -> bool:
         return self._terminate

@@ -6,21 +6,48 @@ from mjhot.metrics import aggregate, episode_metrics, path_weight
 
 
 def test_spl_weighs_a_path_no_longer_than_the_reference_by_one():
-    m = episode_metrics("a", k=4, delivered=4, picked=4, path_length=30.0, reference_path_length=40.0,
-                        start_distances=[5, 5, 5, 5], end_distances=[0, 0, 0, 0], steps=300)
+    m = episode_metrics(
+        "a",
+        k=4,
+        delivered=4,
+        picked=4,
+        path_length=30.0,
+        reference_path_length=40.0,
+        start_distances=[5, 5, 5, 5],
+        end_distances=[0, 0, 0, 0],
+        steps=300,
+    )
     assert m.success and m.spl == 1.0 and m.ppl == 1.0 and m.energy == 0.0 and m.picked == 1.0
 
 
 def test_spl_is_reference_over_path_when_the_path_is_longer():
     """The paper prints G_pl / G_ref; its sentence fixes the direction: longer paths weigh less."""
-    m = episode_metrics("b", k=4, delivered=4, picked=4, path_length=80.0, reference_path_length=40.0,
-                        start_distances=[5, 5, 5, 5], end_distances=[0, 0, 0, 0], steps=900)
+    m = episode_metrics(
+        "b",
+        k=4,
+        delivered=4,
+        picked=4,
+        path_length=80.0,
+        reference_path_length=40.0,
+        start_distances=[5, 5, 5, 5],
+        end_distances=[0, 0, 0, 0],
+        steps=900,
+    )
     assert m.spl == pytest.approx(0.5) and m.ppl == pytest.approx(0.5)
 
 
 def test_partial_progress_energy_and_picked():
-    m = episode_metrics("c", k=4, delivered=1, picked=3, path_length=100.0, reference_path_length=50.0,
-                        start_distances=[4.0, 6.0, 8.0, 2.0], end_distances=[0.0, 3.0, 8.0, 1.0], steps=2500)
+    m = episode_metrics(
+        "c",
+        k=4,
+        delivered=1,
+        picked=3,
+        path_length=100.0,
+        reference_path_length=50.0,
+        start_distances=[4.0, 6.0, 8.0, 2.0],
+        end_distances=[0.0, 3.0, 8.0, 1.0],
+        steps=2500,
+    )
     assert not m.success and m.spl == 0.0
     assert m.progress == 0.25 and m.ppl == pytest.approx(0.125)
     assert m.energy == pytest.approx(12.0 / 20.0)

@@ -1,0 +1,285 @@
+"""`mjhot evaluate`: run an agent over a dataset's episodes in parallel processes, write each episode's
+result as it finishes (JSONL), resume a killed run without repeating or losing an episode, and report
+the paper-style table (Markdown, CSV, JSON), optionally with episode videos.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from mjhot.agents import load_agent_class
+from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
+from mjhot.metrics import TABLE_COLUMNS, aggregate
+from mjhot.tasks.longhot import LongHOTConfig
+
+RESULTS = "results.jsonl"
+
+
+def episode_seed(episode_id: str) -> int:
+    return int.from_bytes(hashlib.sha256(episode_id.encode()).digest()[:4], "little")
+
+
+def _read_results(path: Path) -> list[dict]:
+    """Results written so far; a torn last line (a kill mid-write) is cut off so the file stays valid."""
+    if not path.exists():
+        return []
+    rows, good_bytes = [], 0
+    with open(path, "rb") as f:
+        for line in f:
+            try:
+                rows.append(json.loads(line))
+            except (json.JSONDecodeError, UnicodeDecodeError):
+                break
+            good_bytes += len(line)
+    if good_bytes != path.stat().st_size:
+        with open(path, "r+b") as f:
+            f.truncate(good_bytes)
+    return rows
+
+
+# ------------------------------------------------------------------------------------------------------
+# Worker side: one environment per house, kept while consecutive episodes share the house.
+
+_WORKER: dict = {}
+
+
+def _init_worker(dataset_path: str, agent_spec: str, agent_kwargs: dict, config: dict, camera: dict | None) -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    _WORKER.clear()
+    _WORKER.update(
+        dataset=load_dataset(dataset_path),
+        agent_spec=agent_spec,
+        agent_kwargs=agent_kwargs,
+        config=config,
+        camera=camera,
+        env=None,
+        house=None,
+        agent=None,
+    )
+
+
+def _agent():
+    if _WORKER["agent"] is None:
+        cls = load_agent_class(_WORKER["agent_spec"])
+        _WORKER["agent"] = cls(**_WORKER["agent_kwargs"])
+    return _WORKER["agent"]
+
+
+def _env_for(episode):
+    from mjhot.env import make_longhot_env
+    from mjhot.robot import CameraConfig
+    from mjhot.tasks.longhot import RewardWeights
+
+    key = (episode.house_size, episode.house_seed)
+    if _WORKER["house"] != key:
+        if _WORKER["env"] is not None:
+            _WORKER["env"].close()
+        same_house = [e for e in _WORKER["dataset"].episodes if (e.house_size, e.house_seed) == key]
+        cfg = dict(_WORKER["config"])
+        cfg["reward"] = RewardWeights(**cfg.get("reward", {}))
+        camera = CameraConfig(**_WORKER["camera"]) if _WORKER["camera"] else None
+        _WORKER["env"] = make_longhot_env(episodes=same_house, config=LongHOTConfig(**cfg), camera=camera)
+        _WORKER["house"] = key
+    return _WORKER["env"]
+
+
+def run_episode(index: int, video_path: str | None = None) -> dict:
+    """Run dataset episode ``index`` to its end; returns its metrics and bookkeeping."""
+    episode = _WORKER["dataset"].episodes[index]
+    env = _env_for(episode)
+    agent = _agent()
+    seed = episode_seed(episode.episode_id)
+    if hasattr(agent, "seed"):
+        agent.seed(seed)
+    env.task.set_next_episode(episode)
+    t0 = time.perf_counter()
+    ts = env.reset()
+    agent.reset()
+    recorder = _VideoRecorder(video_path, env) if video_path else None
+    try:
+        if recorder:
+            recorder.frame(ts)
+        while not ts.last():
+            ts = env.step(agent(ts))
+            if recorder:
+                recorder.frame(ts)
+    finally:
+        if recorder:
+            recorder.close()
+    wall = time.perf_counter() - t0
+    m = env.task.episode_metrics()
+    return {
+        **m.as_dict(),
+        "index": index,
+        "house": f"{episode.house_size}/{episode.house_seed}",
+        "level": episode.level,
+        "k": episode.k,
+        "agent": _WORKER["agent_spec"],
+        "wall_s": round(wall, 3),
+        "steps_per_s": round(m.steps / wall, 1) if wall > 0 else None,
+        "video": video_path,
+    }
+
+
+class _VideoRecorder:
+    """rgb | depth | top-down map with objects (their colours), container, goal and the path so far."""
+
+    def __init__(self, path: str, env) -> None:
+        from mjhot.props import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
+        from mjhot.render.topdown import TopDownMap
+        from mjhot.render.video import VideoWriter
+
+        self.env = env
+        self.writer = VideoWriter(path, fps=10)
+        self.map = TopDownMap(env.task.house)
+        to255 = lambda rgb: tuple(int(255 * c) for c in rgb)  # noqa: E731
+        self.colours = [to255(c) for _, c in TARGET_PALETTE] + [to255(CONTAINER_RGB)]
+        self.goal_colour = to255(GOAL_RGB)
+
+    def frame(self, ts) -> None:
+        from mjhot.render.topdown import Marker
+        from mjhot.render.video import colourise_depth, label, side_by_side
+        from mjhot.tasks.rules import Where
+
+        task = self.env.task
+        pose = task.robot.true_pose(self.env.physics)
+        markers = [Marker(task.state.goal, self.goal_colour, 0.3, "goal", ring=True)]
+        for it in task.state.items:
+            if it.where is Where.FLOOR:
+                colour = self.colours[-1] if it.is_container else self.colours[it.index]
+                markers.append(Marker(it.xy, colour, 0.25 if it.is_container else 0.18, ring=True))
+        held = [it for it in task.state.items if it.where is Where.HELD]
+        for j, it in enumerate(held):  # carried things ride next to the robot on the map
+            colour = self.colours[-1] if it.is_container else self.colours[it.index]
+            markers.append(Marker((pose[0] - 0.35, pose[1] + 0.3 * (j - (len(held) - 1) / 2)), colour, 0.12))
+        info = task.last_info
+        text = f"step {task.steps}  delivered {task.state.delivered_count()}/{task.k}  {info.get('action', '')}"
+        obs = ts.observation
+        frame = side_by_side(
+            [
+                label(obs["robot/rgb"], "rgb"),
+                label(colourise_depth(obs["robot/depth"]), "depth"),
+                label(self.map.draw(pose=pose, path=task.trajectory, markers=markers), text),
+            ],
+            height=max(256, obs["robot/rgb"].shape[0]),
+        )
+        self.writer.write(frame)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+# ------------------------------------------------------------------------------------------------------
+# Driver
+
+
+def evaluate(
+    agent: str,
+    dataset: str | Path = "standard",
+    out: str | Path = "runs/eval",
+    episodes: int | None = None,
+    workers: int = 1,
+    video: int = 0,
+    agent_kwargs: dict | None = None,
+    config: LongHOTConfig | None = None,
+    camera: dict | None = None,
+    progress: bool = True,
+) -> dict:
+    """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``."""
+    cls = load_agent_class(agent)
+    agent_kwargs = dict(agent_kwargs or {})
+    config = config or LongHOTConfig()
+    if getattr(cls, "requires_privileged", False) and not config.privileged:
+        config = LongHOTConfig(**{**asdict(config), "privileged": True})
+    dataset_path = resolve_dataset_path(dataset)
+    ds = load_dataset(dataset_path)
+    n = len(ds) if episodes is None else min(int(episodes), len(ds))
+    if n <= 0:
+        raise ValueError(f"--episodes must be positive, got {episodes}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = {
+        "agent": agent,
+        "agent_kwargs": agent_kwargs,
+        "dataset": str(dataset_path),
+        "dataset_name": ds.name,
+        "episodes": n,
+        "config": asdict(config),
+    }
+    manifest_path = out / "run.json"
+    if manifest_path.exists():
+        old = json.loads(manifest_path.read_text())
+        if {k: old.get(k) for k in ("agent", "agent_kwargs", "dataset", "config")} != {
+            k: manifest[k] for k in ("agent", "agent_kwargs", "dataset", "config")
+        }:
+            raise ValueError(
+                f"{out} holds a run with other settings ({manifest_path}); use another --out to start anew"
+            )
+    manifest_path.write_text(json.dumps(manifest, indent=2, default=str))
+    results_path = out / RESULTS
+    done = {r["episode_id"]: r for r in _read_results(results_path)}
+    todo = [i for i in range(n) if ds.episodes[i].episode_id not in done]
+    videos = out / "videos"
+    video_for = {i: str(videos / f"{ds.episodes[i].episode_id}.mp4") for i in range(min(video, n))}
+    cfg_dict = asdict(config)
+    bar = tqdm(total=n, initial=n - len(todo), desc=f"evaluate {agent} on {ds.name}", disable=not progress, unit="ep")
+    with open(results_path, "a") as sink:
+
+        def record(row: dict) -> None:
+            sink.write(json.dumps(row, default=float) + "\n")
+            sink.flush()
+            os.fsync(sink.fileno())
+            done[row["episode_id"]] = row
+            bar.update(1)
+            bar.set_postfix(success=f"{100 * np.mean([r['success'] for r in done.values()]):.0f}%")
+
+        if workers <= 1:
+            _init_worker(str(dataset_path), agent, agent_kwargs, cfg_dict, camera)
+            for i in todo:
+                record(run_episode(i, video_for.get(i)))
+        elif todo:
+            with ProcessPoolExecutor(
+                workers, initializer=_init_worker, initargs=(str(dataset_path), agent, agent_kwargs, cfg_dict, camera)
+            ) as pool:
+                # Episodes go out in dataset order (grouped by house) so each worker keeps its house warm.
+                pending = {pool.submit(run_episode, i, video_for.get(i)) for i in todo[: workers * 2]}
+                queue = todo[workers * 2 :]
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        record(fut.result())
+                        if queue:
+                            nxt = queue.pop(0)
+                            pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
+    bar.close()
+    rows = [done[ds.episodes[i].episode_id] for i in range(n)]
+    return write_report(rows, out, title=f"{agent} on {ds.name} ({n} episodes)")
+
+
+def write_report(rows: list[dict], out: Path, title: str) -> dict:
+    table = aggregate(rows)
+    summary = {"title": title, **table}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(TABLE_COLUMNS)
+        w.writerow([f"{table[c]:.2f}" if c == "Episode energy" else f"{table[c]:.1f}" for c in TABLE_COLUMNS])
+    (out / "summary.md").write_text(markdown_table(title, table) + "\n")
+    return summary
+
+
+def markdown_table(title: str, table: dict) -> str:
+    head = "| " + " | ".join(TABLE_COLUMNS) + " |"
+    sep = "|" + "---|" * len(TABLE_COLUMNS)
+    vals = "| " + " | ".join(f"{table[c]:.2f}" if c == "Episode energy" else f"{table[c]:.1f}" for c in TABLE_COLUMNS)
+    return f"**{title}**\n\n{head}\n{sep}\n{vals} |"

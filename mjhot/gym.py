@@ -1,0 +1,158 @@
+"""The one adapter between composer and Gymnasium: a dm_env environment as a `gymnasium.Env` with a Dict
+observation space and a Discrete action space, ready for stable-baselines3.
+
+`import mjhot` registers ``mjhot/LongHOT-v0``, so `gymnasium.make("mjhot/LongHOT-v0", dataset="train_mini")`
+works after it; ``gymnasium.make("mjhot.gym:mjhot/LongHOT-v0")`` needs no import at all (Gymnasium 1.x
+dropped entry-point plugins).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar
+
+import dm_env
+import gymnasium as gym
+import numpy as np
+from dm_env import specs
+from gymnasium import spaces
+
+# Known ranges of observations whose composer specs carry no bounds.
+BOUNDS: dict[str, tuple[float, float]] = {
+    "hand_state": (0.0, 1.0),
+    "goal_state": (0.0, 1.0),
+    "prev_action": (-1.0, 4.0),
+    "robot/depth": (0.0, 30.0),
+}
+
+
+def _space(spec: specs.Array, bounds: tuple[float, float] | None = None) -> spaces.Space:
+    dtype = np.dtype(spec.dtype)
+    if bounds is not None:
+        low, high = np.full(spec.shape, bounds[0], dtype), np.full(spec.shape, bounds[1], dtype)
+        return spaces.Box(low, high, spec.shape, dtype)
+    if isinstance(spec, specs.DiscreteArray):
+        return spaces.Discrete(spec.num_values)
+    if isinstance(spec, specs.BoundedArray):
+        return spaces.Box(
+            np.broadcast_to(spec.minimum, spec.shape).astype(dtype),
+            np.broadcast_to(spec.maximum, spec.shape).astype(dtype),
+            spec.shape,
+            dtype,
+        )
+    if dtype == np.uint8:
+        return spaces.Box(0, 255, spec.shape, dtype)
+    if np.issubdtype(dtype, np.integer):
+        info = np.iinfo(dtype)
+        return spaces.Box(info.min, info.max, spec.shape, dtype)
+    return spaces.Box(-np.inf, np.inf, spec.shape, dtype)
+
+
+def _gym_shape(spec: specs.Array) -> specs.Array:
+    """Scalars become (1,) vectors and single-channel images (H, W, 1), the layouts SB3's policies read."""
+    if spec.shape == ():
+        return spec.replace(shape=(1,))
+    if len(spec.shape) == 2 and min(spec.shape) > 8:
+        return spec.replace(shape=(*spec.shape, 1))
+    return spec
+
+
+class DmEnvToGym(gym.Env):
+    """Wraps a dm_env.Environment. ``keys`` picks observations (default: all); ``info_fn(env)`` adds info."""
+
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        env: dm_env.Environment,
+        keys: Sequence[str] | None = None,
+        info_fn: Callable[[dm_env.Environment], dict] | None = None,
+        render_key: str = "robot/rgb",
+    ) -> None:
+        self._env = env
+        obs_spec = env.observation_spec()
+        self._keys = list(keys) if keys is not None else sorted(obs_spec)
+        missing = [k for k in self._keys if k not in obs_spec]
+        if missing:
+            raise ValueError(f"observations {missing} not in the environment; it has {sorted(obs_spec)}")
+        self.observation_space = spaces.Dict({k: _space(_gym_shape(obs_spec[k]), BOUNDS.get(k)) for k in self._keys})
+        self.action_space = _space(env.action_spec())
+        self._info_fn = info_fn
+        self._render_key = render_key
+        self._last: dm_env.TimeStep | None = None
+        self.render_mode = "rgb_array"
+
+    @property
+    def dm_env(self) -> dm_env.Environment:
+        return self._env
+
+    def _obs(self, ts: dm_env.TimeStep) -> dict[str, np.ndarray]:
+        out = {}
+        for k in self._keys:
+            space = self.observation_space[k]
+            out[k] = np.asarray(ts.observation[k], dtype=space.dtype).reshape(space.shape)
+        return out
+
+    def _info(self) -> dict:
+        return self._info_fn(self._env) if self._info_fn else {}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        super().reset(seed=seed)
+        if seed is not None:
+            if hasattr(self._env, "seed"):
+                self._env.seed(seed)
+            elif hasattr(self._env, "random_state"):
+                self._env.random_state.seed(seed)
+        self._last = self._env.reset()
+        return self._obs(self._last), self._info()
+
+    def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
+        if isinstance(self.action_space, spaces.Discrete):
+            action = int(np.asarray(action).reshape(()))
+            if not self.action_space.contains(action):
+                raise ValueError(f"action {action} outside {self.action_space}")
+        ts = self._env.step(action)
+        self._last = ts
+        terminated = ts.last() and ts.discount == 0.0
+        truncated = ts.last() and not terminated
+        return self._obs(ts), float(ts.reward or 0.0), bool(terminated), bool(truncated), self._info()
+
+    def render(self) -> np.ndarray | None:
+        if self._last is None:
+            return None
+        return np.asarray(self._last.observation[self._render_key])
+
+    def close(self) -> None:
+        self._env.close()
+
+
+def _longhot_info(env: dm_env.Environment) -> dict:
+    task = env.task
+    info = dict(task.last_info)
+    info["episode_id"] = task.episode.episode_id
+    return info
+
+
+def make_longhot_gym(
+    dataset: str = "train_mini",
+    keys: Sequence[str] | None = ("robot/rgb", "robot/depth", "hand_state", "goal_state", "prev_action"),
+    seed: int = 0,
+    order: str = "random",
+    **config: Any,
+) -> DmEnvToGym:
+    """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`."""
+    from mjhot.env import make_longhot_env
+    from mjhot.tasks.longhot import LongHOTConfig
+
+    camera = config.pop("camera", None)
+    env = make_longhot_env(dataset, config=LongHOTConfig(**config), camera=camera, seed=seed, order=order)
+    return DmEnvToGym(env, keys=keys, info_fn=_longhot_info)
+
+
+def register_envs() -> None:
+    """Gymnasium entry point: registers ``mjhot/LongHOT-v0``."""
+    if "mjhot/LongHOT-v0" not in gym.registry:
+        gym.register(id="mjhot/LongHOT-v0", entry_point="mjhot.gym:make_longhot_gym", disable_env_checker=True)
+
+
+register_envs()

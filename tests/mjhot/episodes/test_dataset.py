@@ -1,0 +1,100 @@
+import gzip
+import json
+
+import pytest
+
+from mjhot.episodes.dataset import (
+    SHIPPED,
+    SPLITS,
+    check_episode_points,
+    generate_dataset,
+    load_dataset,
+    split_of,
+)
+from mjhot.episodes.episode import DatasetError
+from mjhot.episodes.levels import get_level
+
+
+def _small(tmp_path, name="d"):
+    ds = generate_dataset(name, "val", "default", ["small"], houses=2, per_house=2, k=3, progress=False)
+    return ds, ds.save(tmp_path / f"{name}.json.gz")
+
+
+def test_same_arguments_same_bytes(tmp_path):
+    _, a = _small(tmp_path, "a")
+    _, b = _small(tmp_path, "b")
+    raw = lambda p: json.loads(gzip.decompress(p.read_bytes()))  # noqa: E731
+    ra, rb = raw(a), raw(b)
+    ra.pop("name"), rb.pop("name")
+    assert ra == rb
+    _, c = _small(tmp_path, "a")  # rewrite "a": byte for byte the same file
+    assert c.read_bytes() == a.read_bytes()
+
+
+def test_round_trip_and_grouping(tmp_path):
+    ds, path = _small(tmp_path)
+    back = load_dataset(path)
+    assert [e.to_json() for e in back.episodes] == [e.to_json() for e in ds.episodes]
+    assert back.k == 3 and back.level == "default" and back.split == "val"
+    assert list(back.by_house()) == [("small", 1_000_000), ("small", 1_000_001)]
+
+
+def _write(tmp_path, data, name="bad.json.gz"):
+    p = tmp_path / name
+    p.write_bytes(gzip.compress(json.dumps(data).encode()))
+    return p
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d.update(schema_version=99), "schema_version 99"),
+        (lambda d: d.update(generator_version="0.1"), "made with house generator '0.1'"),
+        (lambda d: d.update(level="extreme"), "unknown level 'extreme'"),
+        (lambda d: d["episodes"][0].pop("goal"), r"episodes\[0\]: missing field 'goal'"),
+        (lambda d: d["episodes"][0].update(objects=[[1, 2]] * 9), "K .* must be an integer in 1..8"),
+        (lambda d: d["episodes"][1].update(episode_id=d["episodes"][0]["episode_id"]), "duplicate episode ids"),
+        (lambda d: d["episodes"][0].update(start=[0, "x", 0]), "episodes\\[0\\]"),
+        (lambda d: d.update(k=5), "has 3 objects, the dataset says k=5"),
+    ],
+)
+def test_malformed_datasets_name_the_problem(tmp_path, edit, message):
+    _, path = _small(tmp_path)
+    data = json.loads(gzip.decompress(path.read_bytes()))
+    edit(data)
+    with pytest.raises(DatasetError, match=message):
+        load_dataset(_write(tmp_path, data))
+
+
+def test_corrupted_and_missing_files(tmp_path):
+    p = tmp_path / "broken.json.gz"
+    p.write_bytes(b"\x1f\x8b\x08\x00garbage")
+    with pytest.raises(DatasetError, match="not a readable json.gz"):
+        load_dataset(p)
+    with pytest.raises(FileNotFoundError, match="shipped datasets are"):
+        load_dataset("no_such_set")
+
+
+def test_an_episode_point_in_an_obstacle_is_caught(tmp_path):
+    ds, _ = _small(tmp_path)
+    ep = ds.episodes[0]
+    bad = type(ep)(**{**ep.__dict__, "goal": (-0.2, -0.2)})  # outside the walls
+    with pytest.raises(DatasetError, match="goal .* is not in the reachable free space"):
+        check_episode_points(bad)
+
+
+def test_shipped_sets_are_valid_and_splits_are_disjoint():
+    seen = {}
+    for name, spec in SHIPPED.items():
+        ds = load_dataset(name)
+        assert 40 <= len(ds) <= 60 and ds.k == 4 and ds.level == spec["level"]
+        for ep in ds.episodes[:: max(1, len(ds) // 6)]:
+            check_episode_points(ep)
+        for ep in ds.episodes:
+            assert split_of(ep.house_seed) == spec["split"]
+            seen.setdefault((ep.house_size, ep.house_seed), set()).add(spec["split"])
+        if name.startswith("large"):
+            assert {e.house_size for e in ds.episodes} == {"large"}
+    assert all(len(splits) == 1 for splits in seen.values())
+    assert sorted(SPLITS) == ["test", "train", "val"]
+    get_level("harder")
