@@ -147,8 +147,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mjhot.evaluate import evaluate, markdown_table
     from mjhot.tasks.longhot import LongHOTConfig
 
-    config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False,
-                           max_steps=args.max_steps)
+    config = LongHOTConfig(
+        wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, max_steps=args.max_steps
+    )
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
     summary = evaluate(
         args.agent,
@@ -165,6 +166,27 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+BENCH_GROUP = "mjhot.benchmarks"
+
+
+def _plugin_benchmarks() -> dict[str, str]:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep.value for ep in entry_points(group=BENCH_GROUP)}
+
+
+def _plugin_benchmark(name: str) -> dict:
+    """Benchmarks other packages register (e.g. `planners`), found by name, not imported by mjhot."""
+    from importlib.metadata import entry_points
+
+    found = [ep for ep in entry_points(group=BENCH_GROUP) if ep.name == name]
+    if not found:
+        raise ValueError(f"unknown benchmark {name!r}: accepted are world, task, {', '.join(_plugin_benchmarks())}")
+    from mjhot.bench.common import machine_info
+
+    return {"benchmark": name, **machine_info(), **found[0].load()()}
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.what == "world":
@@ -174,8 +196,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             result = validate_houses(args.validate, sizes=args.sizes, workers=args.workers)
         else:
             result = run_world_benchmark(repeats=args.repeats, seed=args.seed)
-    else:  # pragma: no cover - argparse restricts the choices
-        raise SystemExit(f"unknown benchmark {args.what!r}")
+    elif args.what == "task":
+        from mjhot.bench.task import run_task_benchmark
+
+        result = run_task_benchmark(repeats=args.repeats, workers=min(args.workers, 2))
+    else:
+        result = _plugin_benchmark(args.what)
     result["command"] = shlex.join(["mjhot", *args.argv])
     text = json.dumps(result, indent=2)
     print(text)
@@ -236,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_evaluate)
 
     p = sub.add_parser("bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work")
-    p.add_argument("what", choices=["world"])
+    p.add_argument("what", help="world | task | a registered benchmark (planners, planners-houses)")
     p.add_argument("--repeats", type=_positive_int, default=5)
     p.add_argument("--seed", type=_seed, default=0)
     p.add_argument(

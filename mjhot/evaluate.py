@@ -10,7 +10,7 @@ import hashlib
 import json
 import os
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict
 from pathlib import Path
 
@@ -18,8 +18,10 @@ import numpy as np
 from tqdm import tqdm
 
 from mjhot.agents import load_agent_class
+from mjhot.bench.common import machine_info
 from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
 from mjhot.metrics import TABLE_COLUMNS, aggregate
+from mjhot.parallel import process_pool
 from mjhot.tasks.longhot import LongHOTConfig
 
 RESULTS = "results.jsonl"
@@ -194,6 +196,7 @@ def evaluate(
     config: LongHOTConfig | None = None,
     camera: dict | None = None,
     progress: bool = True,
+    command: str = "",
 ) -> dict:
     """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``."""
     cls = load_agent_class(agent)
@@ -248,7 +251,7 @@ def evaluate(
             for i in todo:
                 record(run_episode(i, video_for.get(i)))
         elif todo:
-            with ProcessPoolExecutor(
+            with process_pool(
                 workers, initializer=_init_worker, initargs=(str(dataset_path), agent, agent_kwargs, cfg_dict, camera)
             ) as pool:
                 # Episodes go out in dataset order (grouped by house) so each worker keeps its house warm.
@@ -263,12 +266,13 @@ def evaluate(
                             pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
     bar.close()
     rows = [done[ds.episodes[i].episode_id] for i in range(n)]
-    return write_report(rows, out, title=f"{agent} on {ds.name} ({n} episodes)")
+    meta = {**machine_info(), "command": command, "agent": agent, "dataset": ds.name, "workers": workers}
+    return write_report(rows, out, title=f"{agent} on {ds.name} ({n} episodes)", meta=meta)
 
 
-def write_report(rows: list[dict], out: Path, title: str) -> dict:
+def write_report(rows: list[dict], out: Path, title: str, meta: dict | None = None) -> dict:
     table = aggregate(rows)
-    summary = {"title": title, **table}
+    summary = {"title": title, **table, **(meta or {})}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     with open(out / "summary.csv", "w", newline="") as f:
         w = csv.writer(f)

@@ -54,7 +54,62 @@ def world_block(data: dict) -> str:
     return "\n".join(lines)
 
 
-BLOCKS = {"world": ("docs/bench/world.json", world_block)}
+def task_block(data: dict) -> str:
+    env, geo, ev = data["env_large"], data["geodesic"], data["evaluation"]
+    lines = [
+        f"Measured by `{data.get('command', 'mjhot bench task')}` on {data['machine']}, {data['when']}.",
+        "",
+        "| what | figure |",
+        "|---|---|",
+    ]
+    for name, row in data["sampling"].items():
+        lines.append(f"| episode sampling, {name.replace('_', ' house, ')} level | {row['ms_per_episode']:.0f} ms |")
+    lines += [
+        f"| one geodesic field, large house ({geo['grid_cells']:,} cells) | {geo['large_field_ms']:.0f} ms |",
+    ]
+    for kind in ("forward", "turn"):
+        r = env["steps_256"][kind]
+        lines.append(
+            f"| Long-HOT step, {kind.upper()}, 256x256 RGB-D | {r['env_step_ms']:.2f} ms "
+            f"({r['ratio']:.2f}x raw MuJoCo: {r['raw_mujoco_ms']:.2f} ms) |"
+        )
+    lines += [
+        f"| reset, new episode in the same house (no recompile) | {env['reset_same_house_ms']:.1f} ms |",
+        f"| first step of an episode (its geodesic fields for the shaping rewards) | "
+        f"{env['first_step_with_shaping_ms']:.0f} ms |",
+        f"| reset into a new large house (generate + compile) | {env['reset_new_large_house_ms']:.0f} ms |",
+        f"| evaluation, {ev['agent']} on {ev['dataset']}, {ev['workers']} workers | "
+        f"{ev['episodes_per_hour']:,} episodes/hour ({ev['mean_steps']:.0f} steps each) |",
+    ]
+    return "\n".join(lines)
+
+
+def results_block(_: dict) -> str:
+    rows = []
+    for path in sorted((ROOT / "docs/results").glob("*.json")):
+        d = json.loads(path.read_text())
+        rows.append(d)
+    if not rows:
+        return "(no results yet)"
+    cols = ("%Success", "%Progress", "SPL", "PPL", "Episode energy", "%Picked")
+    lines = [
+        "| agent | dataset | episodes | " + " | ".join(cols) + " |",
+        "|---|---|---|" + "---|" * len(cols),
+    ]
+    for d in rows:
+        vals = [f"{d[c]:.2f}" if c == "Episode energy" else f"{d[c]:.1f}" for c in cols]
+        lines.append(f"| {d['agent']} | {d['dataset']} | {d['episodes']} | " + " | ".join(vals) + " |")
+    whens = sorted({(d.get("command", ""), d.get("machine", ""), d.get("when", "")) for d in rows})
+    lines.append("")
+    lines += [f"- `{c}` on {m}, {w}" for c, m, w in whens]
+    return "\n".join(lines)
+
+
+BLOCKS = {
+    "world": ("docs/bench/world.json", world_block),
+    "task": ("docs/bench/task.json", task_block),
+    "results": ("docs/results", results_block),
+}
 
 
 def main() -> None:
@@ -65,7 +120,7 @@ def main() -> None:
         if not src.exists():
             print(f"skip {name}: {path} missing (run the benchmark first)")
             continue
-        block = render(json.loads(src.read_text()))
+        block = render(json.loads(src.read_text()) if src.is_file() else {})
         pattern = re.compile(rf"(<!-- figures:{name} -->\n).*?(\n<!-- /figures:{name} -->)", re.S)
         if not pattern.search(text):
             raise SystemExit(f"README.md has no <!-- figures:{name} --> ... <!-- /figures:{name} --> block")

@@ -9,33 +9,17 @@ from __future__ import annotations
 
 import gc
 import os
-import platform
 import time
-from concurrent.futures import ProcessPoolExecutor
-from datetime import UTC, datetime
 
 import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from mjhot.house import GENERATOR_VERSION, generate_house
+from mjhot.bench.common import machine_info, median_ms
+from mjhot.house import generate_house
 from mjhot.house.spec import SIZE_CLASSES
+from mjhot.parallel import process_pool
 from mjhot.render.camera import CAMERA_GEOM_GROUPS, depth_to_metres
-
-
-def _median_ms(samples: list[float]) -> float:
-    return round(float(np.median(samples)) * 1e3, 3)
-
-
-def machine_info() -> dict:
-    return {
-        "when": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()} {platform.release()}",
-        "python": platform.python_version(),
-        "mujoco": mujoco.__version__,
-        "renderer": os.environ.get("MUJOCO_GL", "default"),
-        "generator_version": GENERATOR_VERSION,
-    }
 
 
 def _rss_mb() -> float:
@@ -63,10 +47,10 @@ def bench_generation(repeats: int, seed: int) -> dict:
             geoms, meshes, rooms = model.ngeom, model.nmesh, len(house.rooms)
         total = [a + b + c for a, b, c in zip(gen, xml, comp, strict=True)]
         out[size] = {
-            "generate_ms": _median_ms(gen),
-            "emit_mjcf_ms": _median_ms(xml),
-            "compile_ms": _median_ms(comp),
-            "total_ms": _median_ms(total),
+            "generate_ms": median_ms(gen),
+            "emit_mjcf_ms": median_ms(xml),
+            "compile_ms": median_ms(comp),
+            "total_ms": median_ms(total),
             "total_max_ms": round(max(total) * 1e3, 3),
             "last_house": {"rooms": rooms, "geoms": geoms, "meshes": meshes},
         }
@@ -114,53 +98,68 @@ class _RawRenderer:
         self.gl.free()
 
 
-def bench_env_steps(size: str, seed: int, resolution: int, steps: int) -> dict:
-    """Env steps with RGB-D against bare MuJoCo: the same substeps from the same states, plus one render."""
-    from mjhot.env import make_roam_env
-    from mjhot.robot import CameraConfig, Move
+def steps_against_raw(env, resolution: int, steps: int, seed: int) -> tuple[dict, mujoco.MjData, _RawRenderer]:
+    """Time ``steps`` random moves (60% FORWARD) of a task whose robot is ``env.task.robot``, then bare MuJoCo
+    doing the same number of substeps from each step's starting state (qpos, qvel, ctrl, mocap) plus one
+    render of the same camera. Returns per-move-kind medians, and the raw side for further renders.
 
-    env = make_roam_env(seed, size, camera=CameraConfig(width=resolution, height=resolution), max_steps=10**9)
-    env.reset()
-    task = env.task
-    physics = env.physics
+    Close the environment before the raw renderer: freeing a bare MuJoCo GL context terminates the EGL
+    display the environment's context shares, after which it renders stale frames (STACK-NOTES)."""
+    from mjhot.robot import Move
+
+    task, physics = env.task, env.physics
     rng = np.random.default_rng(seed)
     record: dict[str, list] = {"forward": [], "turn": []}
     for _ in range(steps):
         move = Move.FORWARD if rng.uniform() < 0.6 else Move(int(rng.integers(1, 3)))
-        qpos, qvel, ctrl = physics.data.qpos.copy(), physics.data.qvel.copy(), physics.data.ctrl.copy()
+        d = physics.data
+        state = (d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), d.mocap_pos.copy())
         t0 = time.perf_counter()
         ts = env.step(int(move))
         ts.observation["robot/rgb"]
         elapsed = time.perf_counter() - t0
-        substeps = task.robot.last_move.substeps + env.task.physics_steps_per_control_step
-        record["forward" if move == Move.FORWARD else "turn"].append((elapsed, substeps, qpos, qvel, ctrl))
+        substeps = task.robot.last_move.substeps + task.physics_steps_per_control_step
+        record["forward" if move == Move.FORWARD else "turn"].append((elapsed, substeps, state))
         if task.robot.last_move.blocked:
             env.step(int(Move.TURN_LEFT))
+        if ts.last():
+            env.reset()
     model = physics.model.ptr  # the very same compiled model, with its own data
     data = mujoco.MjData(model)
     raw = _RawRenderer(model, task.robot.camera.camera_name, resolution, resolution)
     out: dict = {}
+    for kind, rows in record.items():
+        raw_times = []
+        for _elapsed, substeps, (qpos, qvel, ctrl, mocap) in rows:
+            data.qpos[:], data.qvel[:], data.ctrl[:], data.mocap_pos[:] = qpos, qvel, ctrl, mocap
+            mujoco.mj_forward(model, data)
+            t0 = time.perf_counter()
+            mujoco.mj_step(model, data, substeps)
+            raw.one_pass(data)
+            raw_times.append(time.perf_counter() - t0)
+        env_ms = median_ms([r[0] for r in rows])
+        raw_ms = median_ms(raw_times)
+        out[kind] = {
+            "env_step_ms": env_ms,
+            "raw_mujoco_ms": raw_ms,
+            "ratio": round(env_ms / raw_ms, 3),
+            "substeps_median": int(np.median([r[1] for r in rows])),
+            "env_steps_per_s": round(1e3 / env_ms, 1),
+            "n": len(rows),
+        }
+    return out, data, raw
+
+
+def bench_env_steps(size: str, seed: int, resolution: int, steps: int) -> dict:
+    """The Roam env against bare MuJoCo, and one RGB-D pass against two passes and dm_control's renders."""
+    from mjhot.env import make_roam_env
+    from mjhot.robot import CameraConfig
+
+    env = make_roam_env(seed, size, camera=CameraConfig(width=resolution, height=resolution), max_steps=10**9)
+    env.reset()
+    out, data, raw = steps_against_raw(env, resolution, steps, seed)
+    model, physics, task = raw.model, env.physics, env.task
     try:
-        for kind, rows in record.items():
-            raw_times = []
-            for _elapsed, substeps, qpos, qvel, ctrl in rows:
-                data.qpos[:], data.qvel[:], data.ctrl[:] = qpos, qvel, ctrl
-                mujoco.mj_forward(model, data)
-                t0 = time.perf_counter()
-                mujoco.mj_step(model, data, substeps)
-                raw.one_pass(data)
-                raw_times.append(time.perf_counter() - t0)
-            env_ms = _median_ms([r[0] for r in rows])
-            raw_ms = _median_ms(raw_times)
-            out[kind] = {
-                "env_step_ms": env_ms,
-                "raw_mujoco_ms": raw_ms,
-                "ratio": round(env_ms / raw_ms, 3),
-                "substeps_median": int(np.median([r[1] for r in rows])),
-                "env_steps_per_s": round(1e3 / env_ms, 1),
-                "n": len(rows),
-            }
-        # One pass against two separate passes, and the stock dm_control renders, on the final state.
         one, two, stock = [], [], []
         mujoco.mj_forward(model, data)
         for _ in range(30):
@@ -178,14 +177,14 @@ def bench_env_steps(size: str, seed: int, resolution: int, steps: int) -> dict:
             physics.render(resolution, resolution, camera_id=cam, depth=True)
             stock.append(time.perf_counter() - t0)
         out["rgbd_render"] = {
-            "one_pass_ms": _median_ms(one),
-            "two_passes_ms": _median_ms(two),
-            "dm_control_rgb_plus_depth_ms": _median_ms(stock),
+            "one_pass_ms": median_ms(one),
+            "two_passes_ms": median_ms(two),
+            "dm_control_rgb_plus_depth_ms": median_ms(stock),
             "two_over_one": round(float(np.median(two) / np.median(one)), 3),
         }
     finally:
-        raw.close()
         env.close()
+        raw.close()
     return out
 
 
@@ -264,7 +263,7 @@ def validate_houses(n: int, sizes: list[str] | None = None, workers: int = 1, ra
     t0 = time.perf_counter()
     reports: list[dict] = []
     if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
+        with process_pool(workers) as pool:
             for r in tqdm(pool.map(_validate_one, jobs, chunksize=8), total=len(jobs), desc="validate houses"):
                 reports.append(r)
     else:

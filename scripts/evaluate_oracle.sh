@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The oracle (upper bound, and a check that every shipped episode is solvable) on the shipped test sets;
+# summaries go to docs/results/ for the README (python scripts/readme_figures.py).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck disable=SC1091
+. "${MJHOT_VENV:-.venv}/bin/activate"
+export MUJOCO_GL=egl MESA_SHADER_CACHE_DISABLE=true
+mkdir -p docs/results
+for set in standard large_default large_hard large_harder; do
+  mjhot evaluate --agent oracle --dataset "$set" --workers "${WORKERS:-2}" --out "runs/oracle_$set"
+  cp "runs/oracle_$set/summary.json" "docs/results/oracle_$set.json"
+done
