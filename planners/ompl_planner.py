@@ -11,7 +11,8 @@ checking resolution is set to that spacing over the extent for the parts of OMPL
 Planners (``planner=``):
 
 ``"prm"`` (default) / ``"prm_star"``
-    A multi-query roadmap: OMPL's PRM (``neighbours`` = 20 nearest) or PRM* (k growing with log n)
+    A multi-query roadmap: OMPL's PRM (``neighbours`` = 30 nearest; 20 let one real-house query swing 1.2x
+    long round a pillar) or PRM* (k growing with log n)
     grows it from a valid-state sampler that draws half its states from traversable cells and half
     from the skeleton of free space weighted by 1 / clearance (the skeleton runs through every door,
     where uniform samples rarely land; weighting by 1 / clearance^2 instead crowded doors so much that
@@ -342,7 +343,7 @@ class OMPLPlanner(PathPlanner):
         snap_radius: float | None = None,
         interpolate_step: float | None = None,
         roadmap_density: float = 1.5,
-        neighbours: int = 20,
+        neighbours: int = 30,
         skeleton_spacing: float = 1.0,
         restarts: int = 3,
         rrt_range: float = 3.0,

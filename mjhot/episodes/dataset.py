@@ -10,7 +10,6 @@ from __future__ import annotations
 import gzip
 import io
 import json
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from mjhot.episodes.episode import DatasetError, Episode
 from mjhot.episodes.levels import get_level
 from mjhot.house import GENERATOR_VERSION, generate_house
 from mjhot.house.spec import SIZE_CLASSES
+from mjhot.parallel import process_pool
 
 SCHEMA_VERSION = 1
 SPLITS = {"train": 0, "val": 1_000_000, "test": 2_000_000}  # house seeds of a split start here
@@ -170,15 +170,12 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
 
 def check_episode_points(ep: Episode) -> None:
     """Regenerate the episode's house and check every point is in its reachable free space."""
-    house = generate_house(ep.house_seed, ep.house_size)
-    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
-    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
-    for what, pt in named:
-        if not bool(house.is_reachable(np.asarray(pt))):
-            raise DatasetError(
-                f"episode {ep.episode_id}: {what} {tuple(round(v, 3) for v in pt)} is not in the reachable free space "
-                f"of house {ep.house_size}/{ep.house_seed} (in an obstacle or cut off); regenerate the dataset"
-            )
+    from mjhot.tasks.longhot import _check_points
+
+    try:
+        _check_points(generate_house(ep.house_seed, ep.house_size), ep)
+    except ValueError as e:
+        raise DatasetError(str(e)) from None
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -228,7 +225,7 @@ def generate_dataset(
     jobs = [(split, size, first_house + i, level, k, per_house) for size in sizes for i in range(houses)]
     desc = f"generate {name}"
     if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
+        with process_pool(workers) as pool:
             results = list(tqdm(pool.map(_episodes_for_house, jobs), total=len(jobs), desc=desc, disable=not progress))
     else:
         results = [_episodes_for_house(j) for j in tqdm(jobs, desc=desc, disable=not progress)]

@@ -156,6 +156,9 @@ class DiscreteDrive:
         ctrl[self._al] = 0.0
         ctrl[self._ar] = 0.0
         x, y, th = qp[ix], qp[iy], qp[iyaw]
+        if blocked:  # a stall near the end of a move that got there anyway is not a block
+            along = (x - x0) * c + (y - y0) * s
+            blocked = abs(target_d - along) > 3 * p.dist_tol or abs(target_th - th) > 3 * p.yaw_tol
         return MoveResult(
             move=Move(move),
             substeps=substeps,

@@ -69,6 +69,18 @@ class LongHOTConfig:
             raise ValueError(f"oracle_map_cells must be an integer in 8..256, got {self.oracle_map_cells!r}")
 
 
+def _check_points(house: House, ep: Episode) -> None:
+    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
+    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
+    for what, pt in named:
+        if not bool(house.is_reachable(np.asarray(pt))):
+            raise ValueError(
+                f"episode {ep.episode_id}: {what} ({pt[0]:.3f}, {pt[1]:.3f}) is not in the reachable free space of "
+                f"house {ep.house_size}/{ep.house_seed} (an obstacle or a cut-off pocket); regenerate the dataset "
+                "with `mjhot generate`"
+            )
+
+
 def _where_code(w: Where) -> float:
     return {Where.FLOOR: 0.0, Where.HELD: 1.0, Where.DELIVERED: 2.0}[w]
 
@@ -94,6 +106,7 @@ class LongHOT(composer.Task):
                     f"episode {ep.episode_id} is for house {ep.house_size}/{ep.house_seed}, not {house.size_class}/"
                     f"{house.seed}"
                 )
+            _check_points(house, ep)
         self.config = config or LongHOTConfig()
         self._house = house
         self._episodes = list(episodes)

@@ -1,0 +1,479 @@
+"""`PointNavAgent`: drive to a point goal with a planner and the path follower (HTP's low-level controller).
+
+Two modes:
+
+``"ground_truth"``
+    Plans on the house's ground-truth occupancy grid, regenerated from ``privileged/house`` like
+    `policies.oracle.OracleAgent` (so it needs the task's privileged observations). An upper bound on
+    what planning can do, and a check of the world: every episode should be solvable this way.
+``"mapping"``
+    Builds its own map as it goes (`EgoMap`: ``robot/depth`` + ``robot/pose`` -> `planners.DepthMapper`)
+    and plans *optimistically*, unknown cells counted free. The map is a fixed square of
+    ``map_size_m`` (100 m) centred on the start pose, whose origin is snapped to the cell lattice; it
+    never reads the house. Each plan runs on the window of the map that holds every explored cell, the
+    robot and the goal, plus ``plan_pad`` (2 m): outside the explored box everything is unknown (free),
+    so a route that exists on the whole map exists in that window, at a fraction of the cost.
+    It replans when the map shows an obstacle on the rest of the path (a path point within the radius
+    it was planned with of a mapped obstacle), when the robot drifts off the path, when a FORWARD did not
+    move it (then the cells in front of it are marked occupied: a bump sensor made of odometry, for
+    obstacles the camera cannot see, e.g. low ones right in front of it), and every ``replan_every``
+    steps.
+
+Both plan with several inflation margins over the 0.18 m robot radius, widest first (0.12, 0.06, 0.0, as
+the oracle: discrete 30-degree headings wander off a path that hugs corners), follow with
+`planners.PathFollower`, and after three blocked moves in a row turn to the most open heading on their
+map and step into it. Both read the pose from odometry (``robot/pose``, noiseless by default; the
+ground-truth mode too, so it drifts off its map when odometry is noisy), and take the goal from the first
+step's ``pointgoal`` (distance, bearing) from that pose, which puts it in the odometry frame.
+
+``planner="ompl"`` uses `planners.OMPLPlanner` (its roadmap planner on the fixed ground-truth grid; RRT-
+Connect in mapping mode, where the map changes every step and a roadmap would be rebuilt per plan), with
+its A* fallback.
+"""
+
+from __future__ import annotations
+
+import math
+
+import dm_env
+import numpy as np
+
+from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from mjhot.house import House, generate_house
+from mjhot.house.spec import SIZE_CLASSES
+from mjhot.robot import RADIUS, CameraConfig
+from mjhot.robot.entity import CAMERA_FORWARD
+from planners import GridAStar
+from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT, FollowerConfig, PathFollower
+from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate
+from planners.path import Path, PathPlanner
+
+MODES = ("ground_truth", "mapping")
+PLANNER_NAMES = ("astar", "ompl")
+
+
+class EgoMap:
+    """The agent's occupancy map from depth frames and odometry poses, built with `planners.DepthMapper`.
+
+    A ``size_m`` square at ``resolution`` centred on the first pose given to `reset` (its origin snapped
+    to multiples of ``resolution``, so its cells line up with any grid whose origin lies on that lattice,
+    such as a house's). Each frame updates only the window of cells within ``max_depth`` of the camera.
+    ``explored_box`` is the bounding box (row0, col0, row1, col1), end exclusive, of every explored cell.
+
+    Obstacles are returns in ``obstacle_band`` (the robot's body, 0.05-1.0 m), as the ground truth's. Free
+    space is stricter than DepthMapper's default, because a ray crossing a cell at one height proves nothing
+    about the band below it:
+
+    * ``free_below_camera``: only rays at or below the camera free cells (DepthMapper runs with its band
+      topped just under the camera; rays rising through the band's top slice would free counter tops);
+    * ``occlusion_cut``: in each image column, pixels farther (horizontally) than the column's nearest
+      obstacle return are withheld from DepthMapper, so free space stops at the first obstacle a column
+      sees (rays passing over a bed or a table top would otherwise free its footprint, and rays under a
+      table the floor beneath it). Their obstacle returns still count. Cells beyond a low obstacle stay
+      unknown until seen from elsewhere, which costs an optimistic planner nothing.
+    """
+
+    def __init__(
+        self,
+        camera: CameraConfig | None = None,
+        resolution: float = 0.05,
+        size_m: float = 100.0,
+        max_depth: float = 8.0,
+        stride: int = 2,
+        obstacle_band: tuple[float, float] = (0.05, 1.0),
+        free_radius: float = RADIUS + 0.05,
+        free_below_camera: bool = True,
+        occlusion_cut: bool = True,
+    ) -> None:
+        self.camera = camera or CameraConfig()
+        self.resolution = float(resolution)
+        self.size_m = float(size_m)
+        self.max_depth = float(max_depth)
+        self.stride = int(stride)
+        lo, hi = (float(v) for v in obstacle_band)
+        self.obstacle_band = (lo, hi)
+        self.occlusion_cut = bool(occlusion_cut)
+        free_top = min(hi, self.camera.mount_height - 0.02) if free_below_camera else hi
+        intrinsics = CameraIntrinsics(self.camera.width, self.camera.height, self.camera.fovy)
+        self._ru, self._rv = intrinsics.ray_offsets(1)
+        self._scale = np.sqrt(1.0 + self._ru**2)  # horizontal distance per unit planar depth, per column
+        self.mapper = DepthMapper(
+            intrinsics,
+            obstacle_band=(lo, free_top),
+            max_depth=max_depth,
+            stride=stride,
+            free_radius=free_radius,
+        )
+        self.grid: OccupancyGrid | None = None
+        self.explored_box: tuple[int, int, int, int] | None = None
+
+    def reset(self, centre_xy: tuple[float, float]) -> None:
+        n = int(math.ceil(self.size_m / self.resolution))
+        res = self.resolution
+        origin = tuple(math.floor((c - n * res / 2) / res) * res for c in centre_xy)
+        self.grid = OccupancyGrid.empty(origin, (n, n), res, UNKNOWN)  # type: ignore[arg-type]
+        self.explored_box = None
+
+    def _require(self) -> OccupancyGrid:
+        if self.grid is None:
+            raise RuntimeError("EgoMap.reset(centre_xy) must be called before it is used")
+        return self.grid
+
+    def window(self, r0: int, c0: int, r1: int, c1: int) -> OccupancyGrid:
+        """A view (shared cells) of rows r0:r1 and columns c0:c1, clipped to the map."""
+        grid = self._require()
+        rows, cols = grid.shape
+        r0, c0, r1, c1 = max(r0, 0), max(c0, 0), min(r1, rows), min(c1, cols)
+        res = grid.resolution
+        return OccupancyGrid(grid.data[r0:r1, c0:c1], (grid.origin[0] + c0 * res, grid.origin[1] + r0 * res), res)
+
+    def window_around(self, points: np.ndarray, pad: float) -> tuple[OccupancyGrid, tuple[int, int, int, int]]:
+        """The view covering ``points`` (world, (N, 2)) padded by ``pad`` metres, and its cell box."""
+        grid = self._require()
+        rc = grid.world_to_cell(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        k = int(math.ceil(pad / grid.resolution))
+        box = (
+            int(rc[:, 0].min()) - k,
+            int(rc[:, 1].min()) - k,
+            int(rc[:, 0].max()) + k + 1,
+            int(rc[:, 1].max()) + k + 1,
+        )
+        rows, cols = grid.shape
+        box = (max(box[0], 0), max(box[1], 0), min(box[2], rows), min(box[3], cols))
+        return self.window(*box), box
+
+    @staticmethod
+    def camera_pose(pose: np.ndarray, mount_height: float) -> tuple[float, float, float, float]:
+        x, y, yaw = (float(v) for v in pose[:3])
+        return (x + CAMERA_FORWARD * math.cos(yaw), y + CAMERA_FORWARD * math.sin(yaw), mount_height, yaw)
+
+    def integrate(self, depth: np.ndarray, pose: np.ndarray) -> MapUpdate:
+        """Add one depth frame taken at base pose ``pose`` (x, y, yaw)."""
+        cam = self.camera_pose(pose, self.camera.mount_height)
+        view, box = self.window_around(np.array([cam[:2]]), self.max_depth + 2 * self.resolution)
+        d = np.asarray(depth, dtype=np.float64)
+        z = cam[2] + self._rv[:, None] * d
+        lo, hi = self.obstacle_band
+        hit = np.isfinite(d) & (d > self.mapper.min_depth) & (d < self.max_depth) & (z >= lo) & (z <= hi)
+        if self.occlusion_cut and hit.any():
+            t = d * self._scale[None, :]
+            nearest = np.where(hit, t, np.inf).min(axis=0)
+            d = np.where(t > nearest[None, :] + 1e-6, np.nan, d)
+        update = self.mapper.update(view, d, cam)
+        self._mark_obstacles(view, np.asarray(depth, dtype=np.float64), hit, cam)
+        self._grow_box(view, box)
+        return update
+
+    def _mark_obstacles(
+        self, view: OccupancyGrid, depth: np.ndarray, hit: np.ndarray, cam: tuple[float, float, float, float]
+    ) -> None:
+        """Obstacle returns (``hit``, every ``stride`` pixels as DepthMapper samples) mark their cells OCCUPIED."""
+        k = self.stride
+        d, hit = depth[::k, ::k], hit[::k, ::k]
+        if not hit.any():
+            return
+        x, y, _, yaw = cam
+        dm = d[hit]
+        ru = np.broadcast_to(self._ru[::k][None, :], d.shape)[hit]
+        c, s = math.cos(yaw), math.sin(yaw)
+        rc = view.world_to_cell(np.stack([x + dm * (c + ru * s), y + dm * (s - ru * c)], axis=-1))
+        rc = rc[view.in_bounds(rc)]
+        view.data[rc[:, 0], rc[:, 1]] = OCCUPIED
+        view.invalidate()
+
+    def _grow_box(self, view: OccupancyGrid, box: tuple[int, int, int, int]) -> None:
+        known = view.data != UNKNOWN
+        rows = np.flatnonzero(known.any(axis=1))
+        if rows.size == 0:
+            return
+        cols = np.flatnonzero(known.any(axis=0))
+        new = (box[0] + int(rows[0]), box[1] + int(cols[0]), box[0] + int(rows[-1]) + 1, box[1] + int(cols[-1]) + 1)
+        old = self.explored_box
+        self.explored_box = (
+            new if old is None else (min(old[0], new[0]), min(old[1], new[1]), max(old[2], new[2]), max(old[3], new[3]))
+        )
+
+    def mark_bump(self, pose: np.ndarray, reach: float = 0.12, half_angle_deg: float = 30.0) -> int:
+        """Mark OCCUPIED the arc of cells just ahead of the robot's body (after a FORWARD that did not
+        move): from the body's edge to ``reach`` beyond it, ``half_angle_deg`` either side of the heading."""
+        grid = self._require()
+        x, y, yaw = (float(v) for v in pose[:3])
+        radii = np.arange(RADIUS + 0.02, RADIUS + reach + 1e-9, grid.resolution / 2)
+        angles = yaw + np.radians(np.linspace(-half_angle_deg, half_angle_deg, 13))
+        pts = np.stack(
+            [x + radii[:, None] * np.cos(angles)[None, :], y + radii[:, None] * np.sin(angles)[None, :]], axis=-1
+        ).reshape(-1, 2)
+        rc = grid.world_to_cell(pts)
+        rc = rc[grid.in_bounds(rc)]
+        grid.data[rc[:, 0], rc[:, 1]] = OCCUPIED
+        grid.invalidate()
+        return int(rc.shape[0])
+
+    def observed_agreement(self, truth: OccupancyGrid, lenient_boundary: bool = True) -> dict[str, float]:
+        """How the cells this map calls FREE or OCCUPIED agree with ``truth`` (a ground-truth grid).
+
+        Cells are compared at their centres. With ``lenient_boundary`` a mapped cell also agrees when any
+        ground-truth cell in its 3x3 neighbourhood has the mapped value (a cell within one cell of a
+        ground-truth free/occupied boundary: the rasterisers of the two grids may round an edge to
+        either side). Mapped cells off ``truth`` count as disagreeing.
+        """
+        grid = self._require()
+        rr, cc = np.nonzero(grid.data != UNKNOWN)
+        vals = grid.data[rr, cc]
+        xy = grid.cell_to_world(np.stack([rr, cc], axis=-1))
+        trc = truth.world_to_cell(xy)
+        inside = truth.in_bounds(trc)
+        agree = np.zeros(rr.size, dtype=bool)
+        t = truth.data == OCCUPIED
+        tr, tc = trc[inside, 0], trc[inside, 1]
+        mapped_occ = vals[inside] == OCCUPIED
+        agree_in = t[tr, tc] == mapped_occ
+        if lenient_boundary:
+            pad_occ = np.pad(t, 1, constant_values=False)
+            any_occ = np.zeros(tr.size, dtype=bool)
+            any_free = np.zeros(tr.size, dtype=bool)
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    v = pad_occ[tr + 1 + dr, tc + 1 + dc]
+                    any_occ |= v
+                    any_free |= ~v
+            agree_in = np.where(mapped_occ, any_occ, any_free)
+        agree[inside] = agree_in
+        free = vals == FREE
+        occ = vals == OCCUPIED
+        return {
+            "observed_cells": int(rr.size),
+            "agreement": float(agree.mean()) if rr.size else float("nan"),
+            "free_agreement": float(agree[free].mean()) if free.any() else float("nan"),
+            "occupied_agreement": float(agree[occ].mean()) if occ.any() else float("nan"),
+            "off_truth_cells": int((~inside).sum()),
+        }
+
+
+class PointNavAgent:
+    """Point-goal navigation by planning and path following; see the module docstring.
+
+    ``requires_privileged`` is True in ground-truth mode (the default) and False in mapping mode.
+    ``stats`` counts, over the agent's life: plans, replans forced by the map, bumps, escapes, plans
+    that found no path.
+    """
+
+    requires_privileged = True
+
+    def __init__(
+        self,
+        mode: str = "ground_truth",
+        planner: str = "astar",
+        margins: tuple[float, ...] = (0.12, 0.06, 0.0),
+        camera: CameraConfig | None = None,
+        map_size_m: float = 100.0,
+        max_depth: float = 8.0,
+        plan_pad: float = 2.0,
+        replan_every: int = 20,
+        seed: int = 0,
+    ) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        if planner not in PLANNER_NAMES:
+            raise ValueError(f"planner must be one of {PLANNER_NAMES}, got {planner!r}")
+        if not margins or any(m < 0 for m in margins):
+            raise ValueError(f"margins must be a non-empty tuple of non-negative metres, got {margins!r}")
+        self.mode = mode
+        self.planner_name = planner
+        self.requires_privileged = mode == "ground_truth"
+        self.margins = tuple(float(m) for m in margins)
+        self.plan_pad = float(plan_pad)
+        self.replan_every = int(replan_every)
+        mapping = mode == "mapping"
+        self._planners: list[PathPlanner] = self._make_planners(planner, mapping, seed)
+        self._follower = PathFollower(FollowerConfig(lookahead=0.4))
+        self._rng = np.random.default_rng(seed)
+        self._camera = camera or CameraConfig()
+        self._map = EgoMap(self._camera, size_m=map_size_m, max_depth=max_depth) if mapping else None
+        self._house_key: tuple[int, str] | None = None
+        self._house: House | None = None
+        self.stats = {"plans": 0, "replans_map": 0, "bumps": 0, "escapes": 0, "no_path": 0}
+        self.reset()
+
+    def _make_planners(self, planner: str, mapping: bool, seed: int) -> list[PathPlanner]:
+        if planner == "astar":
+            return [GridAStar(robot_radius=RADIUS + m, unknown_is_free=mapping) for m in self.margins]
+        from planners.ompl_planner import OMPLPlanner, set_ompl_log_level
+
+        set_ompl_log_level("error")
+        kind = "rrt_connect" if mapping else "prm"
+        return [
+            OMPLPlanner(kind, robot_radius=RADIUS + m, unknown_is_free=mapping, time_budget=0.3, seed=seed)
+            for m in self.margins
+        ]
+
+    def seed(self, seed: int) -> None:
+        """Re-seed the wiggle used when no path comes back."""
+        self._rng = np.random.default_rng(seed)
+
+    @property
+    def map(self) -> EgoMap | None:
+        """The mapping mode's map (None in ground-truth mode)."""
+        return self._map
+
+    def reset(self) -> None:
+        self._follower.set_path(None)
+        self._path_margin = 0.0
+        self._stuck = 0
+        self._escape: list[int] = []
+        self._steps = 0
+        self._last_plan_step = 0
+        self._goal: np.ndarray | None = None
+        self._last_action: int | None = None
+        self._last_pose: np.ndarray | None = None
+
+    # -- observations -------------------------------------------------------------------------------
+    def _house_for(self, obs: dict) -> House:
+        if "privileged/house" not in obs:
+            raise ValueError(
+                "PointNavAgent(mode='ground_truth') needs the privileged/house observation: build the task with "
+                "PointNavConfig(privileged=True)"
+            )
+        seed, size_index = (int(v) for v in obs["privileged/house"])
+        key = (seed, sorted(SIZE_CLASSES)[size_index])
+        if key != self._house_key:
+            self._house = generate_house(*key)
+            self._house_key = key
+        assert self._house is not None
+        return self._house
+
+    @staticmethod
+    def goal_from(obs: dict) -> np.ndarray:
+        """The goal in the odometry frame, from ``robot/pose`` and ``pointgoal`` (distance, bearing)."""
+        pose = np.asarray(obs["robot/pose"], dtype=np.float64)
+        dist, bearing = (float(v) for v in np.asarray(obs["pointgoal"], dtype=np.float64)[:2])
+        a = pose[2] + bearing
+        return np.array([pose[0] + dist * math.cos(a), pose[1] + dist * math.sin(a)])
+
+    # -- planning -----------------------------------------------------------------------------------
+    def _planning_grid(self, pose: np.ndarray, goal: np.ndarray) -> OccupancyGrid:
+        if self._map is None:
+            assert self._house is not None
+            return self._house.grid
+        m = self._map
+        assert m.grid is not None
+        pts = [pose[:2], goal]
+        if m.explored_box is not None:
+            r0, c0, r1, c1 = m.explored_box
+            pts += list(m.grid.cell_to_world(np.array([[r0, c0], [r1 - 1, c1 - 1]])))
+        view, _ = m.window_around(np.array(pts), self.plan_pad)
+        return view.copy()  # planners key caches on content; a copy keeps later map updates out of them
+
+    def _plan(self, pose: np.ndarray, goal: np.ndarray) -> Path | None:
+        grid = self._planning_grid(pose, goal)
+        self.stats["plans"] += 1
+        self._last_plan_step = self._steps
+        for margin, planner in zip(self.margins, self._planners, strict=True):
+            path = planner.plan(grid, pose[:2], goal)
+            if path is not None:
+                self._path_margin = margin
+                return path
+        self.stats["no_path"] += 1
+        return None
+
+    def _path_blocked(self, pose: np.ndarray) -> bool:
+        """Whether the map now shows an obstacle within the planned clearance of the rest of the path: a
+        path point in a cell the path's planner would now inflate over (clearance < its radius)."""
+        path = self._follower.path
+        if self._map is None or path is None or self._map.grid is None:
+            return False
+        pts = path.resampled(0.05)
+        i = int(np.argmin(np.linalg.norm(pts - pose[:2], axis=1)))
+        rest = pts[i:]
+        rest = rest[np.linalg.norm(rest - pose[:2], axis=1) > 0.3]  # the start may sit in the inflated margin
+        if path.goal_snapped:
+            rest = rest[np.linalg.norm(rest - path.goal, axis=1) > 0.3]
+        if rest.shape[0] == 0:
+            return False
+        radius = RADIUS + self._path_margin
+        view, _ = self._map.window_around(rest, radius + 0.1)
+        if not (view.data == OCCUPIED).any():
+            return False
+        clearance = view.clearance()
+        rc = view.world_to_cell(rest)
+        return bool((clearance[rc[:, 0], rc[:, 1]] < radius).any())
+
+    def _escape_moves(self, grid: OccupancyGrid, pose: np.ndarray) -> list[int]:
+        """Turn to the 30-degree heading with the longest free run on ``grid``, then two steps forward."""
+        inflated = grid.inflate(RADIUS)
+        best, best_turns = -1.0, 0
+        for turns in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
+            yaw = pose[2] + turns * math.radians(30)
+            run = 0.0
+            for d in np.arange(0.1, 1.0, 0.05):
+                if inflated.value_at((pose[0] + d * math.cos(yaw), pose[1] + d * math.sin(yaw))) == OCCUPIED:
+                    break
+                run = d
+            if run > best + 1e-9:
+                best, best_turns = run, turns
+        move = TURN_LEFT if best_turns > 0 else TURN_RIGHT
+        return [move] * abs(best_turns) + [FORWARD, FORWARD]
+
+    # -- acting -------------------------------------------------------------------------------------
+    def __call__(self, time_step: dm_env.TimeStep) -> int:
+        if time_step.first():
+            self.reset()
+        obs = time_step.observation
+        pose = np.asarray(obs["robot/pose"], dtype=np.float64)
+        if self._goal is None:
+            self._goal = self.goal_from(obs)
+        goal = self._goal
+        blocked_forward = (
+            self._last_action == FORWARD
+            and self._last_pose is not None
+            and float(np.hypot(*(pose[:2] - self._last_pose[:2]))) < self._follower.config.blocked_progress
+        )
+        if self._map is not None:
+            if time_step.first() or self._map.grid is None:
+                self._map.reset((float(pose[0]), float(pose[1])))
+            self._map.integrate(np.asarray(obs["robot/depth"]), pose)
+            if blocked_forward:
+                self._map.mark_bump(self._last_pose if self._last_pose is not None else pose)
+                self.stats["bumps"] += 1
+        else:
+            self._house_for(obs)
+        action = self._act(pose, goal, blocked_forward)
+        self._steps += 1
+        self._last_action = action
+        self._last_pose = pose
+        return action
+
+    def _act(self, pose: np.ndarray, goal: np.ndarray, blocked_forward: bool) -> int:
+        if blocked_forward:
+            self._stuck += 1
+        elif self._last_action == FORWARD:
+            self._stuck = 0
+        if self._escape:  # turning to open space and stepping into it after repeated blocks
+            return self._escape.pop(0)
+        pose_t = (float(pose[0]), float(pose[1]), float(pose[2]))
+        replan = self._follower.needs_replan(pose_t) or blocked_forward
+        if not replan and self.replan_every > 0 and self._steps - self._last_plan_step >= self.replan_every:
+            replan = True
+        if not replan and self._path_blocked(pose):
+            self.stats["replans_map"] += 1
+            replan = True
+        if replan:
+            if blocked_forward and self._stuck >= 3:
+                self._stuck = 0
+                self.stats["escapes"] += 1
+                self._follower.set_path(None)
+                self._escape = self._escape_moves(self._planning_grid(pose, goal), pose)
+                return self._escape.pop(0)
+            path = self._plan(pose, goal)
+            if path is None:  # e.g. wedged inside the inflated margin: wiggle and retry
+                self._follower.set_path(None)
+                return int(self._rng.choice([TURN_LEFT, TURN_RIGHT, FORWARD]))
+            self._follower.set_path(path)
+        action = self._follower.next_action(pose_t)
+        if action is None:  # at the end of the path but not yet at the goal: step straight at it
+            bearing = math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2]
+            bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
+            if abs(bearing) > math.radians(16):
+                return TURN_LEFT if bearing > 0 else TURN_RIGHT
+            return FORWARD
+        return action
