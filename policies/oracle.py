@@ -15,10 +15,10 @@ import dm_env
 import numpy as np
 
 from mjhot.geodesic import GeodesicCache
-from mjhot.house import House, generate_house
-from mjhot.house.spec import SIZE_CLASSES
+from mjhot.house import House
 from planners import GridAStar
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT, FollowerConfig, PathFollower
+from policies.privileged import GroundTruthHouse
 
 PICKUP, DROP = 3, 4
 FLOOR, HELD, DELIVERED = 0.0, 1.0, 2.0
@@ -41,8 +41,7 @@ class OracleAgent:
         self._planners = [GridAStar(robot_radius=0.18 + m) for m in margins]
         self._follower = PathFollower(FollowerConfig(lookahead=0.4))
         self._rng = np.random.default_rng(seed)
-        self._house_key: tuple[int, str] | None = None
-        self._house: House | None = None
+        self._ground_truth = GroundTruthHouse("OracleAgent", "LongHOTConfig(privileged=True)")
         self._geodesics: GeodesicCache | None = None
         self.reset()
 
@@ -57,14 +56,10 @@ class OracleAgent:
         self._escape: list[int] = []
 
     def _house_for(self, obs: dict) -> House:
-        seed, size_index = (int(v) for v in obs["privileged/house"])
-        key = (seed, sorted(SIZE_CLASSES)[size_index])
-        if key != self._house_key:
-            self._house = generate_house(*key)
-            self._geodesics = GeodesicCache(self._house.grid, self._house.reachable)
-            self._house_key = key
-        assert self._house is not None
-        return self._house
+        house = self._ground_truth(obs)
+        if self._geodesics is None or self._geodesics.grid is not house.grid:
+            self._geodesics = GeodesicCache(house.grid, house.reachable)
+        return house
 
     @staticmethod
     def _escape_moves(house: House, pose: np.ndarray) -> list[int]:

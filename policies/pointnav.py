@@ -39,14 +39,14 @@ import dm_env
 import numpy as np
 
 from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
-from mjhot.house import House, generate_house
-from mjhot.house.spec import SIZE_CLASSES
+from mjhot.house import House
 from mjhot.robot import RADIUS, CameraConfig
 from mjhot.robot.entity import CAMERA_FORWARD
 from planners import GridAStar
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT, FollowerConfig, PathFollower
 from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate
 from planners.path import Path, PathPlanner
+from policies.privileged import GroundTruthHouse
 
 MODES = ("ground_truth", "mapping")
 PLANNER_NAMES = ("astar", "ompl")
@@ -290,8 +290,7 @@ class PointNavAgent:
         self._rng = np.random.default_rng(seed)
         self._camera = camera or CameraConfig()
         self._map = EgoMap(self._camera, size_m=map_size_m, max_depth=max_depth) if mapping else None
-        self._house_key: tuple[int, str] | None = None
-        self._house: House | None = None
+        self._ground_truth = GroundTruthHouse("PointNavAgent(mode='ground_truth')", "PointNavConfig(privileged=True)")
         self.stats = {"plans": 0, "replans_map": 0, "bumps": 0, "escapes": 0, "no_path": 0}
         self.reset()
 
@@ -329,18 +328,7 @@ class PointNavAgent:
 
     # -- observations -------------------------------------------------------------------------------
     def _house_for(self, obs: dict) -> House:
-        if "privileged/house" not in obs:
-            raise ValueError(
-                "PointNavAgent(mode='ground_truth') needs the privileged/house observation: build the task with "
-                "PointNavConfig(privileged=True)"
-            )
-        seed, size_index = (int(v) for v in obs["privileged/house"])
-        key = (seed, sorted(SIZE_CLASSES)[size_index])
-        if key != self._house_key:
-            self._house = generate_house(*key)
-            self._house_key = key
-        assert self._house is not None
-        return self._house
+        return self._ground_truth(obs)
 
     @staticmethod
     def goal_from(obs: dict) -> np.ndarray:
@@ -353,8 +341,8 @@ class PointNavAgent:
     # -- planning -----------------------------------------------------------------------------------
     def _planning_grid(self, pose: np.ndarray, goal: np.ndarray) -> OccupancyGrid:
         if self._map is None:
-            assert self._house is not None
-            return self._house.grid
+            assert self._ground_truth.house is not None
+            return self._ground_truth.house.grid
         m = self._map
         assert m.grid is not None
         pts = [pose[:2], goal]

@@ -12,22 +12,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from mjhot.arena import HouseArena
 from mjhot.episodes.episode import Episode
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
-from mjhot.house.spec import SIZE_CLASSES
 from mjhot.metrics import EpisodeMetrics, episode_metrics
 from mjhot.props import Prop, container, goal_marker, target_object
 from mjhot.robot import DiffDriveRobot, Move
+from mjhot.tasks.base import HouseTask
 from mjhot.tasks.rules import CAPACITY, PICK_RADIUS, Outcome, TransportState, Where
 
-PHYSICS_TIMESTEP = 0.01
 NUM_ACTIONS = 5
 PICKUP, DROP = 3, 4
 ACTION_NAMES = ("FORWARD", "TURN_LEFT", "TURN_RIGHT", "PICKUP", "DROP")
@@ -85,7 +82,7 @@ def _where_code(w: Where) -> float:
     return {Where.FLOOR: 0.0, Where.HELD: 1.0, Where.DELIVERED: 2.0}[w]
 
 
-class LongHOT(composer.Task):
+class LongHOT(HouseTask):
     """Find K objects in an unknown house, carry at most two (any number in the container), drop at the goal."""
 
     def __init__(
@@ -107,39 +104,21 @@ class LongHOT(composer.Task):
                     f"{house.seed}"
                 )
             _check_points(house, ep)
+        super().__init__(house, robot)
         self.config = config or LongHOTConfig()
-        self._house = house
         self._episodes = list(episodes)
         self._k = ks.pop()
-        self._arena = HouseArena(house)
-        self._robot = robot or DiffDriveRobot()
-        self._arena.attach(self._robot)
         self._targets: list[Prop] = [target_object(i) for i in range(self._k)]
         self._container = container()
         self._goal = goal_marker()
         for prop in [*self._targets, self._container, self._goal]:
             prop.attach_to(self._arena)
-        for name in ("rgb", "depth", "pose"):
-            getattr(self._robot.observables, name).enabled = True
-        self.set_timesteps(control_timestep=PHYSICS_TIMESTEP, physics_timestep=PHYSICS_TIMESTEP)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._next_episode: Episode | None = None
-        self._task_observables = self._make_observables()
+        self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
     # -- structure ----------------------------------------------------------------------------------
-    @property
-    def root_entity(self) -> HouseArena:
-        return self._arena
-
-    @property
-    def robot(self) -> DiffDriveRobot:
-        return self._robot
-
-    @property
-    def house(self) -> House:
-        return self._house
-
     @property
     def k(self) -> int:
         return self._k
@@ -156,32 +135,18 @@ class LongHOT(composer.Task):
     def state(self) -> TransportState:
         return self._state
 
-    @property
-    def task_observables(self) -> dict:
-        return self._task_observables
-
-    def _make_observables(self) -> dict:
-        obs = {
+    def _make_observables(self) -> None:
+        plain = {
             "hand_state": observable.Generic(lambda physics: self._state.hand_state()),
             "goal_state": observable.Generic(lambda physics: self._state.goal_state()),
             "prev_action": observable.Generic(lambda physics: np.array(self._prev_action, dtype=np.int32)),
         }
         privileged = {
-            "privileged/pose": observable.Generic(lambda physics: np.array(self._robot.true_pose(physics))),
             "privileged/objects": observable.Generic(self._objects_observation),
-            "privileged/house": observable.Generic(
-                lambda physics: np.array(
-                    [self._house.seed, sorted(SIZE_CLASSES).index(self._house.size_class)], dtype=np.int64
-                )
-            ),
             "privileged/occupancy_map": observable.Generic(lambda physics: self._oracle_maps(physics)[0]),
             "privileged/object_map": observable.Generic(lambda physics: self._oracle_maps(physics)[1]),
         }
-        for value in obs.values():
-            value.enabled = True
-        for value in privileged.values():
-            value.enabled = self.config.privileged
-        return {**obs, **privileged}
+        self._set_observables(plain, privileged, self.config.privileged)
 
     def action_spec(self, physics):
         return specs.DiscreteArray(num_values=NUM_ACTIONS, name="action")

@@ -40,13 +40,12 @@ from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from mjhot.arena import HouseArena
 from mjhot.geodesic import GeodesicCache, UnreachableError, distance_field
 from mjhot.house import House
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot import CameraConfig, DiffDriveRobot, Move, OdometryNoise
+from mjhot.tasks.base import HouseTask
 
-PHYSICS_TIMESTEP = 0.01
 NUM_ACTIONS = len(Move)
 SUCCESS_DISTANCE = 0.5
 MAX_SAMPLING_TRIES = 200
@@ -141,11 +140,6 @@ class PointNavMetrics:
         }
 
 
-def house_key(house: House) -> np.ndarray:
-    """``[seed, index of the size class in sorted(SIZE_CLASSES)]``: what ``privileged/house`` reports."""
-    return np.array([house.seed, sorted(SIZE_CLASSES).index(house.size_class)], dtype=np.int64)
-
-
 def check_episode(house: House, episode: PointNavEpisode) -> None:
     """Raise `ValueError` (an `UnreachableError` for points) unless ``episode`` fits ``house``."""
     if (episode.house_seed, episode.house_size) != (house.seed, house.size_class):
@@ -213,7 +207,7 @@ def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
-class PointNav(composer.Task):
+class PointNav(HouseTask):
     """Reach a goal coordinate within ``config.success_distance``; see the module docstring."""
 
     def __init__(
@@ -227,34 +221,16 @@ class PointNav(composer.Task):
             raise ValueError("PointNav needs at least one episode")
         for ep in episodes:
             check_episode(house, ep)
+        super().__init__(house, robot)
         self.config = config or PointNavConfig()
-        self._house = house
         self._episodes = list(episodes)
-        self._arena = HouseArena(house)
-        self._robot = robot or DiffDriveRobot()
-        self._arena.attach(self._robot)
-        for name in ("rgb", "depth", "pose"):
-            getattr(self._robot.observables, name).enabled = True
-        self.set_timesteps(control_timestep=PHYSICS_TIMESTEP, physics_timestep=PHYSICS_TIMESTEP)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._next_episode: PointNavEpisode | None = None
         self._episode_cursor = 0
-        self._task_observables = self._make_observables()
+        self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
     # -- structure ----------------------------------------------------------------------------------
-    @property
-    def root_entity(self) -> HouseArena:
-        return self._arena
-
-    @property
-    def robot(self) -> DiffDriveRobot:
-        return self._robot
-
-    @property
-    def house(self) -> House:
-        return self._house
-
     @property
     def episodes(self) -> list[PointNavEpisode]:
         return list(self._episodes)
@@ -263,25 +239,12 @@ class PointNav(composer.Task):
     def episode(self) -> PointNavEpisode:
         return self._episode
 
-    @property
-    def task_observables(self) -> dict:
-        return self._task_observables
-
-    def _make_observables(self) -> dict:
-        obs = {
+    def _make_observables(self) -> None:
+        plain = {
             "pointgoal": observable.Generic(lambda physics: self.pointgoal(self._robot.odometry.pose)),
             "goal_xy": observable.Generic(lambda physics: np.array(self._episode.goal, dtype=np.float64)),
         }
-        key = house_key(self._house)
-        privileged = {
-            "privileged/pose": observable.Generic(lambda physics: np.array(self._robot.true_pose(physics))),
-            "privileged/house": observable.Generic(lambda physics: key.copy()),
-        }
-        for value in obs.values():
-            value.enabled = True
-        for value in privileged.values():
-            value.enabled = self.config.privileged
-        return {**obs, **privileged}
+        self._set_observables(plain, {}, self.config.privileged)
 
     def action_spec(self, physics):
         return specs.DiscreteArray(num_values=NUM_ACTIONS, name="move")

@@ -5,19 +5,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from dm_control import composer
 from dm_env import specs
 
-from mjhot.arena import HouseArena
 from mjhot.house import House
 from mjhot.robot import DiffDriveRobot, Move
+from mjhot.tasks.base import HouseTask
 
-PHYSICS_TIMESTEP = 0.01
 WHEEL_SPEED_LIMIT = 12.0  # rad/s, continuous mode
 VELOCITY_CONTROL_SUBSTEPS = 10
 
 
-class Roam(composer.Task):
+class Roam(HouseTask):
     """Discrete moves (0 FORWARD, 1 TURN_LEFT, 2 TURN_RIGHT) or wheel velocities, from a random start.
 
     A discrete move is a closed-loop controller that runs until it settles, stalls or times out, so its
@@ -38,34 +36,16 @@ class Roam(composer.Task):
             raise ValueError(f"action_mode must be 'discrete' or 'wheel_velocity', got {action_mode!r}")
         if not (isinstance(max_steps, int) and max_steps > 0):
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-        self._house = house
-        self._arena = HouseArena(house)
-        self._robot = robot or DiffDriveRobot()
-        self._arena.attach(self._robot)
+        substeps = 1 if action_mode == "discrete" else VELOCITY_CONTROL_SUBSTEPS
+        super().__init__(house, robot, substeps)
         self._action_mode = action_mode
         self._max_steps = max_steps
         self._start = start
         if start is not None and not house.is_reachable(np.asarray(start[:2])):
             raise ValueError(f"start {start} is not in the reachable free space of the house")
-        for name in ("rgb", "depth", "pose"):
-            getattr(self._robot.observables, name).enabled = True
-        substeps = 1 if action_mode == "discrete" else VELOCITY_CONTROL_SUBSTEPS
-        self.set_timesteps(control_timestep=PHYSICS_TIMESTEP * substeps, physics_timestep=PHYSICS_TIMESTEP)
         self._steps = 0
         self.path: list[tuple[float, float]] = []
         self.collisions = 0
-
-    @property
-    def root_entity(self) -> HouseArena:
-        return self._arena
-
-    @property
-    def robot(self) -> DiffDriveRobot:
-        return self._robot
-
-    @property
-    def house(self) -> House:
-        return self._house
 
     def action_spec(self, physics):
         if self._action_mode == "discrete":
