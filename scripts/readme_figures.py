@@ -105,7 +105,50 @@ def results_block(_: dict) -> str:
     return "\n".join(lines)
 
 
+def planners_block(data: dict) -> str:
+    a, o = data["astar"], data["ompl"]
+    r = o["length_ratio_vs_astar"]
+    lines = [
+        f"Measured by `{data.get('command', 'python -m planners.bench_houses')}` on {data['machine']}, "
+        f"{data['when']}: {data['queries_per_house']} random point-goal queries in each of {data['houses']} large "
+        "houses on the ground-truth grid.",
+        "",
+        "| planner | median query (ms) | p95 (ms) | no path where A* found one | length / A* (median, p99, max) |",
+        "|---|---|---|---|---|",
+        f"| grid A* (8-connected) | {a['query_ms']['median']:.0f} | {a['query_ms']['p95']:.0f} | - | 1 |",
+        f"| OMPL `{o['planner']}` roadmap | {o['query_ms']['median']:.0f} | {o['query_ms']['p95']:.0f} | "
+        f"{o['missed']} | {r['p50']:.3f}, {r['p99']:.3f}, {r['p100']:.3f} |",
+    ]
+    extra = {k: v for k, v in data.items() if k in ("mapping", "frontiers")}
+    if "mapping" in extra:
+        lines.append("")
+        lines.append(f"Mapping a 256x256 depth frame: {_ms(extra['mapping'])}; frontier extraction on a mapped "
+                     f"large house: {_ms(extra.get('frontiers', {}))}.")
+    return "\n".join(lines)
+
+
+def _ms(d: dict) -> str:
+    for key in ("ms_per_frame", "median_ms", "ms"):
+        if key in d:
+            v = d[key]
+            return f"{v['median'] if isinstance(v, dict) else v:.1f} ms"
+    return "n/a"
+
+
+def pointnav_block(data: dict) -> str:
+    return "\n".join([
+        f"Measured by `{data['command']}` on {data['machine']}, {data['when']} "
+        f"({data['setup']['episodes_per_house']} episodes in each of {len(data['setup']['houses'])} houses, geodesic "
+        f"{data['setup']['geodesic_range_m'][0]:g}-{data['setup']['geodesic_range_m'][1]:g} m, success within "
+        f"{data['setup']['success_distance_m']:g} m):",
+        "",
+        data["table_markdown"],
+    ])
+
+
 BLOCKS = {
+    "planners": ("docs/bench/planners.json", planners_block),
+    "pointnav": ("docs/bench/pointnav.json", pointnav_block),
     "world": ("docs/bench/world.json", world_block),
     "task": ("docs/bench/task.json", task_block),
     "results": ("docs/results", results_block),

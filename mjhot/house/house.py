@@ -68,13 +68,11 @@ class House:
     def is_reachable(self, xy: np.ndarray | tuple[float, float]) -> np.ndarray:
         """Whether world points lie in the robot's reachable free space."""
         rc = self.grid.world_to_cell(xy)
-        inside = self.grid.in_bounds(rc)
-        out = np.zeros(rc.shape[:-1], dtype=bool)
-        flat, flat_in = rc.reshape(-1, 2), inside.reshape(-1)
-        vals = np.zeros(flat.shape[0], dtype=bool)
-        vals[flat_in] = self.reachable[flat[flat_in, 0], flat[flat_in, 1]]
-        out[...] = vals.reshape(out.shape)
-        return out
+        flat = rc.reshape(-1, 2)
+        inside = self.grid.in_bounds(flat)
+        out = np.zeros(flat.shape[0], dtype=bool)
+        out[inside] = self.reachable[flat[inside, 0], flat[inside, 1]]
+        return out.reshape(rc.shape[:-1])
 
     def sample_reachable(self, rng: np.random.Generator, n: int = 1) -> np.ndarray:
         """``n`` world points drawn uniformly from reachable cell centres, jittered inside their cell."""

@@ -81,7 +81,7 @@ class RGBDCamera:
         model, data = physics.model.ptr, physics.data.ptr
         if model is not self._model_ptr:
             self._bind(physics)
-        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), model.geom_rgba.tobytes())
+        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes())  # props move by mocap
         if key == self._key and self._frame is not None:
             return self._frame
         mujoco.mjv_updateScene(model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
