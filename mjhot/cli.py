@@ -160,6 +160,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         video=args.video,
         agent_kwargs=agent_kwargs,
         config=config,
+        command=shlex.join(["mjhot", *args.argv]),
     )
     print(markdown_table(summary["title"], summary))
     print(f"results: {Path(args.out) / 'results.jsonl'}; tables: summary.md / summary.csv / summary.json")
