@@ -72,6 +72,39 @@ def ray_occupancy(model: mujoco.MjModel, data: mujoco.MjData, xy: np.ndarray, ba
     return out
 
 
+def _near_segments(a: np.ndarray, b: np.ndarray, xy: np.ndarray, tol: float) -> bool:
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18), 0, 1)
+    return bool((np.linalg.norm(a + t[:, None] * ab - xy, axis=1) < tol).any())
+
+
+def on_a_face(house: House, xy: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether a point lies on the edge of a colliding solid's cross-section in the body band, or under an
+    edge of a colliding mesh's triangles."""
+    for s in house.solids:
+        if not s.collide:
+            continue
+        if s.kind == "mesh" and s.mesh is not None:
+            c, sn = np.cos(s.yaw), np.sin(s.yaw)
+            v = s.mesh.vertices[:, :2] @ np.array([[c, sn], [-sn, c]]) + np.array(s.pos[:2])
+            f = s.mesh.faces
+            edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+            if _near_segments(v[edges[:, 0]], v[edges[:, 1]], xy, tol):
+                return True
+        if s.kind == "cylinder":
+            lo, hi = s.z_range()
+            band = house.spec.body_band
+            if hi > band[0] and lo < band[1] and abs(np.hypot(xy[0] - s.pos[0], xy[1] - s.pos[1]) - s.size[0]) < tol:
+                return True
+            continue
+        poly = s.footprint_in_band(house.spec.body_band)
+        if poly is None:
+            continue
+        if _near_segments(poly, np.roll(poly, -1, axis=0), xy, tol):
+            return True
+    return False
+
+
 def check_house(house: House, rays: int = 1000, seed: int = 0, model: mujoco.MjModel | None = None) -> HouseReport:
     """Run every check; ``rays`` cells are sampled, half of them next to an obstacle boundary."""
     import time
@@ -107,6 +140,12 @@ def check_house(house: House, rays: int = 1000, seed: int = 0, model: mujoco.MjM
     by_grid = occ[cells[:, 0], cells[:, 1]]
     mismatch = by_ray != by_grid
     off_boundary = mismatch & same[cells[:, 0], cells[:, 1]]
+    # A cell centre exactly on a solid's face, or under an edge of a mesh's triangles (positions are rounded to
+    # 0.1 mm, so it happens about once in 5,000 houses), is inside for the rasterizer's closed test and missed by
+    # mj_ray, whose triangle test excludes shared edges: a tie, not an error.
+    for i in np.flatnonzero(off_boundary):
+        if on_a_face(house, xy[i]):
+            off_boundary[i] = False
 
     inflated = grid.inflate(house.spec.robot_radius)
     n_comp, _ = inflated.components()
