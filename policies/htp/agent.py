@@ -1,0 +1,338 @@
+"""`HTPAgent`: the hierarchical transport policy assembled from modules (paper section 4, appendix B.3).
+
+Per step: read the observations (RGB-D, odometry pose, hand and goal state; never a privileged one);
+segment the props by colour; add the depth frame to the agent's map (prop pixels left out); localise on the
+topological graph and store the encoder's feature and the closeness source's scores at the current
+node-direction; recompute the frontiers and their parents, and the scorer's exploration scores; let the
+high-level controller choose the sub-task, interrupting the running one if the choice changed; and run it:
+Explore with `FrontierExplorer`, Pickup / Drop with `PickDrop` (which uses the object-navigation policy),
+both driving the low-level controller.
+
+Build it from keyword arguments (`HTPConfig` fields, what ``mjhot evaluate --agent-kwargs`` passes), from a
+dict / JSON file (`from_config`), or from a preset name (``preset="no_graph"``). The default is
+HTP-NearestFrontier with the non-learned modules.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import dm_env
+import numpy as np
+
+from mjhot.robot import CameraConfig
+from policies.htp.config import CLOSENESS, ENCODERS, OBJECT_NAV, PLANNERS, SCORERS, HTPConfig, build, spec_name
+from policies.htp.exploration import FrontierExplorer
+from policies.htp.frontiers import FrontierTracker
+from policies.htp.fsm import Kind, Knowledge, SubTask, decide
+from policies.htp.graph import TopoGraph
+from policies.htp.mapping import AgentMap
+from policies.htp.modules import FORWARD, TURN_LEFT, StepContext
+from policies.htp.objectnav import RandomizedObjectNav
+from policies.htp.perception import ColourSegmenter
+from policies.htp.pickdrop import PickDrop
+
+MAX_STEPS = 2500  # the task's T; the agent sees no step counter, so it counts its own
+
+
+class HTPAgent:
+    requires_privileged = False
+
+    def __init__(
+        self,
+        config: HTPConfig | Mapping[str, Any] | str | Path | None = None,
+        camera: CameraConfig | None = None,
+        max_steps: int = MAX_STEPS,
+        seed: int = 0,
+        **overrides: Any,
+    ) -> None:
+        if isinstance(config, HTPConfig):
+            cfg = config if not overrides else HTPConfig.from_dict({**config.to_dict(), **overrides})
+        elif isinstance(config, str | Path):
+            base = HTPConfig.load(config).to_dict() if str(config).endswith(".json") else {"preset": str(config)}
+            cfg = HTPConfig.from_dict({**base, **overrides})
+        else:
+            cfg = HTPConfig.from_dict({**(config or {}), **overrides})
+        self.config = cfg
+        self.camera = camera or CameraConfig()
+        self.max_steps = int(max_steps)
+        self.encoder = build(cfg.encoder, ENCODERS, "encoder", seed=seed)
+        self.closeness_source = build(cfg.closeness, CLOSENESS, "closeness", seed=seed)
+        self.scorer = build(cfg.scorer, SCORERS, "scorer", seed=seed)
+        self.controller = build(cfg.planner, PLANNERS, "planner", seed=seed)
+        nav = build(cfg.object_nav, OBJECT_NAV, "object_nav", seed=seed)
+        self.object_nav = RandomizedObjectNav(nav, cfg.random_object_nav, seed) if cfg.random_object_nav else nav
+        self.explorer = FrontierExplorer()
+        self.pickdrop = PickDrop(
+            self.object_nav,
+            t_p=cfg.t_p,
+            pick_threshold=cfg.pick_threshold,
+            drop_threshold=cfg.drop_threshold,
+            use_graph=cfg.graph,
+            approach=cfg.approach,
+        )
+        self.map = AgentMap(self.camera, size_m=cfg.map_size_m, max_depth=cfg.max_depth)
+        self.tracker = FrontierTracker(cfg.directions, cfg.frontier_min_size)
+        self.graph: TopoGraph | None = None
+        self.segmenter: ColourSegmenter | None = None
+        self._seed = int(seed)
+        self.rng = np.random.default_rng(seed)
+        self.profile: dict[str, list[float]] | None = None  # set to {} to collect per-stage seconds
+        self.reset()
+
+    @classmethod
+    def from_config(cls, config: Mapping[str, Any] | str | Path, **kwargs: Any) -> HTPAgent:
+        """From a dict (`HTPConfig` fields, optionally ``"preset"``) or a JSON file of one."""
+        return cls(config, **kwargs)
+
+    @property
+    def modules(self) -> dict[str, Any]:
+        return {
+            "encoder": self.encoder,
+            "closeness": self.closeness_source,
+            "scorer": self.scorer,
+            "object_nav": self.object_nav,
+            "planner": self.controller,
+        }
+
+    def seed(self, seed: int) -> None:
+        self._seed = int(seed)
+        self.rng = np.random.default_rng(seed)
+        for i, m in enumerate(self.modules.values()):
+            m.seed(int(seed) * 7 + i)
+
+    def reset(self) -> None:
+        for m in self.modules.values():
+            m.reset()
+        self.explorer.reset()
+        self.pickdrop.stop()
+        self.t = 0
+        self.k: int | None = None
+        self.graph = None  # built on the episode's first step, when K is known
+        self.subtask: SubTask | None = None
+        self.ctx: StepContext | None = None
+        self._last_action: int | None = None
+        self._last_pose: np.ndarray | None = None
+        self._last_hand: np.ndarray | None = None
+        self.history: list[str] = []  # sub-task switches, "t:subtask"
+
+    # -- per-episode setup ------------------------------------------------------------------------
+    def _begin(self, obs: Mapping[str, np.ndarray]) -> None:
+        self.reset()
+        k = int(np.asarray(obs["goal_state"]).shape[0])
+        self.k = k
+        if self.segmenter is None or self.segmenter.k != k:
+            self.segmenter = ColourSegmenter(k, self.camera, min_pixels=self.config.min_pixels)
+        pose = np.asarray(obs["robot/pose"], dtype=np.float64)
+        self.map.reset((float(pose[0]), float(pose[1])))
+        self.tracker.reset(self.map.require().shape)
+        cfg = self.config
+        self.graph = TopoGraph(k + 2, self.encoder.dim, cfg.l_th, cfg.directions, cfg.closeness_update)
+
+    # -- the step ---------------------------------------------------------------------------------
+    def __call__(self, time_step: dm_env.TimeStep) -> int:
+        obs = time_step.observation
+        if time_step.first() or self.graph is None:
+            self._begin(obs)
+        action = self.step(obs)
+        self.t += 1
+        return action
+
+    def step(self, obs: Mapping[str, np.ndarray]) -> int:
+        assert self.graph is not None and self.segmenter is not None and self.k is not None
+        k, graph = self.k, self.graph
+        rgb, depth = np.asarray(obs["robot/rgb"]), np.asarray(obs["robot/depth"])
+        pose = np.asarray(obs["robot/pose"], dtype=np.float64)
+        hand = np.asarray(obs["hand_state"], dtype=np.float32)
+        delivered = np.asarray(obs["goal_state"], dtype=np.float32)
+        bumped = (
+            self._last_action == FORWARD
+            and self._last_pose is not None
+            and float(np.hypot(*(pose[:2] - self._last_pose[:2]))) < 0.05
+        )
+        if bumped and self._last_pose is not None:
+            self.map.mark_bump(self._last_pose)
+        clock = _Clock(self.profile)
+        labels = self.segmenter.labels(rgb)
+        detections = self.segmenter.detect(rgb, depth, pose, labels)
+        clock.lap("perception")
+        self.map.integrate(depth, pose, ignore=labels >= 0)
+        clock.lap("mapping")
+
+        ctx = StepContext(
+            t=self.t,
+            max_steps=self.max_steps,
+            k=k,
+            rgb=rgb,
+            depth=depth,
+            pose=pose,
+            hand=hand,
+            delivered=delivered,
+            labels=labels,
+            detections=detections,
+            segmenter=self.segmenter,
+            map=self.map,
+            graph=graph,
+            loc=graph.localise(pose, self.t),
+            bumped=bumped,
+            rng=self.rng,
+            controller=self.controller,
+        )
+        closeness = np.asarray(self.closeness_source.closeness(ctx), dtype=np.float32).copy()
+        gone = np.concatenate([(hand[:k] > 0.5) | (delivered > 0.5), [hand[k] > 0.5], [False]])
+        closeness[gone] = 0.0  # held objects are out of sight; delivered ones stand at the goal
+        ctx.closeness = closeness
+        positions = self.closeness_source.positions(ctx)
+        if positions is not None:
+            positions = np.array(positions, dtype=np.float64)
+            positions[gone] = np.nan
+        feature = self.encoder.encode(rgb, depth)
+        if self.config.graph:
+            graph.update(pose, self.t, feature, closeness, positions)
+        else:
+            graph.update(pose, self.t, feature)
+        self._track_hand(ctx)
+        clock.lap("graph")
+
+        box = self.map.box_around(np.array([pose[:2]]), 0.5)
+        ctx.frontiers = self.tracker.update(self.map.window(box), box[:2], ctx.loc, pose, graph)
+        clock.lap("frontiers")
+        graph.exploration = self.scorer.scores(ctx)
+        clock.lap("scoring")
+        self.ctx = ctx
+
+        action = self._act(ctx)
+        clock.lap("acting")
+        self._last_action, self._last_pose = action, pose
+        return int(action)
+
+    def _track_hand(self, ctx: StepContext) -> None:
+        """Picked objects leave the map's memory; objects that left the hand without being delivered lie
+        next to the robot now (a drop away from the goal), so the current node remembers them."""
+        assert self.graph is not None
+        k = ctx.k
+        now = ctx.hand[: k + 1] > 0.5
+        before = self._last_hand if self._last_hand is not None else np.zeros_like(now)
+        for obj in np.flatnonzero(now & ~before):
+            self.graph.forget(int(obj))
+        for obj in np.flatnonzero(before & ~now):
+            if obj < k and ctx.delivered[obj] > 0.5:
+                continue
+            if self.config.graph:
+                cell = self.graph.closeness[ctx.loc.node, :, obj]
+                self.graph.closeness[ctx.loc.node, :, obj] = np.maximum(cell, 0.8)
+        self._last_hand = now
+
+    def knowledge(self, ctx: StepContext) -> Knowledge:
+        assert self.graph is not None
+        g, k = self.graph, ctx.k
+        thr = self.config.discover_threshold
+        if self.config.graph and g.num_nodes:
+            best = g.closeness.reshape(-1, k + 2).max(axis=0)
+            known = best > thr
+            distance = np.full(k + 2, np.inf)
+            for obj in np.flatnonzero(known):
+                i, _, _ = g.best_closeness(int(obj))
+                distance[obj] = float(np.hypot(*(g.node_xy[i] - ctx.pose[:2])))
+        else:  # no memory: only what is in view now
+            known = ctx.closeness > thr
+            distance = np.where(known, 5.0 * (1.0 - ctx.closeness), np.inf)
+        return Knowledge(
+            k=k,
+            hand=ctx.hand,
+            delivered=ctx.delivered,
+            known=known,
+            distance=distance,
+            steps_left=self.max_steps - ctx.t,
+            exploration_done=not ctx.frontiers and ctx.t > 12,
+            current=self.subtask,
+            capacity=self.config.capacity,
+        )
+
+    def _act(self, ctx: StepContext) -> int:
+        if self.config.initial_scan and ctx.t < 11:
+            return TURN_LEFT
+        for _ in range(3):  # a sub-task that hands control back is re-decided at once
+            choice = decide(self.knowledge(ctx))
+            if not self.config.graph and self.subtask is not None and self.pickdrop.phase != "idle":
+                choice = self._keep_running(ctx, choice)
+            if choice != self.subtask or (choice.kind is not Kind.EXPLORE and self.pickdrop.phase == "idle"):
+                self._switch(choice)
+            if choice.kind is Kind.EXPLORE:
+                return self.explorer.act(ctx, ctx.graph.exploration, self.tracker)
+            action = self.pickdrop.act(ctx)
+            if action is not None:
+                return action
+            self.subtask = None  # the module gave up: decide afresh (its failure changed the graph)
+            if not self.config.graph:
+                return self.explorer.act(ctx, ctx.graph.exploration, self.tracker)
+        return self.explorer.act(ctx, ctx.graph.exploration, self.tracker)
+
+    def _keep_running(self, ctx: StepContext, choice: SubTask) -> SubTask:
+        """Without the graph an object out of view is forgotten at once; keep the running pick/drop until
+        the module itself gives up, unless the hands changed what is possible."""
+        current = self.subtask
+        assert current is not None
+        if choice.kind is Kind.EXPLORE and current.kind is not Kind.EXPLORE:
+            return current
+        return choice
+
+    def _switch(self, choice: SubTask) -> None:
+        self.history.append(f"{self.t}:{choice}")
+        self.subtask = choice
+        self.controller.reset()
+        if choice.kind is Kind.EXPLORE:
+            self.pickdrop.stop()
+            self.explorer.reset()
+        else:
+            assert choice.target is not None
+            self.pickdrop.start(choice.target, drop=choice.kind is Kind.DROP)
+
+    # -- introspection ----------------------------------------------------------------------------
+    def render(self, size_px: int = 384) -> np.ndarray:
+        """The Fig. 4 style top-down panel of the agent's own map and graph (`policies.htp.render`)."""
+        from policies.htp.render import render_frame
+
+        return render_frame(self, None, size_px)
+
+    def state(self) -> dict[str, Any]:
+        """A summary for logs and videos."""
+        return {
+            "t": self.t,
+            "subtask": str(self.subtask) if self.subtask else None,
+            "phase": self.pickdrop.phase,
+            "nodes": self.graph.num_nodes if self.graph else 0,
+            "frontiers": len(self.tracker.frontiers),
+            "planner": dict(getattr(self.controller, "stats", {})),
+        }
+
+
+class _Clock:
+    """Per-stage wall time into ``profile`` (a no-op when it is None)."""
+
+    def __init__(self, profile: dict[str, list[float]] | None) -> None:
+        self.profile = profile
+        self.t = time.perf_counter() if profile is not None else 0.0
+
+    def lap(self, stage: str) -> None:
+        if self.profile is None:
+            return
+        now = time.perf_counter()
+        self.profile.setdefault(stage, []).append(now - self.t)
+        self.t = now
+
+
+class HTPNearestFrontier(HTPAgent):
+    """HTP-NearestFrontier (the paper's Table 2 row), the registered ``htp-nearest``."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        scorer = spec_name(self.config.scorer, SCORERS, "scorer")
+        if scorer != "nearest_frontier":
+            raise ValueError(
+                f"htp-nearest is HTP with the nearest_frontier scorer, but the configuration names {scorer!r}: "
+                "use --agent htp for other scorers"
+            )

@@ -1,0 +1,125 @@
+"""HTP's configuration: which module fills each slot, their options, the thresholds, and named presets.
+
+A module slot takes a registered name (``"nearest_frontier"``) or ``{"name": ..., **options}``. The
+registries map names to factories, so a new module is one entry here and nothing else changes. Presets are
+the variants the paper evaluates without learning: HTP-NearestFrontier (the default) and the appendix A.1
+ablations.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from policies.htp.closeness import ColourCloseness, RandomCloseness
+from policies.htp.controller import PlannerController
+from policies.htp.encoders import ColourHistogramEncoder, ThumbnailEncoder
+from policies.htp.exploration import NearestFrontierScorer, RandomScorer
+from policies.htp.objectnav import ServoObjectNav
+
+ModuleSpec = str | Mapping[str, Any]
+
+ENCODERS: dict[str, Callable[..., Any]] = {"colour_histogram": ColourHistogramEncoder, "thumbnail": ThumbnailEncoder}
+CLOSENESS: dict[str, Callable[..., Any]] = {"colour": ColourCloseness, "random": RandomCloseness}
+SCORERS: dict[str, Callable[..., Any]] = {"nearest_frontier": NearestFrontierScorer, "random": RandomScorer}
+OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav}
+PLANNERS: dict[str, Callable[..., Any]] = {
+    "astar": lambda **kw: PlannerController("astar", **kw),
+    "ompl": lambda **kw: PlannerController("ompl", **kw),
+}
+
+
+@dataclass(frozen=True)
+class HTPConfig:
+    encoder: ModuleSpec = "colour_histogram"
+    closeness: ModuleSpec = "colour"
+    scorer: ModuleSpec = "nearest_frontier"
+    object_nav: ModuleSpec = "servo"
+    planner: ModuleSpec = "astar"
+    graph: bool = True  # False: the "w/o graph" ablation (no closeness memory, object-nav straight away)
+    random_object_nav: float = 0.0  # probability of a random object-nav action (the ablation uses 0.5)
+    l_th: float = 2.0  # m between nodes
+    directions: int = 12  # D
+    closeness_update: str = "max"  # "max" or "overwrite" (the paper's), see policies.htp.graph
+    discover_threshold: float = 0.1  # closeness above which an object counts as discovered (d < 4.5 m)
+    pick_threshold: float = 0.72  # F_O^th to PICKUP (d < 1.4 m; the rule allows 1.5)
+    drop_threshold: float = 0.74  # F_O^th to DROP (d < 1.3 m: a drop away from the goal costs a re-pick)
+    t_p: int = 60  # object-nav steps before the pick-drop module gives control back
+    approach: str = "sighting"  # pick-drop: drive to the stored sighting ("sighting") or the node ("node")
+    capacity: int = 2
+    initial_scan: bool = True  # turn a full circle at the start
+    min_pixels: int = 20  # smallest colour segment that counts
+    frontier_min_size: int = 10  # cells
+    map_size_m: float = 100.0
+    max_depth: float = 8.0
+    options: dict[str, Any] = field(default_factory=dict)  # free-form notes kept with the run
+
+    def __post_init__(self) -> None:
+        for name, registry in (
+            ("encoder", ENCODERS),
+            ("closeness", CLOSENESS),
+            ("scorer", SCORERS),
+            ("object_nav", OBJECT_NAV),
+            ("planner", PLANNERS),
+        ):
+            spec_name(getattr(self, name), registry, name)
+        if not 0.0 <= self.random_object_nav <= 1.0:
+            raise ValueError(f"random_object_nav must be a probability, got {self.random_object_nav}")
+        for t in ("discover_threshold", "pick_threshold", "drop_threshold"):
+            if not 0.0 <= getattr(self, t) < 1.0:
+                raise ValueError(f"{t} must be in [0, 1), got {getattr(self, t)}")
+        if self.t_p < 1:
+            raise ValueError(f"t_p must be >= 1, got {self.t_p}")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> HTPConfig:
+        data = dict(data)
+        preset = data.pop("preset", None)
+        base = dict(PRESETS[preset_name(preset)]) if preset is not None else {}
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown HTP config keys {unknown}; known: {sorted(known)} and 'preset'")
+        return cls(**{**base, **data})
+
+    @classmethod
+    def load(cls, path: str | Path) -> HTPConfig:
+        return cls.from_dict(json.loads(Path(path).read_text()))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def spec_name(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: str) -> str:
+    name = spec if isinstance(spec, str) else spec.get("name")
+    if name not in registry:
+        raise ValueError(f"unknown {slot} {name!r}: choose from {sorted(registry)}")
+    return str(name)
+
+
+def build(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: str, **defaults: Any) -> Any:
+    """Instantiate a module from its spec (name or {"name": ..., **options})."""
+    name = spec_name(spec, registry, slot)
+    options = {} if isinstance(spec, str) else {k: v for k, v in spec.items() if k != "name"}
+    try:
+        return registry[name](**{**defaults, **options})
+    except TypeError as e:
+        raise ValueError(f"bad options for {slot} {name!r}: {e}") from None
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "nearest_frontier": {},
+    "no_graph": {"graph": False},
+    "random_closeness": {"closeness": "random"},
+    "random_exploration": {"scorer": "random"},
+    "random_object_nav": {"random_object_nav": 0.5},
+}
+
+
+def preset_name(name: str) -> str:
+    if name not in PRESETS:
+        raise ValueError(f"unknown HTP preset {name!r}: choose from {sorted(PRESETS)}")
+    return name

@@ -1,0 +1,228 @@
+"""Exploration: scorers F_E for node-directions and the weighted frontier exploration module (section 4.2).
+
+A scorer gives every node-direction with a frontier an exploration score (-inf elsewhere);
+`FrontierExplorer` sends the low-level controller to the representative frontier of the best one, re-chosen
+every step. Scorers:
+
+``NearestFrontierScorer`` (the paper's HTP-NearestFrontier: vanilla frontier exploration, the closest
+    frontier first). The score is minus the path distance from the robot to the node-direction's
+    representative frontier, through known free space the robot's body fits in (fast marching, on a field
+    refreshed every ``field_every`` steps or when the robot has moved ``field_moved`` m; off the field the
+    straight-line distance, times ``detour``). The node-direction chosen last keeps a ``commit`` m bonus, so
+    two frontiers at about the same distance do not take turns.
+``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
+    drawn afresh every step by default (``redraw_every=0``: once per episode).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import skfmm
+
+from mjhot.grid import FREE, OCCUPIED
+from mjhot.robot import RADIUS
+from policies.htp.controller import bearing_to
+from policies.htp.frontiers import FrontierTracker
+from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
+
+
+class NearestFrontierScorer(Module):
+    name = "nearest_frontier"
+
+    def __init__(
+        self,
+        field_every: int = 5,
+        field_moved: float = 0.75,
+        coarse: int = 3,
+        detour: float = 1.5,
+        commit: float = 1.0,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(seed)
+        self.field_every = int(field_every)
+        self.field_moved = float(field_moved)
+        self.coarse = int(coarse)
+        self.detour = float(detour)
+        self.commit = float(commit)
+        self.reset()
+
+    def reset(self) -> None:
+        self._field: np.ndarray | None = None
+        self._field_box: tuple[int, int, int, int] = (0, 0, 0, 0)
+        self._field_xy = np.zeros(2)
+        self._field_t = -(10**9)
+        self._last_choice: np.ndarray | None = None
+
+    def _refresh_field(self, ctx: StepContext) -> None:
+        """Path distances from the robot through known-free cells at least a body radius from obstacles,
+        on cells ``coarse`` times the map's (a coarse cell is open if any of its fine cells is)."""
+        m = ctx.map
+        box = m.box_around(np.array([ctx.pose[:2]]), 0.5)
+        view = m.window(box)
+        occ = (view.data == OCCUPIED).astype(np.uint8)
+        k = int(np.floor(RADIUS / view.resolution))
+        off = np.arange(-k, k + 1)
+        disc = ((off[:, None] ** 2 + off[None, :] ** 2) * view.resolution**2 < RADIUS**2).astype(np.uint8)
+        standable = (cv2.dilate(occ, disc) == 0) & (view.data == FREE)
+        c = self.coarse
+        h, w = standable.shape
+        hc, wc = -(-h // c), -(-w // c)
+        pad = np.zeros((hc * c, wc * c), dtype=bool)
+        pad[:h, :w] = standable
+        open_ = pad.reshape(hc, c, wc, c).any(axis=(1, 3))
+        r, col = (int(v) for v in view.world_to_cell(ctx.pose[:2]) // c)
+        self._field_box, self._field_xy, self._field_t = box, ctx.pose[:2].copy(), ctx.t
+        self._field = None
+        if not (0 <= r < hc and 0 <= col < wc):
+            return
+        open_[r, col] = True  # the robot may stand inside the inflated margin of a wall
+        phi = np.ones(open_.shape)
+        phi[r, col] = -1.0
+        try:
+            dist = skfmm.distance(np.ma.MaskedArray(phi, ~open_), dx=view.resolution * c)
+        except ValueError:  # fast marching finds no zero contour (a degenerate window)
+            return
+        self._field = np.ma.filled(dist, np.inf).astype(np.float64) + 0.5 * view.resolution * c
+
+    def distance(self, ctx: StepContext, xy: np.ndarray) -> float:
+        """Path distance from the robot to ``xy`` (see the class docstring)."""
+        straight = float(np.hypot(*(xy - ctx.pose[:2])))
+        if self._field is None:
+            return straight * self.detour
+        r0, c0 = self._field_box[0], self._field_box[1]
+        rc = ctx.map.require().world_to_cell(xy) - np.array([r0, c0])
+        r, c = int(rc[0]) // self.coarse, int(rc[1]) // self.coarse
+        if not (0 <= r < self._field.shape[0] and 0 <= c < self._field.shape[1]) or not np.isfinite(self._field[r, c]):
+            return straight * self.detour
+        return float(self._field[r, c]) + float(np.hypot(*(ctx.pose[:2] - self._field_xy)))
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        g = ctx.graph
+        out = np.full((g.num_nodes, g.d), -np.inf)
+        idx = np.argwhere(g.frontier_mask)
+        if idx.size == 0:
+            return out
+        moved = float(np.hypot(*(ctx.pose[:2] - self._field_xy)))
+        if ctx.t - self._field_t >= self.field_every or moved > self.field_moved or self._field is None:
+            self._refresh_field(ctx)
+        for i, j in idx:
+            p = g.representative[i, j]
+            d = self.distance(ctx, p)
+            if self._last_choice is not None and float(np.hypot(*(p - self._last_choice))) < 0.75:
+                d -= self.commit
+            out[i, j] = -d
+        i, j = np.unravel_index(int(np.argmax(out)), out.shape)
+        self._last_choice = g.representative[i, j].copy()
+        return out
+
+
+class RandomScorer(Module):
+    """Uniform random scores for the node-directions with a frontier, drawn afresh every ``redraw_every``
+    steps (default 1: every step, as the ablation replaces a predictor that is re-run every step, the GCN
+    the paper ablates; 0: once per node-direction for the whole episode)."""
+
+    name = "random"
+
+    def __init__(self, redraw_every: int = 1, seed: int = 0) -> None:
+        super().__init__(seed)
+        if redraw_every < 0:
+            raise ValueError(f"redraw_every must be >= 0, got {redraw_every}")
+        self.redraw_every = int(redraw_every)
+        self.reset()
+
+    def reset(self) -> None:
+        self._drawn: dict[tuple[int, int], float] = {}
+        self._drawn_t = 0
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        g = ctx.graph
+        if self.redraw_every and ctx.t - self._drawn_t >= self.redraw_every:
+            self._drawn.clear()
+            self._drawn_t = ctx.t
+        out = np.full((g.num_nodes, g.d), -np.inf)
+        for i, j in np.argwhere(g.frontier_mask):
+            key = (int(i), int(j))
+            if key not in self._drawn:
+                self._drawn[key] = float(self.rng.random())
+            out[i, j] = self._drawn[key]
+        return out
+
+
+class FrontierExplorer:
+    """The Explore sub-task: go to the representative frontier of the best-scoring node-direction.
+
+    A goal is banned (never chosen again this episode) when the planner finds no route to it, when the robot
+    reaches it and it is still a frontier (it cannot be seen into from there), or when ``patience`` steps pass
+    without getting ``progress`` m closer. With no frontier left, the robot revisits the node it saw longest
+    ago and looks around there (objects may have been missed), and the bans are lifted.
+    """
+
+    def __init__(self, arrive: float = 0.4, patience: int = 40, progress: float = 0.5) -> None:
+        self.arrive = float(arrive)
+        self.patience = int(patience)
+        self.progress = float(progress)
+        self.reset()
+
+    def reset(self) -> None:
+        self.goal: np.ndarray | None = None
+        self.choice: tuple[int, int] | None = None
+        self._best_d = math.inf
+        self._since_progress = 0
+        self._scan = 0
+        self._revisit: int | None = None
+
+    def act(self, ctx: StepContext, scores: np.ndarray, tracker: FrontierTracker) -> int:
+        """One step of exploration; banned goals go to ``tracker``'s blacklist."""
+        assert ctx.controller is not None
+        g = ctx.graph
+        if self._scan > 0:
+            self._scan -= 1
+            return TURN_LEFT
+        if scores.shape == g.frontier_mask.shape:  # a scorer may only rank node-directions with a frontier
+            scores = np.where(g.frontier_mask, scores, -np.inf)
+        if not (scores.size and np.isfinite(scores).any()):
+            return self._revisit_old(ctx, tracker)
+        self._revisit = None
+        i, j = np.unravel_index(int(np.argmax(scores)), scores.shape)
+        goal = g.representative[i, j].copy()
+        if self.goal is None or float(np.hypot(*(goal - self.goal))) > 0.75:
+            self._best_d, self._since_progress = math.inf, 0
+        self.goal, self.choice = goal, (int(i), int(j))
+        d = float(np.hypot(*(goal - ctx.pose[:2])))
+        if d < self._best_d - self.progress:
+            self._best_d, self._since_progress = d, 0
+        else:
+            self._since_progress += 1
+        action = ctx.controller.act(ctx, goal, self.arrive)
+        if action is None or ctx.controller.no_path or self._since_progress > self.patience:
+            tracker.ban(goal)
+            self.goal = None
+            if action is None:  # arrived and it is still a frontier: turn to look at what it hides
+                return TURN_LEFT if bearing_to(ctx.pose, goal) >= 0 else TURN_RIGHT
+        return action if action is not None else TURN_LEFT
+
+    def _revisit_old(self, ctx: StepContext, tracker: FrontierTracker) -> int:
+        """No frontier left: lift the bans, go to the node visited longest ago and look around there."""
+        assert ctx.controller is not None and ctx.graph.current is not None
+        g = ctx.graph
+        here = g.current.node
+        self.goal, self.choice = None, None
+        tracker.blacklist.clear()
+        if g.num_nodes <= 1:
+            self._scan = 11
+            return TURN_LEFT
+        if self._revisit == here:  # arrived (localised there): look around, then pick the next one
+            self._revisit = None
+            self._scan = 11
+            return TURN_LEFT
+        if self._revisit is None:
+            self._revisit = next(int(n) for n in np.argsort(g.last_visit) if int(n) != here)
+        action = ctx.controller.act(ctx, g.node_xy[self._revisit], 0.5)
+        if action is None or ctx.controller.no_path:
+            self._revisit = None
+            self._scan = 11
+            return TURN_LEFT
+        return action

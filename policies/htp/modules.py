@@ -1,0 +1,125 @@
+"""The one small protocol HTP's modules share, and the per-step context the agent hands them.
+
+The context carries only what the agent derived from its permitted observations (RGB-D, odometry, hand and
+goal state); no module sees the raw observation dict, so none can reach a privileged entry.
+
+Every module (node encoder, closeness source, exploration scorer, object-navigation policy, low-level
+controller) has a ``name``, ``reset()`` (a new episode) and ``seed(int)`` (evaluation seeds each episode),
+plus one call of its kind, which reads a `StepContext` and nothing else. The agent builds the context once
+per step from the observations and its own state (map, graph, frontiers), so a module can be swapped (e.g.
+random closeness for an ablation) without touching any other: modules never call each other except through
+what the context carries (the object-navigation policy may drive the low-level controller it finds there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+from policies.htp.graph import Localisation, TopoGraph
+from policies.htp.mapping import AgentMap
+from policies.htp.perception import ColourSegmenter, Detection
+
+if TYPE_CHECKING:
+    from policies.htp.frontiers import TrackedFrontier
+
+FORWARD, TURN_LEFT, TURN_RIGHT, PICKUP, DROP = 0, 1, 2, 3, 4
+
+
+@dataclass
+class StepContext:
+    """What one step's modules may read. Object indices: 0..K-1 targets, K container, K+1 goal."""
+
+    t: int  # steps taken so far in the episode
+    max_steps: int
+    k: int
+    rgb: np.ndarray
+    depth: np.ndarray
+    pose: np.ndarray  # odometry (x, y, yaw)
+    hand: np.ndarray  # K+1 hand state
+    delivered: np.ndarray  # K goal state
+    labels: np.ndarray  # (H, W) colour labels (ColourSegmenter.labels)
+    detections: dict[int, Detection]
+    segmenter: ColourSegmenter
+    map: AgentMap
+    graph: TopoGraph
+    loc: Localisation
+    bumped: bool  # the last FORWARD did not move the robot
+    rng: np.random.Generator
+    closeness: np.ndarray = field(default_factory=lambda: np.zeros(0))  # this view's, set by the closeness source
+    frontiers: list[TrackedFrontier] = field(default_factory=list)
+    controller: LowLevelController | None = None
+
+    @property
+    def container(self) -> int:
+        return self.k
+
+    @property
+    def goal(self) -> int:
+        return self.k + 1
+
+
+@runtime_checkable
+class HTPModule(Protocol):
+    name: str
+
+    def reset(self) -> None: ...
+
+    def seed(self, seed: int) -> None: ...
+
+
+class Module:
+    """A convenience base: a name, no state to reset, an optional generator to seed."""
+
+    name = "module"
+
+    def __init__(self, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        return None
+
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+
+class NodeEncoder(HTPModule, Protocol):
+    """F_A: a frame -> the node-direction feature vector of length ``dim``."""
+
+    dim: int
+
+    def encode(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray: ...
+
+
+class ClosenessSource(HTPModule, Protocol):
+    """F_O: the current view -> a closeness score in [0, 1] for each of the K + 2 objects, and, where the
+    source can tell, where each object is ((K + 2, 2) world points, NaN rows unknown; None: no positions)."""
+
+    def closeness(self, ctx: StepContext) -> np.ndarray: ...
+
+    def positions(self, ctx: StepContext) -> np.ndarray | None: ...
+
+
+class ExplorationScorer(HTPModule, Protocol):
+    """F_E: an exploration score per node-direction, (N, D), -inf where no frontier has it as parent."""
+
+    def scores(self, ctx: StepContext) -> np.ndarray: ...
+
+
+class ObjectNavPolicy(HTPModule, Protocol):
+    """Last-mile navigation toward object ``target``: FORWARD / TURN_LEFT / TURN_RIGHT, or None to give up.
+    ``hint`` is where the graph last saw it, if it knows."""
+
+    def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None: ...
+
+
+class LowLevelController(HTPModule, Protocol):
+    """Point-goal navigation on the agent's map. ``act`` returns None once within ``tolerance`` of ``goal``;
+    ``no_path`` says the last call found no route there."""
+
+    no_path: bool
+    subgoal: np.ndarray | None
+
+    def act(self, ctx: StepContext, goal: np.ndarray, tolerance: float) -> int | None: ...

@@ -1,0 +1,143 @@
+"""Object-navigation policies: the last mile to a target object (FORWARD / TURN_LEFT / TURN_RIGHT).
+
+``ServoObjectNav`` is the non-learned stand-in for the paper's PPO policy. With the target's colour segment
+in view it turns until the segment is within ``centre_deg`` of the heading and steps forward, as long as
+the step is clear: no obstacle return in the depth image inside the body's corridor within ``clear_m`` (prop
+pixels excluded: props do not collide), and the straight line to the target clear of mapped obstacles by the
+body radius. When it is not clear it lets the low-level controller plan around the obstacle to the target's
+estimated position. Out of view, it goes to where it last saw the target (at first: the graph's ``hint``),
+then turns on the spot to look for it (``search_turns``), then gives up (returns None).
+
+``RandomizedObjectNav`` wraps another policy and replaces its action by a random move with probability
+``p`` (appendix A.1's "random object navigation (50%)" ablation).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjhot.grid import OCCUPIED
+from mjhot.robot import RADIUS
+from policies.htp.modules import FORWARD, TURN_LEFT, TURN_RIGHT, Module, ObjectNavPolicy, StepContext
+
+
+class ServoObjectNav(Module):
+    name = "servo"
+
+    def __init__(
+        self,
+        centre_deg: float = 15.0,
+        clear_m: float = 0.45,
+        corridor: float = RADIUS + 0.04,
+        search_turns: int = 12,
+        commit_steps: int = 5,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(seed)
+        self.centre = math.radians(centre_deg)
+        self.clear_m = float(clear_m)
+        self.corridor = float(corridor)
+        self.search_turns = int(search_turns)
+        self.commit_steps = int(commit_steps)
+        self.reset()
+
+    def reset(self) -> None:
+        self._target: int | None = None
+        self._last_xy: np.ndarray | None = None
+        self._searched = 0
+        self._commit = 0
+
+    def _depth_clear(self, ctx: StepContext, ahead: float) -> bool:
+        """No obstacle return (0.05-1.0 m high, not a prop) in the body's corridor within ``ahead`` m."""
+        seg = ctx.segmenter
+        d = ctx.depth[::2, ::2].astype(np.float64)
+        ru = seg.ru[::2][None, :]
+        z = seg.camera.mount_height + seg.rv[::2][:, None] * d
+        with np.errstate(invalid="ignore"):
+            hit = np.isfinite(d) & (d > 0.02) & (d < ahead) & (z > 0.05) & (z < 1.0)
+            hit &= np.abs(d * ru) < self.corridor
+        hit &= ctx.labels[::2, ::2] < 0
+        return not bool(hit.any())
+
+    def _line_clear(self, ctx: StepContext, xy: np.ndarray) -> bool:
+        """The segment from the robot to ``xy`` (stopping 0.3 m short) keeps a body radius off mapped obstacles."""
+        p = ctx.pose[:2]
+        d = float(np.hypot(*(xy - p)))
+        if d < 0.4:
+            return True
+        pts = p + np.outer(np.arange(0.2, d - 0.3, 0.05) / d, xy - p) if d > 0.5 else np.array([p])
+        view = ctx.map.window(ctx.map.box_around(pts, RADIUS + 0.1, explored=False))
+        if not (view.data == OCCUPIED).any():
+            return True
+        rc = view.world_to_cell(pts)
+        return bool((view.clearance()[rc[:, 0], rc[:, 1]] >= RADIUS).all())
+
+    def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
+        if target != self._target:
+            self.reset()
+            self._target = target
+            self._last_xy = None if hint is None else np.asarray(hint, dtype=np.float64)
+        det = ctx.detections.get(target)
+        if det is not None:
+            self._last_xy = np.asarray(det.xy)
+            self._searched = 0
+            if self._commit > 0:  # going around an obstacle: stick to the plan for a few steps
+                self._commit -= 1
+                return self._go(ctx, self._last_xy)
+            if abs(det.bearing) > self.centre:
+                return TURN_LEFT if det.bearing > 0 else TURN_RIGHT
+            ahead = min(self.clear_m, max(det.distance - 0.2, 0.1))
+            if self._depth_clear(ctx, ahead) and self._line_clear(ctx, self._last_xy):
+                return FORWARD
+            self._commit = self.commit_steps
+            return self._go(ctx, self._last_xy)
+        if self._last_xy is not None and float(np.hypot(*(self._last_xy - ctx.pose[:2]))) > 0.8:
+            # Lost from view (an occluding corner): plan to where it was, and keep to the plan a few steps
+            # even if it reappears, or turning to it and losing it again would alternate for ever.
+            self._commit = self.commit_steps
+            return self._go(ctx, self._last_xy)
+        if self._searched < self.search_turns:
+            self._searched += 1
+            return TURN_LEFT
+        return None
+
+    def _go(self, ctx: StepContext, xy: np.ndarray) -> int:
+        """Plan around what blocks the straight line to ``xy`` with the low-level controller."""
+        assert ctx.controller is not None
+        action = ctx.controller.act(ctx, xy, 0.6)
+        if action is not None:
+            return action
+        # At the estimate: face it (the closeness check acts), or look for it.
+        self._commit = 0
+        if ctx.detections.get(self._target if self._target is not None else -1) is None:
+            self._last_xy = None
+            return TURN_LEFT
+        b = math.atan2(xy[1] - ctx.pose[1], xy[0] - ctx.pose[0]) - ctx.pose[2]
+        return TURN_LEFT if (b + math.pi) % (2 * math.pi) - math.pi > 0 else TURN_RIGHT
+
+
+class RandomizedObjectNav(Module):
+    name = "randomized"
+
+    def __init__(self, inner: ObjectNavPolicy, p: float = 0.5, seed: int = 0) -> None:
+        super().__init__(seed)
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"p must be in [0, 1], got {p}")
+        self.inner = inner
+        self.p = float(p)
+        self.name = f"randomized({inner.name}, {p:g})"
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.inner.seed(seed + 1)
+
+    def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
+        action = self.inner.act(ctx, target, hint)
+        if action is not None and self.rng.random() < self.p:
+            return int(self.rng.choice([FORWARD, TURN_LEFT, TURN_RIGHT]))
+        return action
