@@ -151,6 +151,16 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, max_steps=args.max_steps
     )
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
+    if not isinstance(agent_kwargs, dict):
+        raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
+    if args.config:
+        path = Path(args.config)
+        if path.suffix == ".json":
+            if not path.is_file():
+                raise FileNotFoundError(f"--config {args.config}: no such file (a JSON agent configuration)")
+            agent_kwargs["config"] = str(path.resolve())  # workers may start elsewhere
+        else:
+            agent_kwargs["config"] = args.config  # a preset name, which the agent checks
     summary = evaluate(
         args.agent,
         args.dataset,
@@ -253,6 +263,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="run an agent over a dataset: paper-style table, resumable JSONL")
     p.add_argument("--agent", default="oracle", help="a registered agent name or package.module:Class")
     p.add_argument("--agent-kwargs", default=None, help="JSON object of constructor arguments")
+    p.add_argument(
+        "--config", default=None, help="the agent's configuration: a .json file or a preset name (e.g. htp presets)"
+    )
     p.add_argument("--dataset", default="standard", help="a shipped dataset name or a .json.gz path")
     p.add_argument("--episodes", type=_positive_int, default=None, help="the first N episodes (default: all)")
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))

@@ -107,14 +107,15 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
     t0 = time.perf_counter()
     ts = env.reset()
     agent.reset()
-    recorder = _VideoRecorder(video_path, env) if video_path else None
+    recorder = _VideoRecorder(video_path, env, agent) if video_path else None
     try:
+        while not ts.last():
+            action = agent(ts)
+            if recorder:  # after the agent's call, so its panel shows the decision on this observation
+                recorder.frame(ts)
+            ts = env.step(action)
         if recorder:
             recorder.frame(ts)
-        while not ts.last():
-            ts = env.step(agent(ts))
-            if recorder:
-                recorder.frame(ts)
     finally:
         if recorder:
             recorder.close()
@@ -134,14 +135,17 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
 
 
 class _VideoRecorder:
-    """rgb | depth | top-down map with objects (their colours), container, goal and the path so far."""
+    """rgb | depth | top-down map with objects (their colours), container, goal and the path so far, and,
+    for an agent with a ``render(size_px) -> image`` method (HTP: its own map, graph, frontiers, closeness
+    and subgoal, the paper's Fig. 4), that image as a fourth panel."""
 
-    def __init__(self, path: str, env) -> None:
+    def __init__(self, path: str, env, agent=None) -> None:
         from mjhot.props import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
         from mjhot.render.topdown import TopDownMap
         from mjhot.render.video import VideoWriter
 
         self.env = env
+        self.agent_render = getattr(agent, "render", None) if callable(getattr(agent, "render", None)) else None
         self.writer = VideoWriter(path, fps=10)
         self.map = TopDownMap(env.task.house)
         to255 = lambda rgb: tuple(int(255 * c) for c in rgb)  # noqa: E731
@@ -167,14 +171,15 @@ class _VideoRecorder:
         info = task.last_info
         text = f"step {task.steps}  delivered {task.state.delivered_count()}/{task.k}  {info.get('action', '')}"
         obs = ts.observation
-        frame = side_by_side(
-            [
-                label(obs["robot/rgb"], "rgb"),
-                label(colourise_depth(obs["robot/depth"]), "depth"),
-                label(self.map.draw(pose=pose, path=task.trajectory, markers=markers), text),
-            ],
-            height=max(256, obs["robot/rgb"].shape[0]),
-        )
+        height = max(256, obs["robot/rgb"].shape[0])
+        panels = [
+            label(obs["robot/rgb"], "rgb"),
+            label(colourise_depth(obs["robot/depth"]), "depth"),
+            label(self.map.draw(pose=pose, path=task.trajectory, markers=markers), text),
+        ]
+        if self.agent_render is not None:
+            panels.append(self.agent_render(height))
+        frame = side_by_side(panels, height=height)
         self.writer.write(frame)
 
     def close(self) -> None:
@@ -201,6 +206,10 @@ def evaluate(
     """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``."""
     cls = load_agent_class(agent)
     agent_kwargs = dict(agent_kwargs or {})
+    try:  # fail here, naming the problem, rather than in every worker
+        cls(**agent_kwargs)
+    except TypeError as e:
+        raise ValueError(f"agent {agent!r} does not take these arguments {sorted(agent_kwargs)}: {e}") from None
     config = config or LongHOTConfig()
     if getattr(cls, "requires_privileged", False) and not config.privileged:
         config = LongHOTConfig(**{**asdict(config), "privileged": True})
@@ -266,7 +275,14 @@ def evaluate(
                             pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
     bar.close()
     rows = [done[ds.episodes[i].episode_id] for i in range(n)]
-    meta = {**machine_info(), "command": command, "agent": agent, "dataset": ds.name, "workers": workers}
+    meta = {
+        **machine_info(),
+        "command": command,
+        "agent": agent,
+        "agent_kwargs": agent_kwargs,
+        "dataset": ds.name,
+        "workers": workers,
+    }
     return write_report(rows, out, title=f"{agent} on {ds.name} ({n} episodes)", meta=meta)
 
 

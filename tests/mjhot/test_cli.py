@@ -28,3 +28,12 @@ def test_bad_arguments_name_the_accepted_values():
     assert out.returncode == 2 and "seed must be a non-negative integer" in out.stderr
     out = _mjhot("render", "--width", "0")
     assert out.returncode == 2 and "positive integer" in out.stderr
+
+
+def test_evaluate_agent_configuration_errors_are_named(tmp_path):
+    out = _mjhot("evaluate", "--agent", "htp", "--config", str(tmp_path / "missing.json"), "--out", str(tmp_path))
+    assert out.returncode != 0 and "missing.json: no such file" in out.stderr
+    out = _mjhot("evaluate", "--agent", "htp", "--config", "gcn_frontier", "--out", str(tmp_path))
+    assert out.returncode != 0 and "unknown HTP preset 'gcn_frontier'" in out.stderr and "no_graph" in out.stderr
+    out = _mjhot("evaluate", "--agent", "oracle", "--agent-kwargs", '{"speed": 2}', "--out", str(tmp_path))
+    assert out.returncode != 0 and "does not take these arguments ['speed']" in out.stderr
