@@ -256,3 +256,14 @@ def test_evaluate_by_registered_name_with_a_preset_and_a_fig4_video(tmp_path) ->
     assert len(frames) == 26  # one per observation the agent acted on, and the last
     # rgb | depth | ground-truth map | the agent's own map: four panels, the last one square.
     assert frames.shape[2] > frames.shape[1] * 3.5
+
+
+def test_shipped_configuration_files_load() -> None:
+    from pathlib import Path
+
+    files = sorted((Path(__file__).resolve().parents[3] / "configs").glob("htp_*.json"))
+    assert files
+    for path in files:
+        agent = HTPAgent(path)
+        assert agent.config.to_dict()["l_th"] == 2.0, path
+    assert HTPAgent(files[0]).config == HTPAgent().config  # the written-out defaults are the defaults
