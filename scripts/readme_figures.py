@@ -84,25 +84,77 @@ def task_block(data: dict) -> str:
     return "\n".join(lines)
 
 
-def results_block(_: dict) -> str:
-    rows = []
-    for path in sorted((ROOT / "docs/results").glob("*.json")):
-        d = json.loads(path.read_text())
-        rows.append(d)
+COLUMNS = ("%Success", "%Progress", "SPL", "PPL", "Episode energy", "%Picked")
+SET_ORDER = ("standard", "large_default", "large_hard", "large_harder")
+# The appendix A.1 ablations that need no learning, in the order of the paper's appendix Fig. 1.
+ABLATIONS = {
+    "no_graph": "HTP w/o graph",
+    "random_closeness": "HTP - random closeness scores",
+    "random_exploration": "HTP - random exploration scores",
+    "random_object_nav": "HTP - random object navigation (50%)",
+}
+
+
+def _table(rows: list[tuple[str, dict]]) -> str:
+    """Paper-style rows (label, evaluation summary), then the command, machine and time of each."""
     if not rows:
         return "(no results yet)"
-    cols = ("%Success", "%Progress", "SPL", "PPL", "Episode energy", "%Picked")
     lines = [
-        "| agent | dataset | episodes | " + " | ".join(cols) + " |",
-        "|---|---|---|" + "---|" * len(cols),
+        "| agent | dataset | episodes | " + " | ".join(COLUMNS) + " |",
+        "|---|---|---|" + "---|" * len(COLUMNS),
     ]
-    for d in rows:
-        vals = [f"{d[c]:.2f}" if c == "Episode energy" else f"{d[c]:.1f}" for c in cols]
-        lines.append(f"| {d['agent']} | {d['dataset']} | {d['episodes']} | " + " | ".join(vals) + " |")
-    whens = sorted({(d.get("command", ""), d.get("machine", ""), d.get("when", "")) for d in rows})
+    for name, d in rows:
+        vals = [f"{d[c]:.2f}" if c == "Episode energy" else f"{d[c]:.1f}" for c in COLUMNS]
+        lines.append(f"| {name} | {d['dataset']} | {d['episodes']} | " + " | ".join(vals) + " |")
     lines.append("")
-    lines += [f"- `{c}` on {m}, {w}" for c, m, w in whens]
+    lines += [f"- `{d.get('command', '')}` on {d.get('machine', '')}, {d.get('when', '')}" for _, d in rows]
     return "\n".join(lines)
+
+
+def _summaries(prefix: str) -> dict[str, dict]:
+    return {p.stem[len(prefix) :]: json.loads(p.read_text()) for p in (ROOT / "docs/results").glob(f"{prefix}*.json")}
+
+
+def _by_set(found: dict[str, dict]) -> list[tuple[str, dict]]:
+    order = {name: i for i, name in enumerate(SET_ORDER)}
+    return [(d["agent"], d) for key, d in sorted(found.items(), key=lambda kv: (order.get(kv[0], 99), kv[0]))]
+
+
+def results_block(_: dict) -> str:
+    return _table(_by_set(_summaries("oracle_")))
+
+
+def htp_block(_: dict) -> str:
+    return _table([("HTP-NearestFrontier" if n == "htp-nearest" else n, d) for n, d in _by_set(_summaries("htp_"))])
+
+
+def ablations_block(_: dict) -> str:
+    full = _summaries("htp_").get("standard")
+    found = _summaries("ablation_")
+    rows = [("HTP-NearestFrontier (full)", full)] if full else []
+    rows += [(label, found[key]) for key, label in ABLATIONS.items() if key in found]
+    return _table(rows)
+
+
+def htp_bench_block(data: dict) -> str:
+    a, e = data["agent_call_ms"], data["env_step_ms"]
+    st = data["stages_ms"]
+    stages = ", ".join(f"{k} {v['median']:.2f}" for k, v in st.items())
+    return "\n".join(
+        [
+            f"Measured by `{data.get('command', 'mjhot bench htp')}` on {data['machine']}, {data['when']}: "
+            f"HTP-NearestFrontier's decision time per step (the agent's call alone, no rendering) over "
+            f"{a['n']} steps in {data['setup']['houses']} large houses of `{data['setup']['dataset']}`.",
+            "",
+            "| per step | median (ms) | p90 (ms) | p99 (ms) | max (ms) |",
+            "|---|---|---|---|---|",
+            f"| HTP agent call | {a['median']:.1f} | {a['p90']:.1f} | {a['p99']:.1f} | {a['max']:.0f} |",
+            f"| env.step (physics + one RGB-D render) | {e['median']:.1f} | {e['p90']:.1f} | {e['p99']:.1f} | "
+            f"{e['max']:.0f} |",
+            "",
+            f"Agent / env median: {data['agent_over_env_median']:.2f}. Median per stage (ms): {stages}.",
+        ]
+    )
 
 
 def planners_block(data: dict) -> str:
@@ -122,8 +174,10 @@ def planners_block(data: dict) -> str:
     extra = {k: v for k, v in data.items() if k in ("mapping", "frontiers")}
     if "mapping" in extra:
         lines.append("")
-        lines.append(f"Mapping a 256x256 depth frame: {_ms(extra['mapping'])}; frontier extraction on a mapped "
-                     f"large house: {_ms(extra.get('frontiers', {}))}.")
+        lines.append(
+            f"Mapping a 256x256 depth frame: {_ms(extra['mapping'])}; frontier extraction on a mapped "
+            f"large house: {_ms(extra.get('frontiers', {}))}."
+        )
     return "\n".join(lines)
 
 
@@ -136,14 +190,17 @@ def _ms(d: dict) -> str:
 
 
 def pointnav_block(data: dict) -> str:
-    return "\n".join([
-        f"Measured by `{data['command']}` on {data['machine']}, {data['when']} "
-        f"({data['setup']['episodes_per_house']} episodes in each of {len(data['setup']['houses'])} houses, geodesic "
-        f"{data['setup']['geodesic_range_m'][0]:g}-{data['setup']['geodesic_range_m'][1]:g} m, success within "
-        f"{data['setup']['success_distance_m']:g} m):",
-        "",
-        data["table_markdown"],
-    ])
+    return "\n".join(
+        [
+            f"Measured by `{data['command']}` on {data['machine']}, {data['when']} "
+            f"({data['setup']['episodes_per_house']} episodes in each of {len(data['setup']['houses'])} houses, "
+            "geodesic "
+            f"{data['setup']['geodesic_range_m'][0]:g}-{data['setup']['geodesic_range_m'][1]:g} m, success within "
+            f"{data['setup']['success_distance_m']:g} m):",
+            "",
+            data["table_markdown"],
+        ]
+    )
 
 
 BLOCKS = {
@@ -152,6 +209,9 @@ BLOCKS = {
     "world": ("docs/bench/world.json", world_block),
     "task": ("docs/bench/task.json", task_block),
     "results": ("docs/results", results_block),
+    "htp": ("docs/results", htp_block),
+    "ablations": ("docs/results", ablations_block),
+    "htp-bench": ("docs/bench/htp.json", htp_bench_block),
 }
 
 

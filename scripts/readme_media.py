@@ -1,6 +1,7 @@
-"""Make the README's pictures: a camera frame (RGB + depth) and a top-down map with a walked path.
+"""Make the README's pictures: a camera frame (RGB + depth), a top-down map with a walked path, and HTP's
+own view of a large house in the style of the paper's Fig. 4.
 
-python scripts/readme_media.py            # writes docs/media/frame.png and docs/media/topdown.png
+python scripts/readme_media.py            # writes docs/media/frame.png, topdown.png and htp.png
 """
 
 from __future__ import annotations
@@ -45,7 +46,29 @@ def main() -> None:
     task = env.task
     imageio.imwrite(out / "topdown.png", TopDownMap(task.house, max_side_px=900).draw(pose=pose, path=task.path))
     env.close()
-    print(f"wrote {out / 'frame.png'} and {out / 'topdown.png'}")
+    htp_frame(out / "htp.png")
+    print(f"wrote {out / 'frame.png'}, {out / 'topdown.png'} and {out / 'htp.png'}")
+
+
+def htp_frame(path: Path, dataset: str = "large_default", index: int = 2, step: int = 400) -> None:
+    """HTP-NearestFrontier's camera view and its own map, graph, frontiers and subgoal at ``step``."""
+    from mjhot.env import make_longhot_env
+    from mjhot.episodes.dataset import load_dataset
+    from policies.htp import HTPAgent
+    from policies.htp.render import render_frame
+
+    episode = load_dataset(dataset).episodes[index]
+    env = make_longhot_env(episodes=[episode])
+    agent = HTPAgent(seed=0)
+    env.task.set_next_episode(episode)
+    ts = env.reset()
+    for _ in range(step):
+        if ts.last():
+            break
+        ts = env.step(agent(ts))
+    agent(ts)
+    imageio.imwrite(path, render_frame(agent, ts.observation, size_px=384))
+    env.close()
 
 
 if __name__ == "__main__":
