@@ -157,6 +157,26 @@ def htp_bench_block(data: dict) -> str:
     )
 
 
+def validate_block(_: dict) -> str:
+    lines = [
+        "| size class | houses | failed | rooms (min-max) | min reachable fraction | ray casts | grid/ray mismatches |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    runs = []
+    for size in ("small", "medium", "large"):
+        path = ROOT / f"docs/bench/world_validate_{size}.json"
+        if not path.exists():
+            continue
+        d = json.loads(path.read_text())
+        r = d[size]
+        lines.append(
+            f"| {size} | {r['houses']:,} | {r['failed']} | {r['rooms_min_max'][0]}-{r['rooms_min_max'][1]} | "
+            f"{r['min_reachable_fraction']:.3f} | {r['rays']:,} | {r['ray_mismatches']:,} |"
+        )
+        runs.append(f"- `{d['command']}` on {d['machine']}, {d['when']} ({d['seconds']:.0f} s)")
+    return "\n".join([*lines, "", *runs])
+
+
 def planners_block(data: dict) -> str:
     a, o = data["astar"], data["ompl"]
     r = o["length_ratio_vs_astar"]
@@ -209,6 +229,7 @@ BLOCKS = {
     "world": ("docs/bench/world.json", world_block),
     "task": ("docs/bench/task.json", task_block),
     "results": ("docs/results", results_block),
+    "validate": ("docs/bench", validate_block),
     "htp": ("docs/results", htp_block),
     "ablations": ("docs/results", ablations_block),
     "htp-bench": ("docs/bench/htp.json", htp_bench_block),
