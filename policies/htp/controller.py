@@ -6,9 +6,10 @@ that fails, on the window around the whole explored part), trying inflation marg
 widest first (discrete 30 degree headings wander off a path that hugs corners; a tight door still gets the
 narrow margin). `planners.PathFollower` follows the path. It replans when the goal moves by more than
 ``goal_moved``, when the robot drifts off the path or a FORWARD did not move it, when the map shows an
-obstacle within the planned clearance of the next 3 m of the path, and every ``replan_every`` steps. After three blocked moves in a row it turns to the most open heading
-on the map and steps into it. A goal the planner cannot reach (inside an obstacle, or walled off) is retried
-at points pulled back toward the robot, since object goals are only approached to within a metre or so.
+obstacle within the planned clearance of the next 3 m of the path, and every ``replan_every`` steps. After
+three blocked moves in a row it turns to the most open heading on the map and steps into it. A goal the
+planner cannot reach (inside an obstacle, or walled off) is retried at points pulled back toward the
+robot, since object goals are only approached to within a metre or so.
 """
 
 from __future__ import annotations
