@@ -18,3 +18,7 @@ for preset in no_graph random_closeness random_exploration random_object_nav; do
   mjhot evaluate --agent htp --config "$preset" --dataset standard --workers "$W" --video 1 --out "runs/htp_ablation_$preset"
   cp "runs/htp_ablation_$preset/summary.json" "docs/results/ablation_$preset.json"
 done
+# The graph's memory matters most where objects are far apart: w/o graph on the large default set too.
+mjhot evaluate --agent htp --config no_graph --dataset large_default --workers "$W" --video 1 \
+  --out runs/htp_ablation_large_default_no_graph
+cp runs/htp_ablation_large_default_no_graph/summary.json docs/results/ablation_large_default_no_graph.json

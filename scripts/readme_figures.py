@@ -129,10 +129,17 @@ def htp_block(_: dict) -> str:
 
 
 def ablations_block(_: dict) -> str:
-    full = _summaries("htp_").get("standard")
-    found = _summaries("ablation_")
-    rows = [("HTP-NearestFrontier (full)", full)] if full else []
-    rows += [(label, found[key]) for key, label in ABLATIONS.items() if key in found]
+    """Per dataset: full HTP (htp_<set>.json), then each ablation found (ablation_*.json, told apart by the
+    preset in their agent_kwargs) in the paper's order."""
+    full = _summaries("htp_")
+    by_set: dict[str, dict[str, dict]] = {}
+    for d in _summaries("ablation_").values():
+        by_set.setdefault(d["dataset"], {})[str(d.get("agent_kwargs", {}).get("config"))] = d
+    rows: list[tuple[str, dict]] = []
+    for name in sorted(by_set, key=lambda n: (SET_ORDER.index(n) if n in SET_ORDER else 99, n)):
+        if name in full:
+            rows.append(("HTP-NearestFrontier (full)", full[name]))
+        rows += [(label, by_set[name][key]) for key, label in ABLATIONS.items() if key in by_set[name]]
     return _table(rows)
 
 
