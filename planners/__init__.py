@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from planners.astar import GridAStar
 from planners.collision import FreeSpace
+from planners.egomap import EgoMap
 from planners.follower import FollowerConfig, PathFollower
 from planners.frontiers import Frontier, find_frontiers, frontier_mask
 from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate, make_map_grid, update_map
@@ -38,6 +39,7 @@ __all__ = [
     "UNKNOWN",
     "CameraIntrinsics",
     "DepthMapper",
+    "EgoMap",
     "FollowerConfig",
     "FreeSpace",
     "Frontier",

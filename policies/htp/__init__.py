@@ -3,8 +3,8 @@
 `HTPAgent` assembles the modules named by an `HTPConfig` (or a preset): the topological graph builder
 (`graph`), a node encoder (`encoders`), an object-closeness source (`closeness`), an exploration scorer and
 the weighted frontier exploration (`exploration`, `frontiers`), an object-navigation policy (`objectnav`),
-the low-level controller (`controller`, on the agent's own map from `mapping`), the high-level finite-state
-controller (`fsm`) and the pick-drop module (`pickdrop`). `render` draws the agent's view of the world.
+the low-level controller (`controller`, on the agent's own map, `planners.EgoMap`), the high-level
+finite-state controller (`fsm`) and the pick-drop module (`pickdrop`). `render` draws the agent's view of the world.
 No module reads a privileged observation.
 """
 

@@ -24,12 +24,12 @@ import dm_env
 import numpy as np
 
 from mjhot.robot import CameraConfig
+from planners.egomap import EgoMap
 from policies.htp.config import CLOSENESS, ENCODERS, OBJECT_NAV, PLANNERS, SCORERS, HTPConfig, build, spec_name
 from policies.htp.exploration import FrontierExplorer
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.fsm import Kind, Knowledge, SubTask, decide
 from policies.htp.graph import TopoGraph
-from policies.htp.mapping import AgentMap
 from policies.htp.modules import FORWARD, TURN_LEFT, StepContext
 from policies.htp.objectnav import RandomizedObjectNav
 from policies.htp.perception import ColourSegmenter
@@ -74,7 +74,7 @@ class HTPAgent:
             use_graph=cfg.graph,
             approach=cfg.approach,
         )
-        self.map = AgentMap(self.camera, size_m=cfg.map_size_m, max_depth=cfg.max_depth)
+        self.map = EgoMap(self.camera, size_m=cfg.map_size_m, max_depth=cfg.max_depth)
         self.tracker = FrontierTracker(cfg.directions, cfg.frontier_min_size)
         self.graph: TopoGraph | None = None
         self.segmenter: ColourSegmenter | None = None

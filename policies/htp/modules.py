@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+from planners.egomap import EgoMap
 from policies.htp.graph import Localisation, TopoGraph
-from policies.htp.mapping import AgentMap
 from policies.htp.perception import ColourSegmenter, Detection
 
 if TYPE_CHECKING:
@@ -43,7 +43,7 @@ class StepContext:
     labels: np.ndarray  # (H, W) colour labels (ColourSegmenter.labels)
     detections: dict[int, Detection]
     segmenter: ColourSegmenter
-    map: AgentMap
+    map: EgoMap
     graph: TopoGraph
     loc: Localisation
     bumped: bool  # the last FORWARD did not move the robot

@@ -6,15 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from mjhot.grid import FREE, OCCUPIED
+from planners.egomap import EgoMap
 from policies.htp.exploration import NearestFrontierScorer, RandomScorer
 from policies.htp.graph import TopoGraph
-from policies.htp.mapping import AgentMap
 from policies.htp.modules import StepContext
 
 K = 4
 
 
-def _ctx(graph: TopoGraph, amap: AgentMap, pose, t: int) -> StepContext:
+def _ctx(graph: TopoGraph, amap: EgoMap, pose, t: int) -> StepContext:
     pose = np.asarray(pose, dtype=float)
     return StepContext(
         t=t,
@@ -36,9 +36,9 @@ def _ctx(graph: TopoGraph, amap: AgentMap, pose, t: int) -> StepContext:
     )
 
 
-def _room_map() -> AgentMap:
+def _room_map() -> EgoMap:
     """A free 8 m x 4 m room around the origin, split by a wall at x = 1 except for a gap at the top."""
-    amap = AgentMap(size_m=20.0)
+    amap = EgoMap(size_m=20.0)
     amap.reset((0.0, 0.0))
     grid = amap.grid
     rc = grid.world_to_cell(np.array([[-4.0, -2.0], [4.0, 2.0]]))
