@@ -68,7 +68,7 @@ def find_frontiers(
     keep = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= max(int(min_size), 1)) + 1
     if keep.size == 0:
         return []
-    standable = _standable(grid, robot_radius, robot_xy)
+    standable = standable_cells(grid, robot_radius, robot_xy)
     rr, cc = np.nonzero(mask)
     lab = labels[rr, cc]
     sel = np.isin(lab, keep)
@@ -99,8 +99,8 @@ def find_frontiers(
     return frontiers
 
 
-def _standable(
-    grid: OccupancyGrid, robot_radius: float, robot_xy: tuple[float, float] | np.ndarray | None
+def standable_cells(
+    grid: OccupancyGrid, robot_radius: float, robot_xy: tuple[float, float] | np.ndarray | None = None
 ) -> np.ndarray:
     """Cells the robot's centre may occupy: FREE and not within ``robot_radius`` of an obstacle (and,
     given the robot's position, 4-connected to it through such cells).

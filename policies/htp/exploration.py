@@ -18,12 +18,11 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import skfmm
 
-from mjhot.grid import FREE, OCCUPIED
 from mjhot.robot import RADIUS
+from planners.frontiers import standable_cells
 from policies.htp.controller import bearing_to
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
@@ -62,11 +61,7 @@ class NearestFrontierScorer(Module):
         m = ctx.map
         box = m.box_around(np.array([ctx.pose[:2]]), 0.5)
         view = m.window(box)
-        occ = (view.data == OCCUPIED).astype(np.uint8)
-        k = int(np.floor(RADIUS / view.resolution))
-        off = np.arange(-k, k + 1)
-        disc = ((off[:, None] ** 2 + off[None, :] ** 2) * view.resolution**2 < RADIUS**2).astype(np.uint8)
-        standable = (cv2.dilate(occ, disc) == 0) & (view.data == FREE)
+        standable = standable_cells(view, RADIUS)
         c = self.coarse
         h, w = standable.shape
         hc, wc = -(-h // c), -(-w // c)

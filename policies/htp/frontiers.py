@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from mjhot.grid import FREE, OCCUPIED, OccupancyGrid
+from mjhot.grid import OccupancyGrid
 from mjhot.robot import RADIUS
-from planners.frontiers import Frontier, find_frontiers, frontier_mask
+from planners.frontiers import Frontier, find_frontiers, frontier_mask, standable_cells
 from policies.htp.graph import Localisation, TopoGraph
 
 
@@ -61,13 +61,7 @@ def find_frontiers_fast(
     rr, cc, lab = rr[keep], cc[keep], lab[keep]
     if rr.size == 0:
         return []
-    occupied = (grid.data == OCCUPIED).astype(np.uint8)
-    k = int(np.floor(robot_radius / grid.resolution))
-    if robot_radius > 0 and k > 0:
-        off = np.arange(-k, k + 1)
-        disc = ((off[:, None] ** 2 + off[None, :] ** 2) * grid.resolution**2 < robot_radius**2).astype(np.uint8)
-        occupied = cv2.dilate(occupied, disc, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    standable = (occupied == 0) & (grid.data == FREE)
+    standable = standable_cells(grid, robot_radius)
     ok = standable[rr, cc]
     if robot_xy is not None:
         pad = np.zeros((hc * f, wc * f), dtype=bool)
