@@ -10,30 +10,13 @@ from planners.egomap import EgoMap
 from policies.htp.exploration import NearestFrontierScorer, RandomScorer
 from policies.htp.graph import TopoGraph
 from policies.htp.modules import StepContext
+from tests.policies.htp.contexts import make_ctx
 
 K = 4
 
 
 def _ctx(graph: TopoGraph, amap: EgoMap, pose, t: int) -> StepContext:
-    pose = np.asarray(pose, dtype=float)
-    return StepContext(
-        t=t,
-        max_steps=2500,
-        k=K,
-        rgb=np.zeros((4, 4, 3), np.uint8),
-        depth=np.ones((4, 4), np.float32),
-        pose=pose,
-        hand=np.zeros(K + 1),
-        delivered=np.zeros(K),
-        labels=np.full((4, 4), -1),
-        detections={},
-        segmenter=None,  # type: ignore[arg-type]
-        map=amap,
-        graph=graph,
-        loc=graph.localise(pose, t),
-        bumped=False,
-        rng=np.random.default_rng(0),
-    )
+    return make_ctx(graph, pose, t, amap=amap)
 
 
 def _room_map() -> EgoMap:

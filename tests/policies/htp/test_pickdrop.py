@@ -10,6 +10,7 @@ import numpy as np
 from policies.htp.graph import TopoGraph
 from policies.htp.modules import DROP, FORWARD, PICKUP, TURN_LEFT, StepContext
 from policies.htp.pickdrop import PickDrop
+from tests.policies.htp.contexts import make_ctx
 
 K = 4
 
@@ -51,27 +52,7 @@ class Wander:
 
 
 def _ctx(graph: TopoGraph, pose, t: int, closeness=None, controller=None) -> StepContext:
-    pose = np.asarray(pose, dtype=float)
-    return StepContext(
-        t=t,
-        max_steps=2500,
-        k=K,
-        rgb=np.zeros((4, 4, 3), np.uint8),
-        depth=np.ones((4, 4), np.float32),
-        pose=pose,
-        hand=np.zeros(K + 1),
-        delivered=np.zeros(K),
-        labels=np.full((4, 4), -1),
-        detections={},
-        segmenter=None,  # type: ignore[arg-type]
-        map=None,  # type: ignore[arg-type]
-        graph=graph,
-        loc=graph.localise(pose, t),
-        bumped=False,
-        rng=np.random.default_rng(0),
-        closeness=np.zeros(K + 2) if closeness is None else np.asarray(closeness, dtype=float),
-        controller=controller,
-    )
+    return make_ctx(graph, pose, t, closeness=closeness, controller=controller)
 
 
 def _graph_with_object_at_node_1() -> TopoGraph:
