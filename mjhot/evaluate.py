@@ -145,7 +145,8 @@ class _VideoRecorder:
         from mjhot.render.video import VideoWriter
 
         self.env = env
-        self.agent_render = getattr(agent, "render", None) if callable(getattr(agent, "render", None)) else None
+        render = getattr(agent, "render", None)
+        self.agent_render = render if callable(render) else None
         self.writer = VideoWriter(path, fps=10)
         self.map = TopDownMap(env.task.house)
         to255 = lambda rgb: tuple(int(255 * c) for c in rgb)  # noqa: E731

@@ -11,6 +11,7 @@ from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from mjhot.robot import RADIUS, CameraConfig
 from mjhot.robot.entity import CAMERA_FORWARD
 from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate
+from planners.path import Path
 
 
 class EgoMap:
@@ -167,6 +168,27 @@ class EgoMap:
         self.explored_box = (
             new if old is None else (min(old[0], new[0]), min(old[1], new[1]), max(old[2], new[2]), max(old[3], new[3]))
         )
+
+    def path_blocked(self, path: Path, xy: np.ndarray, radius: float, points_ahead: int | None = None) -> bool:
+        """Whether the map now shows an obstacle within ``radius`` (the clearance ``path`` was planned with)
+        of the rest of ``path`` from its point nearest ``xy`` (the next ``points_ahead`` 5 cm points, or all).
+        Points within 0.3 m of the robot, or of a goal the planner snapped, are skipped: they may sit in the
+        inflated margin."""
+        if self.grid is None:
+            return False
+        pts = path.resampled(0.05)
+        i = int(np.argmin(np.hypot(*(pts - xy[:2]).T)))
+        rest = pts[i:] if points_ahead is None else pts[i : i + points_ahead]
+        rest = rest[np.hypot(*(rest - xy[:2]).T) > 0.3]
+        if path.goal_snapped:
+            rest = rest[np.hypot(*(rest - path.goal).T) > 0.3]
+        if rest.shape[0] == 0:
+            return False
+        view, _ = self.window_around(rest, radius + 0.1)
+        if not (view.data == OCCUPIED).any():
+            return False
+        rc = view.world_to_cell(rest)
+        return bool((view.clearance()[rc[:, 0], rc[:, 1]] < radius).any())
 
     def mark_bump(self, pose: np.ndarray, reach: float = 0.12, half_angle_deg: float = 30.0) -> int:
         """Mark OCCUPIED the arc of cells just ahead of the robot's body (after a FORWARD that did not

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjhot.grid import OCCUPIED, OccupancyGrid
+from mjhot.robot import RADIUS
 from planners.path import Path
 
 FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
@@ -123,3 +125,21 @@ class PathFollower:
             return None
         self._last_forward_from = (float(xy[0]), float(xy[1]))
         return FORWARD
+
+
+def escape_moves(grid: OccupancyGrid, pose: np.ndarray, robot_radius: float = RADIUS) -> list[int]:
+    """After repeated blocked moves: turn to the 30-degree heading with the longest free run (up to 1 m) on
+    ``grid`` inflated by the body radius, then two steps forward."""
+    inflated = grid.inflate(robot_radius)
+    best, best_turns = -1.0, 0
+    for turns in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
+        yaw = pose[2] + turns * math.radians(30)
+        run = 0.0
+        for d in np.arange(0.1, 1.0, 0.05):
+            if inflated.value_at((pose[0] + d * math.cos(yaw), pose[1] + d * math.sin(yaw))) == OCCUPIED:
+                break
+            run = d
+        if run > best + 1e-9:
+            best, best_turns = run, turns
+    move = TURN_LEFT if best_turns > 0 else TURN_RIGHT
+    return [move] * abs(best_turns) + [FORWARD, FORWARD]

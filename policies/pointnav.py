@@ -38,12 +38,12 @@ import math
 import dm_env
 import numpy as np
 
-from mjhot.grid import OCCUPIED, OccupancyGrid
+from mjhot.grid import OccupancyGrid
 from mjhot.house import House
 from mjhot.robot import RADIUS, CameraConfig
 from planners import GridAStar
 from planners.egomap import EgoMap
-from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT, FollowerConfig, PathFollower
+from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT, FollowerConfig, PathFollower, escape_moves
 from planners.path import Path, PathPlanner
 from policies.privileged import GroundTruthHouse
 
@@ -165,44 +165,6 @@ class PointNavAgent:
         self.stats["no_path"] += 1
         return None
 
-    def _path_blocked(self, pose: np.ndarray) -> bool:
-        """Whether the map now shows an obstacle within the planned clearance of the rest of the path: a
-        path point in a cell the path's planner would now inflate over (clearance < its radius)."""
-        path = self._follower.path
-        if self._map is None or path is None or self._map.grid is None:
-            return False
-        pts = path.resampled(0.05)
-        i = int(np.argmin(np.linalg.norm(pts - pose[:2], axis=1)))
-        rest = pts[i:]
-        rest = rest[np.linalg.norm(rest - pose[:2], axis=1) > 0.3]  # the start may sit in the inflated margin
-        if path.goal_snapped:
-            rest = rest[np.linalg.norm(rest - path.goal, axis=1) > 0.3]
-        if rest.shape[0] == 0:
-            return False
-        radius = RADIUS + self._path_margin
-        view, _ = self._map.window_around(rest, radius + 0.1)
-        if not (view.data == OCCUPIED).any():
-            return False
-        clearance = view.clearance()
-        rc = view.world_to_cell(rest)
-        return bool((clearance[rc[:, 0], rc[:, 1]] < radius).any())
-
-    def _escape_moves(self, grid: OccupancyGrid, pose: np.ndarray) -> list[int]:
-        """Turn to the 30-degree heading with the longest free run on ``grid``, then two steps forward."""
-        inflated = grid.inflate(RADIUS)
-        best, best_turns = -1.0, 0
-        for turns in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
-            yaw = pose[2] + turns * math.radians(30)
-            run = 0.0
-            for d in np.arange(0.1, 1.0, 0.05):
-                if inflated.value_at((pose[0] + d * math.cos(yaw), pose[1] + d * math.sin(yaw))) == OCCUPIED:
-                    break
-                run = d
-            if run > best + 1e-9:
-                best, best_turns = run, turns
-        move = TURN_LEFT if best_turns > 0 else TURN_RIGHT
-        return [move] * abs(best_turns) + [FORWARD, FORWARD]
-
     # -- acting -------------------------------------------------------------------------------------
     def __call__(self, time_step: dm_env.TimeStep) -> int:
         if time_step.first():
@@ -243,7 +205,13 @@ class PointNavAgent:
         replan = self._follower.needs_replan(pose_t) or blocked_forward
         if not replan and self.replan_every > 0 and self._steps - self._last_plan_step >= self.replan_every:
             replan = True
-        if not replan and self._path_blocked(pose):
+        path = self._follower.path
+        if (
+            not replan
+            and self._map is not None
+            and path is not None
+            and self._map.path_blocked(path, pose, RADIUS + self._path_margin)
+        ):
             self.stats["replans_map"] += 1
             replan = True
         if replan:
@@ -251,7 +219,7 @@ class PointNavAgent:
                 self._stuck = 0
                 self.stats["escapes"] += 1
                 self._follower.set_path(None)
-                self._escape = self._escape_moves(self._planning_grid(pose, goal), pose)
+                self._escape = escape_moves(self._planning_grid(pose, goal), pose)
                 return self._escape.pop(0)
             path = self._plan(pose, goal)
             if path is None:  # e.g. wedged inside the inflated margin: wiggle and retry

@@ -190,10 +190,10 @@ class HTPAgent:
             positions = np.array(positions, dtype=np.float64)
             positions[gone] = np.nan
         feature = self.encoder.encode(rgb, depth)
-        if self.config.graph:
-            graph.update(pose, self.t, feature, closeness, positions)
+        if self.config.graph:  # ctx.loc localised this step already
+            graph.store(ctx.loc, feature, closeness, positions)
         else:
-            graph.update(pose, self.t, feature)
+            graph.store(ctx.loc, feature)
         self._track_hand(ctx)
         clock.lap("graph")
 

@@ -18,10 +18,9 @@ import math
 
 import numpy as np
 
-from mjhot.grid import OCCUPIED, OccupancyGrid
 from mjhot.robot import RADIUS
 from planners import GridAStar
-from planners.follower import FollowerConfig, PathFollower
+from planners.follower import FollowerConfig, PathFollower, escape_moves
 from planners.path import Path, PathPlanner
 from policies.htp.modules import FORWARD, TURN_LEFT, TURN_RIGHT, Module, StepContext
 
@@ -32,17 +31,6 @@ def bearing_to(pose: np.ndarray, xy: np.ndarray | tuple[float, float]) -> float:
     """Angle (rad, left positive) from the robot's heading to the point ``xy``."""
     a = math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2]
     return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def free_run(grid: OccupancyGrid, pose: np.ndarray, yaw: float, reach: float = 1.0) -> float:
-    """How far (m, up to ``reach``) the inflated ``grid`` is free from ``pose`` along heading ``yaw``."""
-    inflated = grid.inflate(RADIUS)
-    run = 0.0
-    for d in np.arange(0.1, reach, 0.05):
-        if inflated.value_at((pose[0] + d * math.cos(yaw), pose[1] + d * math.sin(yaw))) == OCCUPIED:
-            break
-        run = float(d)
-    return run
 
 
 def _cells(box: tuple[int, int, int, int]) -> int:
@@ -133,39 +121,6 @@ class PlannerController(Module):
         self.stats["no_path"] += 1
         return None
 
-    def _path_blocked(self, ctx: StepContext) -> bool:
-        """Whether the map now shows an obstacle within the planned clearance of the next 3 m of the path."""
-        path = self._follower.path
-        if path is None:
-            return False
-        pose = ctx.pose
-        pts = path.resampled(0.05)
-        i = int(np.argmin(np.hypot(*(pts - pose[:2]).T)))
-        rest = pts[i : i + 60]
-        rest = rest[np.hypot(*(rest - pose[:2]).T) > 0.3]  # the start may sit in the inflated margin
-        if path.goal_snapped:
-            rest = rest[np.hypot(*(rest - path.goal).T) > 0.3]
-        if rest.shape[0] == 0:
-            return False
-        radius = RADIUS + self._margin
-        view = ctx.map.window(ctx.map.box_around(rest, radius + 0.1, explored=False))
-        if not (view.data == OCCUPIED).any():
-            return False
-        rc = view.world_to_cell(rest)
-        return bool((view.clearance()[rc[:, 0], rc[:, 1]] < radius).any())
-
-    def _escape_moves(self, ctx: StepContext) -> list[int]:
-        """Turn to the 30 degree heading with the longest free run on the map, then two steps forward."""
-        pose = ctx.pose
-        view = ctx.map.window(ctx.map.box_around(np.array([pose[:2]]), 1.5, explored=False))
-        best, best_turns = -1.0, 0
-        for turns in (0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6):
-            run = free_run(view, pose, pose[2] + turns * math.radians(30))
-            if run > best + 1e-9:
-                best, best_turns = run, turns
-        move = TURN_LEFT if best_turns > 0 else TURN_RIGHT
-        return [move] * abs(best_turns) + [FORWARD, FORWARD]
-
     # -- acting -------------------------------------------------------------------------------------
     def act(self, ctx: StepContext, goal: np.ndarray, tolerance: float = 0.3) -> int | None:
         goal = np.asarray(goal, dtype=np.float64)
@@ -186,7 +141,8 @@ class PlannerController(Module):
         replan = self._goal is None or float(np.hypot(*(goal - self._goal))) > self.goal_moved
         replan = replan or self._follower.needs_replan(pose_t) or ctx.bumped
         replan = replan or (self.replan_every > 0 and ctx.t - self._last_plan_t >= self.replan_every)
-        if not replan and self._path_blocked(ctx):
+        path = self._follower.path
+        if not replan and path is not None and ctx.map.path_blocked(path, pose, RADIUS + self._margin, 60):
             self.stats["replans_map"] += 1
             replan = True
         if replan:
@@ -195,7 +151,8 @@ class PlannerController(Module):
                 self.stats["escapes"] += 1
                 self._follower.set_path(None)
                 self._goal = None
-                self._escape = self._escape_moves(ctx)
+                view = ctx.map.window(ctx.map.box_around(np.array([pose[:2]]), 1.5, explored=False))
+                self._escape = escape_moves(view, pose)
                 return self._escape.pop(0)
             path = self._plan(ctx, goal)
             self._goal = goal

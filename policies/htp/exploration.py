@@ -163,7 +163,6 @@ class FrontierExplorer:
 
     def reset(self) -> None:
         self.goal: np.ndarray | None = None
-        self.choice: tuple[int, int] | None = None
         self._best_d = math.inf
         self._since_progress = 0
         self._scan = 0
@@ -185,7 +184,7 @@ class FrontierExplorer:
         goal = g.representative[i, j].copy()
         if self.goal is None or float(np.hypot(*(goal - self.goal))) > 0.75:
             self._best_d, self._since_progress = math.inf, 0
-        self.goal, self.choice = goal, (int(i), int(j))
+        self.goal = goal
         d = float(np.hypot(*(goal - ctx.pose[:2])))
         if d < self._best_d - self.progress:
             self._best_d, self._since_progress = d, 0
@@ -204,7 +203,7 @@ class FrontierExplorer:
         assert ctx.controller is not None and ctx.graph.current is not None
         g = ctx.graph
         here = g.current.node
-        self.goal, self.choice = None, None
+        self.goal = None
         tracker.blacklist.clear()
         if g.num_nodes <= 1:
             self._scan = 11

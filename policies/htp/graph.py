@@ -54,7 +54,6 @@ class TopoGraph:
     d: int = 12
     update_rule: str = "max"
     _xy: list[tuple[float, float]] = field(default_factory=list)
-    _created: list[int] = field(default_factory=list)
     _last_visit: list[int] = field(default_factory=list)
     edges: set[tuple[int, int]] = field(default_factory=set)
     features: np.ndarray = field(init=False)
@@ -110,7 +109,6 @@ class TopoGraph:
     # -- updates ------------------------------------------------------------------------------------
     def reset(self) -> None:
         self._xy.clear()
-        self._created.clear()
         self._last_visit.clear()
         self.edges.clear()
         self.current = None
@@ -118,7 +116,6 @@ class TopoGraph:
 
     def _add_node(self, xy: tuple[float, float], t: int) -> int:
         self._xy.append((float(xy[0]), float(xy[1])))
-        self._created.append(t)
         self._last_visit.append(t)
         grow = lambda a, fill: np.concatenate([a, np.full((1, *a.shape[1:]), fill, dtype=a.dtype)])  # noqa: E731
         self.features = grow(self.features, 0)
@@ -151,15 +148,26 @@ class TopoGraph:
         closeness: np.ndarray | None = None,
         positions: np.ndarray | None = None,
     ) -> Localisation:
-        """Localise, then store this frame's feature and closeness scores at the current node-direction;
-        ``positions`` ((num_objects, 2), NaN where unknown) are where the view put each object, kept with
-        the closeness score they came with."""
+        """Localise, then `store` this frame's feature and closeness scores at the current node-direction."""
         loc = self.localise(pose, t)
+        self.store(loc, feature, closeness, positions)
+        return loc
+
+    def store(
+        self,
+        loc: Localisation,
+        feature: np.ndarray | None = None,
+        closeness: np.ndarray | None = None,
+        positions: np.ndarray | None = None,
+    ) -> None:
+        """Write a frame's feature and closeness scores at ``loc``'s node-direction; ``positions``
+        ((num_objects, 2), NaN where unknown) are where the view put each object, kept with the closeness
+        score they came with."""
+        i, j = loc.node, loc.direction
         if feature is not None:
-            self.features[loc.node, loc.direction] = feature
+            self.features[i, j] = feature
         if closeness is not None:
             c = np.asarray(closeness, dtype=np.float32)
-            i, j = loc.node, loc.direction
             old = self.closeness[i, j]
             take = (c >= old) & (c > 0) if self.update_rule == "max" else np.ones_like(c, dtype=bool)
             self.closeness[i, j] = np.where(take, c, old)
@@ -167,7 +175,6 @@ class TopoGraph:
                 self.sightings[i, j][take] = np.asarray(positions, dtype=np.float64)[take]
             if self.update_rule == "overwrite":
                 self.sightings[i, j][c <= 0] = np.nan
-        return loc
 
     def sighting(self, obj: int, node: int, direction: int) -> np.ndarray | None:
         """Where the view stored at (node, direction) put object ``obj``, if it gave a position."""

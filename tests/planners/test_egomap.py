@@ -87,3 +87,19 @@ def test_boxes_and_windows_share_cells() -> None:
     assert whole == (0, 0, *emap.grid.shape)  # clipped to the map
     with pytest.raises(RuntimeError, match="reset"):
         EgoMap().window((0, 0, 1, 1))
+
+
+def test_path_blocked_sees_a_new_obstacle_ahead_only() -> None:
+    from planners.path import Path
+
+    emap = EgoMap(CameraConfig(32, 32), size_m=10.0)
+    emap.reset((0.0, 0.0))
+    path = Path(np.array([[0.0, 0.0], [4.0, 0.0]]), "test")
+    assert not emap.path_blocked(path, np.zeros(3), 0.2)
+    r, c = emap.grid.world_to_cell(np.array([2.0, 0.1]))
+    emap.grid.data[r, c] = OCCUPIED  # 10 cm off the path, inside its 0.2 m clearance
+    emap.grid.invalidate()
+    assert emap.path_blocked(path, np.zeros(3), 0.2)
+    assert not emap.path_blocked(path, np.zeros(3), 0.05)  # clear of a narrower body
+    assert not emap.path_blocked(path, np.zeros(3), 0.2, points_ahead=20)  # 1 m ahead: not there yet
+    assert not emap.path_blocked(path, np.array([3.0, 0.0, 0.0]), 0.2)  # already past it
