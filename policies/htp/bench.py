@@ -72,7 +72,6 @@ def run_benchmark(dataset: str = "large_default", houses: int = 4, steps: int = 
                 "episode_id": ep.episode_id,
                 "house": f"{ep.house_size}/{ep.house_seed}",
                 "steps": n,
-                "delivered": m.delivered if hasattr(m, "delivered") else None,
                 "progress": m.progress,
                 "nodes": agent.graph.num_nodes if agent.graph else 0,
                 "explored_box_cells": _box_cells(agent),
