@@ -46,8 +46,11 @@ class EnvInfo:
 
     ``actions`` are the action names in index order (Long-HOT: FORWARD, TURN_LEFT, TURN_RIGHT, PICKUP,
     DROP); ``forward_m`` and ``turn_deg`` the size of one FORWARD and one TURN. ``pick_radius`` and
-    ``capacity`` are the transport rules (None for tasks without pick and drop). ``house`` is the full
+    ``capacity`` are the transport rules (None for tasks without pick and drop), ``reach`` the reach rule
+    (``"line_of_sight"`` or the paper's ``"distance"``, see `mjhot.tasks.rules`). ``house`` is the full
     specification of the current house, only where the environment is privileged (None otherwise).
+    ``sensors`` names the robot's noise preset (``"paper"``: noiseless depth, moves and odometry, as in the
+    paper; ``"noisy"``; see `mjhot.robot.noise`), so an agent can tell which world it acts in.
     """
 
     max_steps: int
@@ -58,7 +61,9 @@ class EnvInfo:
     privileged: bool = False
     pick_radius: float | None = None
     capacity: int | None = None
+    reach: str | None = None
     house: HouseSpec | None = None
+    sensors: str = "paper"
 
     def action(self, name: str) -> int:
         """The index of the action called ``name``."""

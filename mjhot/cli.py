@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 
 from mjhot.house.spec import SIZE_CLASSES
+from mjhot.robot.noise import SENSOR_PRESETS
+from mjhot.tasks.rules import LINE_OF_SIGHT, REACH_RULES
 
 
 def _positive_int(text: str) -> int:
@@ -156,7 +158,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mjhot.tasks.longhot import LongHOTConfig
 
     steps = {"max_steps": args.max_steps} if args.max_steps is not None else {}  # LongHOTConfig holds T's default
-    config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, **steps)
+    config = LongHOTConfig(
+        wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, reach=args.reach, **steps
+    )
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
     if not isinstance(agent_kwargs, dict):
         raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
@@ -178,6 +182,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         agent_kwargs=agent_kwargs,
         config=config,
         camera=_camera_fields(args),
+        sensors=args.sensors,
         command=shlex.join(["mjhot", *args.argv]),
     )
     print(markdown_table(summary["title"], summary))
@@ -283,10 +288,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", type=int, default=0, metavar="N", help="save videos of the first N episodes")
     p.add_argument("--wrong-pickup-terminates", action="store_true", help="appendix A.2's early termination")
     p.add_argument(
+        "--reach",
+        choices=REACH_RULES,
+        default=LINE_OF_SIGHT,
+        help="PICKUP/DROP reach: within R and in sight from the camera height (default), or the paper's plain "
+        "distance rule",
+    )
+    p.add_argument(
         "--max-steps",
         type=_positive_int,
         default=None,
         help="episode step limit T (default: the task's, LongHOTConfig.max_steps)",
+    )
+    p.add_argument(
+        "--sensors",
+        choices=sorted(SENSOR_PRESETS),
+        default="paper",
+        help="noise preset of the robot's depth, odometry and moves: paper (noiseless, as in the paper) or noisy "
+        "(literature values, docs/design.md); recorded in the results",
     )
     _add_camera_args(p)
     p.set_defaults(func=_cmd_evaluate)

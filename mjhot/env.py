@@ -7,7 +7,7 @@ import numpy as np
 from dm_control import composer
 
 from mjhot.house import House, generate_house
-from mjhot.robot import CameraConfig, DiffDriveRobot, OdometryNoise
+from mjhot.robot import CameraConfig, DiffDriveRobot, SensorNoise
 
 
 def make_environment(task: composer.Task, seed: int | np.random.RandomState = 0) -> composer.Environment:
@@ -27,15 +27,17 @@ def make_roam_env(
     *,
     house: House | None = None,
     camera: CameraConfig | None = None,
-    odometry_noise: OdometryNoise | None = None,
+    sensors: str | SensorNoise = "paper",
     action_mode: str = "discrete",
     max_steps: int = 500,
 ) -> composer.Environment:
-    """The robot roaming house ``seed`` of ``size`` (or a given ``house``); see `mjhot.tasks.roam.Roam`."""
+    """The robot roaming house ``seed`` of ``size`` (or a given ``house``); see `mjhot.tasks.roam.Roam`.
+    ``sensors``: the noise preset (`mjhot.robot.noise`: ``"paper"``, noiseless, or ``"noisy"``) or a
+    `SensorNoise`."""
     from mjhot.tasks.roam import Roam
 
     house = house or generate_house(seed, size)
-    robot = DiffDriveRobot(camera=camera, odometry_noise=odometry_noise)
+    robot = DiffDriveRobot(camera=camera, sensors=sensors)
     return make_environment(Roam(house, robot, action_mode=action_mode, max_steps=max_steps), seed)
 
 
@@ -138,15 +140,19 @@ def make_longhot_env(
     *,
     config=None,
     camera: CameraConfig | None = None,
-    odometry_noise: OdometryNoise | None = None,
+    sensors: str | SensorNoise = "paper",
     seed: int = 0,
     order: str = "sequential",
     episodes: list | None = None,
 ) -> dm_env.Environment:
     """Long-HOT over a dataset (a shipped name, a json.gz path, or an EpisodeDataset).
 
-    One house: the composer Environment itself. Several: a `HouseSwitchingEnvironment`.
+    One house: the composer Environment itself. Several: a `HouseSwitchingEnvironment`. ``sensors``: the
+    robot's noise preset (``"paper"``, noiseless as in the paper; ``"noisy"``) or a `SensorNoise`.
     """
+    from mjhot.robot.noise import sensor_noise
+
+    sensors = sensor_noise(sensors)  # an unknown preset fails here, not at the first house
     from mjhot.episodes.dataset import EpisodeDataset, load_dataset
     from mjhot.tasks.longhot import LongHOT
 
@@ -155,7 +161,7 @@ def make_longhot_env(
         episodes = ds.episodes
 
     def make_task(house: House, eps: list) -> LongHOT:
-        robot = DiffDriveRobot(camera=camera, odometry_noise=odometry_noise)
+        robot = DiffDriveRobot(camera=camera, sensors=sensors)
         return LongHOT(house, eps, robot, config)
 
     houses = {(e.house_size, e.house_seed) for e in episodes}

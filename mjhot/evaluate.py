@@ -6,7 +6,8 @@ Each episode runs the agent contract of `mjhot.agents`: seed, configure with the
 reset, then one call per step. Each JSONL row holds the episode's metrics and, per target, whether it was
 picked and delivered and its geodesic distance to the goal at the start and the end, so every metric can
 be recomputed from the file alone (`scripts/recompute_metrics.py`). The summary records the git commit of
-the code that made it (`mjhot.bench.common.machine_info`), and whether the run was resumed.
+the code that made it (`mjhot.bench.common.machine_info`), whether the run was resumed, and the robot's
+noise preset (``sensors``: its name and every parameter, `mjhot.robot.noise`), which each row names too.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from mjhot.bench.common import code_version, machine_info, utc_now
 from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
 from mjhot.metrics import TABLE_COLUMNS, aggregate, format_cell
 from mjhot.parallel import process_pool
+from mjhot.robot.noise import SensorNoise, sensor_noise
 from mjhot.tasks.longhot import LongHOTConfig
 
 RESULTS = "results.jsonl"
@@ -56,7 +58,14 @@ def _read_results(path: Path) -> list[dict]:
 _WORKER: dict = {}
 
 
-def _init_worker(dataset_path: str, agent_spec: str, agent_kwargs: dict, config: dict, camera: dict | None) -> None:
+def _init_worker(
+    dataset_path: str,
+    agent_spec: str,
+    agent_kwargs: dict,
+    config: dict,
+    camera: dict | None,
+    sensors: dict | None = None,
+) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
     _WORKER.clear()
     _WORKER.update(
@@ -65,6 +74,7 @@ def _init_worker(dataset_path: str, agent_spec: str, agent_kwargs: dict, config:
         agent_kwargs=agent_kwargs,
         config=config,
         camera=camera,
+        sensors=sensor_noise(sensors),
         env=None,
         house=None,
         agent=None,
@@ -90,7 +100,9 @@ def _env_for(episode):
         cfg = dict(_WORKER["config"])
         cfg["reward"] = RewardWeights(**cfg.get("reward", {}))
         camera = CameraConfig(**_WORKER["camera"]) if _WORKER["camera"] else None
-        _WORKER["env"] = make_longhot_env(episodes=same_house, config=LongHOTConfig(**cfg), camera=camera)
+        _WORKER["env"] = make_longhot_env(
+            episodes=same_house, config=LongHOTConfig(**cfg), camera=camera, sensors=_WORKER["sensors"]
+        )
         _WORKER["house"] = key
     return _WORKER["env"]
 
@@ -127,6 +139,7 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
         "level": episode.level,
         "k": episode.k,
         "agent": _WORKER["agent_spec"],
+        "sensors": _WORKER["sensors"].name,
         "wall_s": round(wall, 3),
         "steps_per_s": round(m.steps / wall, 1) if wall > 0 else None,
         "finished_at": utc_now(),
@@ -203,11 +216,15 @@ def evaluate(
     camera: dict | None = None,
     progress: bool = True,
     command: str = "",
+    sensors: str | SensorNoise | dict = "paper",
 ) -> dict:
     """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``. ``camera``:
     `CameraConfig` fields for the robot's camera (the agent is configured with it, as with everything the
-    environment fixes)."""
+    environment fixes). ``sensors``: the robot's noise preset (``"paper"``, noiseless as in the paper, or
+    ``"noisy"``; `mjhot.robot.noise`) or a `SensorNoise`; its name and parameters go into the manifest and
+    the summary, and a resumed run must have the same."""
     agent_kwargs = dict(agent_kwargs or {})
+    noise = sensor_noise(sensors)
     probe = make_agent(agent, agent_kwargs)  # fail here, naming the problem, rather than in every worker
     config = config or LongHOTConfig()
     if camera:
@@ -234,13 +251,15 @@ def evaluate(
         "episodes": n,
         "config": asdict(config),
         "camera": dict(camera or {}),
+        "sensors": noise.as_dict(),
     }
-    settings = ("agent", "agent_kwargs", "dataset", "config", "camera")
+    settings = ("agent", "agent_kwargs", "dataset", "config", "camera", "sensors")
     manifest_path = out / "run.json"
     code = code_version()
     if manifest_path.exists():
         old = json.loads(manifest_path.read_text())
-        if {k: old.get(k, {} if k == "camera" else None) for k in settings} != {k: manifest[k] for k in settings}:
+        before = {"camera": {}, "sensors": sensor_noise("paper").as_dict()}  # what a manifest without the key meant
+        if {k: old.get(k, before.get(k)) for k in settings} != {k: manifest[k] for k in settings}:
             raise ValueError(
                 f"{out} holds a run with other settings ({manifest_path}); use another --out to start anew"
             )
@@ -270,12 +289,14 @@ def evaluate(
             bar.set_postfix(success=f"{100 * np.mean([r['success'] for r in done.values()]):.0f}%")
 
         if workers <= 1:
-            _init_worker(str(dataset_path), agent, agent_kwargs, cfg_dict, camera)
+            _init_worker(str(dataset_path), agent, agent_kwargs, cfg_dict, camera, manifest["sensors"])
             for i in todo:
                 record(run_episode(i, video_for.get(i)))
         elif todo:
             with process_pool(
-                workers, initializer=_init_worker, initargs=(str(dataset_path), agent, agent_kwargs, cfg_dict, camera)
+                workers,
+                initializer=_init_worker,
+                initargs=(str(dataset_path), agent, agent_kwargs, cfg_dict, camera, manifest["sensors"]),
             ) as pool:
                 # Episodes go out in dataset order (grouped by house) so each worker keeps its house warm.
                 pending = {pool.submit(run_episode, i, video_for.get(i)) for i in todo[: workers * 2]}
@@ -298,13 +319,15 @@ def evaluate(
         "dataset": ds.name,
         "config": asdict(config),
         "camera": dict(camera or {}),
+        "sensors": noise.as_dict(),
         "workers": workers,
         "resumed": resumed,  # some episodes come from an earlier invocation into the same --out
         "episode_ids": [ds.episodes[i].episode_id for i in range(n)],
         "first_episode_at": times[0] if times else None,
         "last_episode_at": times[-1] if times else None,
     }
-    return write_report(rows, out, title=f"{agent} on {ds.name} ({n} episodes)", meta=meta)
+    title = f"{agent} on {ds.name} ({n} episodes{'' if noise.name == 'paper' else f', sensors {noise.name}'})"
+    return write_report(rows, out, title=title, meta=meta)
 
 
 def write_report(rows: list[dict], out: Path, title: str, meta: dict | None = None) -> dict:

@@ -100,6 +100,14 @@ class OccupancyGrid:
         out[inside] = self.data[flat[inside, 0], flat[inside, 1]]
         return out.reshape(rc.shape[:-1])
 
+    def clear_line(self, a: np.ndarray | tuple[float, float], b: np.ndarray | tuple[float, float]) -> bool:
+        """Whether the straight segment from ``a`` to ``b`` crosses no occupied cell (sampled every half
+        cell; unknown and off-grid cells count as clear, so on a partial map this is optimistic)."""
+        a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / (0.5 * self.resolution))) + 1)
+        points = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        return not bool((self.value_at(points, outside=FREE) == OCCUPIED).any())
+
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
         """World x (per column) and y (per row) of the cell centres."""
         rows, cols = self.shape

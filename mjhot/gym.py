@@ -140,12 +140,16 @@ def make_longhot_gym(
     order: str = "random",
     **config: Any,
 ) -> DmEnvToGym:
-    """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`."""
+    """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`, except
+    ``camera`` and ``sensors`` (the noise preset, ``"paper"`` by default), which go to the robot."""
     from mjhot.env import make_longhot_env
     from mjhot.tasks.longhot import LongHOTConfig
 
     camera = config.pop("camera", None)
-    env = make_longhot_env(dataset, config=LongHOTConfig(**config), camera=camera, seed=seed, order=order)
+    sensors = config.pop("sensors", "paper")
+    env = make_longhot_env(
+        dataset, config=LongHOTConfig(**config), camera=camera, sensors=sensors, seed=seed, order=order
+    )
     return DmEnvToGym(env, keys=keys, info_fn=_longhot_info)
 
 

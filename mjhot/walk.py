@@ -33,7 +33,8 @@ class RandomWalk:
             h, w = depth.shape[-2:]
             # The floor-level band straight ahead, about as wide as the robot at the clearance distance.
             centre = depth[..., h // 2 :, w // 3 : 2 * w // 3]
-            blocked = float(np.percentile(centre, 5)) < self._clearance
+            returns = centre[np.isfinite(centre) & (centre > 0)]  # 0 or non-finite: missing, not a wall
+            blocked = returns.size > 0 and float(np.percentile(returns, 5)) < self._clearance
         if self._turning > 0:
             self._turning -= 1
             return int(self._turn_dir)

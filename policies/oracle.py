@@ -6,6 +6,10 @@ on the ground-truth grid (grid A*). It reads only observations, the privileged o
 object states), and the house's `HouseSpec` the privileged environment hands over in its `EnvInfo`, from
 which it regenerates the ground-truth grid: the upper bound, and a check that every episode can be solved
 in the simulated world.
+
+Under the line-of-sight reach rule it acts only where the ground-truth grid shows a clear line to the
+target, and an action the rules refused (the target still where it was) sends it closer: within 0.4 m, then
+0.2 m, of that target.
 """
 
 from __future__ import annotations
@@ -18,10 +22,12 @@ import numpy as np
 from mjhot.agents import AgentBase, EnvInfo
 from mjhot.geodesic import GeodesicCache
 from mjhot.house import House
+from mjhot.tasks.rules import LINE_OF_SIGHT
 from planners.navigation import BumpSensor, FixedMap, Navigator, NavigatorConfig
 from policies.privileged import GroundTruthHouse
 
 FLOOR, HELD, DELIVERED = 0.0, 1.0, 2.0
+CLOSER = (0.4, 0.2)  # metres: the approach after the first and second refused PICKUP or DROP at a target
 
 
 class OracleAgent(AgentBase):
@@ -61,6 +67,8 @@ class OracleAgent(AgentBase):
         self._nav.reset()
         self._bumps.reset()
         self._t = 0
+        self._refused: dict[int, int] = {}  # item index (K+1: the goal) -> refused actions there
+        self._acted: tuple[int, np.ndarray] | None = None  # (index, every "where") at the last PICKUP/DROP
 
     def _house_for(self, info: EnvInfo, obs: dict) -> House:
         house = self._ground_truth(info, obs)
@@ -93,11 +101,29 @@ class OracleAgent(AgentBase):
         house = self._house_for(info, obs)
         pose = np.asarray(obs["privileged/pose"], dtype=np.float64)
         objs = np.asarray(obs["privileged/objects"], dtype=np.float64)
-        kind, _, target = self._choose(pose, objs, info.capacity)
+        if self._acted is not None:
+            index, before = self._acted
+            k = len(objs) - 2
+            if index == k + 1:  # a DROP at the goal delivers what was held, unless the rules refused it
+                refused = not ((before[:k] == HELD) & (objs[:k, 2] == DELIVERED)).any()
+            else:
+                refused = objs[index, 2] == FLOOR
+            if refused:  # out of sight, though within R
+                self._refused[index] = self._refused.get(index, 0) + 1
+            self._acted = None
+        kind, index, target = self._choose(pose, objs, info.capacity)
+        refused = self._refused.get(index, 0)
+        tolerance = self.approach if refused == 0 else CLOSER[min(refused, len(CLOSER)) - 1]
         bumped = self._bumps.check(pose)
-        action = self._nav.act(FixedMap(house.grid), pose, target, self._t, bumped, tolerance=self.approach)
+        grid = FixedMap(house.grid)
+        action = self._nav.act(grid, pose, target, self._t, bumped, tolerance=tolerance)
+        if action is None and info.reach == LINE_OF_SIGHT and not house.grid.clear_line(pose[:2], target):
+            # Within R but a wall or furniture stands between: come closer before acting.
+            self._refused[index] = max(refused, 1)
+            action = self._nav.act(grid, pose, target, self._t, bumped, tolerance=CLOSER[0])
         if action is None:  # within reach
             action = self._drop if kind == "goal" else self._pickup
+            self._acted = (index, objs[:, 2].copy())
         self._bumps.record(action, pose)
         self._t += 1
         return int(action)

@@ -22,9 +22,13 @@ python scripts/pointnav_eval.py --workers "$W"
 python scripts/readme_media.py
 WORKERS="$W" scripts/evaluate_oracle.sh
 WORKERS="$W" scripts/evaluate_htp.sh
-for size in small medium large; do
-  mjhot bench world --validate "${VALIDATE:-10000}" --sizes "$size" --workers "$W" \
-    --out "docs/bench/world_validate_$size.json"
-done
+# VALIDATE=0 skips the validation (when the house generator and the MJCF are unchanged since its run; mark
+# its README block "kept: REASON" then, or the check below fails).
+if [ "${VALIDATE:-10000}" != 0 ]; then
+  for size in small medium large; do
+    mjhot bench world --validate "${VALIDATE:-10000}" --sizes "$size" --workers "$W" \
+      --out "docs/bench/world_validate_$size.json"
+  done
+fi
 python scripts/readme_figures.py
 python scripts/readme_figures.py --check

@@ -11,10 +11,14 @@ DEPTH_RANGE_M = 8.0
 
 
 def colourise_depth(depth: np.ndarray, max_m: float = DEPTH_RANGE_M) -> np.ndarray:
-    """Depth in metres -> RGB (near bright, far dark), for people to look at."""
-    d = np.clip(depth / max_m, 0.0, 1.0)
+    """Depth in metres -> RGB (near bright, far dark; missing depth, 0 or NaN, black), for people to look at."""
+    d = np.clip(np.nan_to_num(depth / max_m, nan=1.0), 0.0, 1.0)
     grey = (255 * (1.0 - d)).astype(np.uint8)
-    return cv2.cvtColor(cv2.applyColorMap(grey, cv2.COLORMAP_INFERNO), cv2.COLOR_BGR2RGB)
+    rgb = cv2.cvtColor(cv2.applyColorMap(grey, cv2.COLORMAP_INFERNO), cv2.COLOR_BGR2RGB)
+    missing = ~(np.asarray(depth) > 0)
+    if missing.any():
+        rgb[missing] = 0
+    return rgb
 
 
 def _fit_height(img: np.ndarray, height: int) -> np.ndarray:

@@ -91,18 +91,28 @@ class DiscreteDrive:
         data.ctrl[self._al] = left
         data.ctrl[self._ar] = right
 
-    def execute(self, data: mujoco.MjData, move: Move) -> MoveResult:
+    def execute(
+        self, data: mujoco.MjData, move: Move, distance: float | None = None, turn: float | None = None
+    ) -> MoveResult:
+        """Run ``move``. ``distance`` and ``turn`` are the realised move where actuation is noisy
+        (`mjhot.robot.noise.ActuationNoise`): a FORWARD's distance (m) and heading change (rad, left
+        positive; it drives along its start line turned by that much), a TURN's signed yaw change (rad).
+        None: the nominal move of `DriveParams`."""
         p = self.params
         model, ix, iy, iyaw = self.model, self._x, self._y, self._yaw
         qp, qv, ctrl, sensordata = data.qpos, data.qvel, data.ctrl, data.sensordata
         x0, y0, th0 = qp[ix], qp[iy], qp[iyaw]  # yaw unwrapped: the hinge angle accumulates
         c, s = math.cos(th0), math.sin(th0)
+        c0, s0 = c, s  # the start heading, which the result's distance is measured along
         if move == Move.FORWARD:
-            target_d, target_th = p.forward_m, th0
+            target_d, target_th = (p.forward_m if distance is None else distance), th0
+            if turn is not None:
+                target_th = th0 + turn
+                c, s = math.cos(target_th), math.sin(target_th)  # the line it steers onto
         elif move == Move.TURN_LEFT:
-            target_d, target_th = 0.0, th0 + p.turn_rad
+            target_d, target_th = 0.0, th0 + (p.turn_rad if turn is None else turn)
         elif move == Move.TURN_RIGHT:
-            target_d, target_th = 0.0, th0 - p.turn_rad
+            target_d, target_th = 0.0, (th0 - p.turn_rad if turn is None else th0 + turn)
         else:
             raise ValueError(f"unknown move {move!r}: expected one of {[m.name for m in Move]}")
         inv_r, b = 1.0 / p.wheel_radius, p.half_track
@@ -162,6 +172,6 @@ class DiscreteDrive:
             substeps=substeps,
             collided=bool(collided or sensordata[self._touch] > 0.0),
             blocked=blocked,
-            distance=float((x - x0) * c + (y - y0) * s),
+            distance=float((x - x0) * c0 + (y - y0) * s0),
             rotation=float(th - th0),
         )

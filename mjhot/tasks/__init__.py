@@ -1,7 +1,24 @@
-"""dm_control composer tasks over a generated house: Roam, Long-HOT transport, PointNav."""
+"""dm_control composer tasks over a generated house: Roam, Long-HOT transport, PointNav.
 
-from mjhot.tasks.longhot import LongHOT, LongHOTConfig, RewardWeights
-from mjhot.tasks.pointnav import PointNav, PointNavConfig, make_pointnav_env
-from mjhot.tasks.roam import Roam
+The names load lazily, so the rules (`mjhot.tasks.rules`) come without the simulator.
+"""
 
-__all__ = ["LongHOT", "LongHOTConfig", "PointNav", "PointNavConfig", "RewardWeights", "Roam", "make_pointnav_env"]
+from importlib import import_module as _import
+
+_LAZY = {
+    "LongHOT": "mjhot.tasks.longhot",
+    "LongHOTConfig": "mjhot.tasks.longhot",
+    "RewardWeights": "mjhot.tasks.longhot",
+    "PointNav": "mjhot.tasks.pointnav",
+    "PointNavConfig": "mjhot.tasks.pointnav",
+    "make_pointnav_env": "mjhot.tasks.pointnav",
+    "Roam": "mjhot.tasks.roam",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(_import(_LAZY[name]), name)
+    raise AttributeError(f"module 'mjhot.tasks' has no attribute {name!r}")

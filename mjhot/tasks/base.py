@@ -78,7 +78,6 @@ class HouseTask(composer.Task):
             getattr(self._robot.observables, name).enabled = True
         self.set_timesteps(control_timestep=PHYSICS_TIMESTEP * substeps, physics_timestep=PHYSICS_TIMESTEP)
         self._task_observables: dict = {}
-        self._odometry_rng = np.random.default_rng(0)
         self._clear_bookkeeping((0.0, 0.0))
 
     # -- structure ----------------------------------------------------------------------------------
@@ -140,6 +139,7 @@ class HouseTask(composer.Task):
             camera=self._robot.camera_config,
             privileged=self.privileged,
             house=self._house.spec if self.privileged else None,
+            sensors=self._robot.sensors.name,
             **self.rules(),
         )
 
@@ -189,8 +189,9 @@ class HouseTask(composer.Task):
         self.trajectory: list[tuple[float, float]] = [self._last_xy]  # the base's true (x, y) after each step
 
     def _start_episode(self, physics, random_state: np.random.RandomState, start: Sequence[float]) -> None:
-        """Put the robot at ``start`` (x, y, yaw), restart odometry and the step bookkeeping."""
-        self._odometry_rng = np.random.default_rng(random_state.randint(2**31))
+        """Put the robot at ``start`` (x, y, yaw), restart odometry and the step bookkeeping. The robot's
+        noise generators come from ``random_state`` (one draw), so a seeded reset repeats its noise."""
+        self._robot.begin_episode(random_state)
         x, y, yaw = (float(v) for v in start[:3])
         self._robot.place(physics, x, y, yaw)
         self._clear_bookkeeping((x, y))
@@ -200,7 +201,7 @@ class HouseTask(composer.Task):
         length and the trajectory. Returns the base's true (x, y)."""
         self._steps += 1
         self._collisions += int(collided)
-        self._robot.update_odometry(physics, self._odometry_rng)
+        self._robot.update_odometry(physics)
         x, y, _ = self._robot.true_pose(physics)
         self._path_length += math.hypot(x - self._last_xy[0], y - self._last_xy[1])
         self._last_xy = (x, y)

@@ -20,10 +20,19 @@ from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
 from mjhot.metrics import EpisodeMetrics, episode_metrics
-from mjhot.props import Prop, container, goal_marker, target_object
+from mjhot.props import CONTAINER_SHAPE, GOAL_SHAPE, TARGET_SHAPE, Prop, container, goal_marker, target_object
 from mjhot.robot import DiffDriveRobot, Move
 from mjhot.tasks.base import HouseTask
-from mjhot.tasks.rules import CAPACITY, PICK_RADIUS, Outcome, TransportState, Where
+from mjhot.tasks.rules import (
+    CAPACITY,
+    LINE_OF_SIGHT,
+    PICK_RADIUS,
+    Outcome,
+    TransportState,
+    Where,
+    check_reach_rule,
+)
+from mjhot.tasks.sight import prop_points, sees_any
 
 # The robot's moves (0 FORWARD, 1 TURN_LEFT, 2 TURN_RIGHT), then the task's own two actions.
 PICKUP, DROP = len(Move), len(Move) + 1
@@ -49,6 +58,7 @@ class LongHOTConfig:
     max_steps: int = 2500  # T
     pick_radius: float = PICK_RADIUS  # R
     capacity: int = CAPACITY
+    reach: str = LINE_OF_SIGHT  # "line_of_sight": within R and in sight; "distance": the paper's rule
     wrong_pickup_terminates: bool = False  # appendix A.2
     reward: RewardWeights = field(default_factory=RewardWeights)
     reward_shaping: bool = True  # the geodesic terms (d2o, d2g); evaluation can switch them off
@@ -63,6 +73,7 @@ class LongHOTConfig:
             raise ValueError(f"pick_radius must be > 0 m, got {self.pick_radius!r}")
         if not (isinstance(self.capacity, int) and self.capacity >= 1):
             raise ValueError(f"capacity must be a positive integer, got {self.capacity!r}")
+        check_reach_rule(self.reach)
         if not (isinstance(self.oracle_map_cells, int) and 8 <= self.oracle_map_cells <= 256):
             raise ValueError(f"oracle_map_cells must be an integer in 8..256, got {self.oracle_map_cells!r}")
 
@@ -142,7 +153,7 @@ class LongHOT(HouseTask):
         return self.config.privileged
 
     def rules(self) -> dict:
-        return {"pick_radius": self.config.pick_radius, "capacity": self.config.capacity}
+        return {"pick_radius": self.config.pick_radius, "capacity": self.config.capacity, "reach": self.config.reach}
 
     def _make_observables(self) -> None:
         plain = {
@@ -162,8 +173,9 @@ class LongHOT(HouseTask):
 
     # -- episodes -----------------------------------------------------------------------------------
     def _reset_episode_state(self, episode: Episode) -> None:
+        sees = self._sees if self.config.reach == LINE_OF_SIGHT else None
         self._state = TransportState.new(
-            episode.objects, episode.container, episode.goal, self.config.pick_radius, self.config.capacity
+            episode.objects, episode.container, episode.goal, self.config.pick_radius, self.config.capacity, sees
         )
         self._prev_action = -1
         self._terminate = False
@@ -173,6 +185,7 @@ class LongHOT(HouseTask):
         self._goal_distances: np.ndarray | None = None
         self._outcome: Outcome | None = None
         self._move = None
+        self._physics = None
         self.last_info: dict = {}
 
     def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
@@ -218,6 +231,18 @@ class LongHOT(HouseTask):
             spots.append((x, y))
         return spots
 
+    def _sees(self, robot_xy: tuple[float, float], xy: tuple[float, float], index: int | None) -> bool:
+        """The line-of-sight test of the reach rule (`mjhot.tasks.sight`), for item ``index`` (None: the goal)
+        of this episode, from the robot's camera height."""
+        assert self._physics is not None, "a sight test runs only inside a step"
+        if index is None:
+            shape = GOAL_SHAPE
+        else:
+            shape = CONTAINER_SHAPE if self._state.items[index].is_container else TARGET_SHAPE
+        eye = np.array([robot_xy[0], robot_xy[1], self._robot.camera_config.mount_height])
+        physics = self._physics
+        return sees_any(physics.model.ptr, physics.data.ptr, eye, prop_points(robot_xy, xy, *shape))
+
     # -- stepping -----------------------------------------------------------------------------------
     def before_substep(self, physics, action, random_state) -> None:
         try:
@@ -233,10 +258,14 @@ class LongHOT(HouseTask):
         else:
             x, y, _ = self._robot.true_pose(physics)
             self._last_xy = (x, y)
-            if a == PICKUP:
-                self._outcome = self._state.pickup((x, y))
-            else:
-                self._outcome = self._state.drop((x, y), self._free_spots)
+            self._physics = physics
+            try:
+                if a == PICKUP:
+                    self._outcome = self._state.pickup((x, y))
+                else:
+                    self._outcome = self._state.drop((x, y), self._free_spots)
+            finally:
+                self._physics = None
             self._sync_props(physics)
         self._prev_action = a
 
@@ -270,6 +299,7 @@ class LongHOT(HouseTask):
             "picked": outcome.picked if outcome is not None and outcome.ok else None,
             "delivered": list(outcome.delivered) if outcome is not None else [],
             "wrong_pickup": wrong,
+            "out_of_sight": list(outcome.unseen) if outcome is not None else [],
             "reward_terms": terms,
             "distance_to_closest_object": self._floor_distance,
             "success": success,

@@ -45,7 +45,7 @@ from mjhot.geodesic import GeodesicCache, UnreachableError, distance_field
 from mjhot.geometry import bearing
 from mjhot.house import House
 from mjhot.house.spec import SIZE_CLASSES
-from mjhot.robot import CameraConfig, DiffDriveRobot, Move, OdometryNoise
+from mjhot.robot import CameraConfig, DiffDriveRobot, Move, SensorNoise
 from mjhot.tasks.base import HouseTask
 
 NUM_ACTIONS = len(Move)
@@ -340,11 +340,12 @@ def make_pointnav_env(
     *,
     config: PointNavConfig | None = None,
     camera: CameraConfig | None = None,
-    odometry_noise: OdometryNoise | None = None,
+    sensors: str | SensorNoise = "paper",
     seed: int = 0,
 ) -> composer.Environment:
-    """PointNav over ``episodes`` of one ``house`` (episodes run in order, cycling); a composer Environment."""
+    """PointNav over ``episodes`` of one ``house`` (episodes run in order, cycling); a composer Environment.
+    ``sensors``: the robot's noise preset (``"paper"``, noiseless; ``"noisy"``) or a `SensorNoise`."""
     from mjhot.env import make_environment
 
-    robot = DiffDriveRobot(camera=camera, odometry_noise=odometry_noise)
+    robot = DiffDriveRobot(camera=camera, sensors=sensors)
     return make_environment(PointNav(house, episodes, robot, config), seed)

@@ -4,6 +4,11 @@ PICKUP takes the closest pickable object within R of the robot that the hand may
 fewer than ``capacity`` are held or the container is held; the container only if the hand is empty.
 DROP releases everything: near the goal (within R) held targets are delivered and the container is put
 down beside the robot; elsewhere everything lands on free floor next to the robot and is pickable again.
+
+"Within R" is one of two reach rules (`REACH_RULES`): ``"line_of_sight"`` (the default: within R and seen
+from the robot's camera height, so nothing is picked or delivered through a wall) and ``"distance"`` (the
+paper's plain distance rule). The rules here take the sight test as a callable, so they stay free of the
+simulator; `mjhot.tasks.longhot` binds it to MuJoCo rays.
 """
 
 from __future__ import annotations
@@ -16,6 +21,17 @@ import numpy as np
 
 PICK_RADIUS = 1.5
 CAPACITY = 2
+LINE_OF_SIGHT, DISTANCE = "line_of_sight", "distance"
+REACH_RULES = (LINE_OF_SIGHT, DISTANCE)
+
+# Whether the robot standing at the first point sees the item (index, or None for the goal) at the second.
+SightTest = Callable[[tuple[float, float], tuple[float, float], int | None], bool]
+
+
+def check_reach_rule(reach: str) -> str:
+    if reach not in REACH_RULES:
+        raise ValueError(f"unknown reach rule {reach!r}: use one of {', '.join(map(repr, REACH_RULES))}")
+    return reach
 
 
 class Where(Enum):
@@ -47,6 +63,7 @@ class Outcome:
     delivered: tuple[int, ...] = ()
     dropped: tuple[int, ...] = ()
     wrong_pickup: bool = False  # PICKUP with no pickable object within R (appendix A.2)
+    unseen: tuple[int, ...] = ()  # items (or the goal, as -1) within R but out of sight
 
 
 @dataclass
@@ -58,6 +75,7 @@ class TransportState:
     radius: float = PICK_RADIUS
     capacity: int = CAPACITY
     history: list[Outcome] = field(default_factory=list)
+    sees: SightTest | None = None  # None: the distance rule; else within R also needs sees(...) true
 
     @classmethod
     def new(
@@ -67,11 +85,12 @@ class TransportState:
         goal: tuple[float, float],
         radius: float = PICK_RADIUS,
         capacity: int = CAPACITY,
+        sees: SightTest | None = None,
     ) -> TransportState:
         items = [Item(i, False, (float(x), float(y))) for i, (x, y) in enumerate(objects)]
         if container is not None:
             items.append(Item(len(objects), True, (float(container[0]), float(container[1]))))
-        return cls(items, (float(goal[0]), float(goal[1])), radius, capacity)
+        return cls(items, (float(goal[0]), float(goal[1])), radius, capacity, sees=sees)
 
     # -- views --------------------------------------------------------------------------------------
     @property
@@ -122,15 +141,23 @@ class TransportState:
         n_targets = sum(not h.is_container for h in held)
         return self.holding_container() or n_targets < self.capacity
 
+    def _seen(self, robot_xy: tuple[float, float], xy: tuple[float, float], index: int | None) -> bool:
+        return self.sees is None or bool(self.sees(robot_xy, xy, index))
+
     def pickup(self, robot_xy: tuple[float, float]) -> Outcome:
         rx, ry = robot_xy
-        in_reach = [
+        near = [
             (float(np.hypot(it.xy[0] - rx, it.xy[1] - ry)), it.index, it)
             for it in self.items
             if it.where is Where.FLOOR and np.hypot(it.xy[0] - rx, it.xy[1] - ry) <= self.radius
         ]
+        in_reach = [t for t in near if self._seen(robot_xy, t[2].xy, t[1])]
+        unseen = tuple(i for _, i, _ in near if all(i != j for _, j, _ in in_reach))
         if not in_reach:
-            out = Outcome("pickup", False, f"nothing pickable within {self.radius} m", wrong_pickup=True)
+            why = f"nothing pickable within {self.radius} m"
+            if unseen:
+                why += f" in sight ({len(unseen)} within reach behind an obstacle)"
+            out = Outcome("pickup", False, why, wrong_pickup=True, unseen=unseen)
         else:
             allowed = sorted((d, i, it) for d, i, it in in_reach if self._may_take(it))
             if not allowed:
@@ -158,7 +185,8 @@ class TransportState:
             self.history.append(out)
             return out
         rx, ry = robot_xy
-        at_goal = np.hypot(self.goal[0] - rx, self.goal[1] - ry) <= self.radius
+        near_goal = np.hypot(self.goal[0] - rx, self.goal[1] - ry) <= self.radius
+        at_goal = near_goal and self._seen(robot_xy, self.goal, None)
         delivered = []
         if at_goal:
             for it in held:
@@ -169,7 +197,15 @@ class TransportState:
         spots = free_spots(len(rest)) if rest else []
         for it, spot in zip(rest, spots, strict=True):
             it.where, it.xy = Where.FLOOR, (float(spot[0]), float(spot[1]))
-        message = f"delivered {len(delivered)}" if at_goal else "dropped away from the goal"
-        out = Outcome("drop", True, message, delivered=tuple(delivered), dropped=tuple(it.index for it in rest))
+        if at_goal:
+            message = f"delivered {len(delivered)}"
+        elif near_goal:
+            message = "dropped within reach of the goal but out of its sight"
+        else:
+            message = "dropped away from the goal"
+        unseen = (-1,) if near_goal and not at_goal else ()
+        out = Outcome(
+            "drop", True, message, delivered=tuple(delivered), dropped=tuple(it.index for it in rest), unseen=unseen
+        )
         self.history.append(out)
         return out

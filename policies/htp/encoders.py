@@ -32,7 +32,15 @@ class ColourHistogramEncoder(Module):
         d = np.nan_to_num(np.clip(depth, 0, self.max_depth), nan=self.max_depth) / self.max_depth
         h, w = d.shape
         quads = [d[: h // 2, : w // 2], d[: h // 2, w // 2 :], d[h // 2 :, : w // 2], d[h // 2 :, w // 2 :]]
-        return np.concatenate([hist, np.array([q.mean() for q in quads], dtype=np.float32)])
+        missing = ~(np.asarray(depth) > 0)  # 0 (a noisy sensor's dropout) and NaN: no return, not "near"
+        if missing.any():
+            m = missing
+            masks = [m[: h // 2, : w // 2], m[: h // 2, w // 2 :], m[h // 2 :, : w // 2], m[h // 2 :, w // 2 :]]
+            # A quadrant with no return at all reads as far, as NaN did.
+            means = [q[~k].mean() if (~k).any() else 1.0 for q, k in zip(quads, masks, strict=True)]
+        else:
+            means = [q.mean() for q in quads]
+        return np.concatenate([hist, np.array(means, dtype=np.float32)])
 
 
 class ThumbnailEncoder(Module):

@@ -57,15 +57,17 @@ def test_env_info_is_what_the_task_fixes() -> None:
         assert info.forward_m == pytest.approx(0.25) and info.turn_deg == pytest.approx(30.0)
         assert (info.pick_radius, info.capacity) == (1.5, 2)
         assert not info.privileged and info.house is None  # the house only reaches privileged agents
+        assert info.sensors == "paper"  # the noise preset: the paper's noiseless sensors by default
         assert info.action("DROP") == 4
         with pytest.raises(ValueError, match="no action 'JUMP'"):
             info.action("JUMP")
     finally:
         env.close()
-    roam = make_roam_env(0, "small", max_steps=9, action_mode="wheel_velocity")
+    roam = make_roam_env(0, "small", max_steps=9, action_mode="wheel_velocity", sensors="noisy")
     try:
         info = roam.task.env_info()
         assert info.max_steps == 9 and info.actions == ("LEFT_WHEEL", "RIGHT_WHEEL") and info.capacity is None
+        assert info.sensors == "noisy"
     finally:
         roam.close()
 

@@ -179,6 +179,32 @@ def test_the_environment_settings_reach_the_agent(tmp_path):
     assert run["config"]["max_steps"] == 600 and run["camera"] == {"width": 128, "height": 128}
 
 
+def test_the_sensor_preset_is_recorded_reaches_the_agent_and_guards_a_resume(tmp_path):
+    from mjhot import evaluate as ev
+    from mjhot.cli import build_parser
+    from mjhot.robot.noise import SENSOR_PRESETS
+
+    out = tmp_path / "noisy"
+    spin = dict(episodes=1, workers=1, progress=False, config=LongHOTConfig(max_steps=8))
+    summary = evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", out, sensors="noisy", **spin)
+    noisy = SENSOR_PRESETS["noisy"].as_dict()
+    assert summary["sensors"] == noisy and json.loads((out / "summary.json").read_text())["sensors"] == noisy
+    assert json.loads((out / "run.json").read_text())["sensors"] == noisy
+    assert _rows(out)[0]["sensors"] == "noisy" and "sensors noisy" in summary["title"]
+    assert ev._WORKER["agent"].info.sensors == "noisy" == ev._WORKER["env"].task.robot.sensors.name
+    with pytest.raises(ValueError, match="holds a run with other settings"):
+        evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", out, **spin)  # paper now
+    with pytest.raises(ValueError, match="unknown sensor preset 'bogus': known presets are noisy, paper"):
+        evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "bogus", sensors="bogus", **spin)
+    paper = evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "paper", **spin)
+    assert paper["sensors"] == SENSOR_PRESETS["paper"].as_dict() and "sensors" not in paper["title"]
+    parser = build_parser()
+    assert parser.parse_args(["evaluate"]).sensors == "paper"
+    assert parser.parse_args(["evaluate", "--sensors", "noisy"]).sensors == "noisy"
+    with pytest.raises(SystemExit):
+        parser.parse_args(["evaluate", "--sensors", "bogus"])
+
+
 def test_unknown_agents_list_the_registered_ones():
     assert "oracle" in registered_agents()
     with pytest.raises(ValueError, match="unknown agent 'nope': registered agents are .*oracle"):

@@ -75,6 +75,22 @@ def test_masked_pixels_leave_nothing_on_the_map() -> None:
     assert 0 < free_masked < free_seen / 10
 
 
+def test_missing_depth_leaves_what_masked_pixels_leave() -> None:
+    """Depth 0.0 (missing, from a noisy sensor) and NaN are no return: the map is the one every pixel masked
+    gives, no obstacle at the camera."""
+    cam = CameraConfig(32, 32)
+    depth = np.full((32, 32), 2.0, np.float32)
+    masked = EgoMap(cam, size_m=10.0)
+    masked.reset((0.0, 0.0))
+    masked.integrate(depth, np.zeros(3), ignore=np.ones((32, 32), bool))
+    for value in (0.0, np.nan):
+        missing = EgoMap(cam, size_m=10.0)
+        missing.reset((0.0, 0.0))
+        missing.integrate(np.full((32, 32), value, np.float32), np.zeros(3))
+        assert np.array_equal(missing.grid.data, masked.grid.data)
+        assert not (missing.grid.data == OCCUPIED).any()
+
+
 def test_boxes_and_windows_share_cells() -> None:
     emap = EgoMap(CameraConfig(32, 32), size_m=10.0)
     emap.reset((0.0, 0.0))

@@ -138,3 +138,27 @@ def test_bad_inputs_raise() -> None:
         DepthMapper(INTR, obstacle_band=(1.0, 0.5))
     assert make_map_grid((0.0, 0.0), (1.0, 0.5)).shape == (10, 20)
     assert (make_map_grid((0.0, 0.0), (1.0, 0.5)).data == UNKNOWN).all()
+
+
+def test_missing_depth_is_neither_obstacle_nor_free() -> None:
+    """0.0 (a noisy sensor's missing return) and NaN leave a pixel out: no obstacle at the camera, no free
+    space along its ray; the wall the other pixels see is mapped as before."""
+    grid = _hall()
+    grid.data[:, 100:102] = OCCUPIED
+    pose = (2.0, 3.0, 0.5, 0.0)
+    frame = _render(heights_from_grid(grid), grid, pose)
+    for value in (0.0, np.nan):
+        blank = make_map_grid((0.0, 0.0), (8.0, 6.0))
+        update = DepthMapper(INTR, stride=1).update(blank, np.full_like(frame, value), pose)
+        assert update.obstacle_points == 0 and not (blank.data == OCCUPIED).any()
+        assert (blank.data != UNKNOWN).sum() <= 1  # at most the camera's own cell
+    holes = np.random.default_rng(0).random(frame.shape) < 0.3
+    maps = []
+    for value in (0.0, np.nan):
+        m = make_map_grid((0.0, 0.0), (8.0, 6.0))
+        DepthMapper(INTR, stride=1).update(m, np.where(holes, value, frame).astype(np.float32), pose)
+        maps.append(m.data.copy())
+    assert np.array_equal(maps[0], maps[1])  # 0 means what NaN means
+    near = m.world_to_cell(np.array([[2.0 + dx, 3.0] for dx in np.arange(0.0, 1.0, 0.05)]))
+    assert not (maps[0][near[:, 0], near[:, 1]] == OCCUPIED).any()  # nothing at the camera
+    assert (maps[0][55:66, 100] == OCCUPIED).sum() >= 8  # the wall is still there

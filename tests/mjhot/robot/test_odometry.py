@@ -48,3 +48,41 @@ def test_noisy_odometry_needs_a_generator_and_sane_parameters():
         odo.update((0.0, 0.0, 0.5))
     with pytest.raises(ValueError, match="translation"):
         OdometryNoise(translation=-1.0)
+
+
+def test_systematic_errors_are_drawn_once_per_episode_and_accumulate():
+    """Per-episode scale, rotation-scale and yaw-per-metre errors: drawn at begin_episode, the same for every
+    move of the episode, so a 10 m straight run reads 10 (1 + scale) m and turns by drift_bias * 10 rad."""
+    noise = OdometryNoise(scale=0.02, turn_scale=0.05, drift_bias=0.01)
+    assert noise.systematic and not noise.noiseless
+    rng = np.random.default_rng(3)
+    biases = []
+    for _ in range(300):
+        odo = Odometry(noise)
+        odo.begin_episode(rng)
+        scale, turn_scale, drift_bias = odo.bias
+        biases.append(odo.bias)
+        odo.reset((0.0, 0.0, 0.0))
+        for i in range(1, 41):  # forty 0.25 m moves straight ahead
+            odo.update((0.25 * i, 0.0, 0.0), rng)
+        assert abs(odo.pose[2] - drift_bias * 10.0) < 1e-9
+        # Each move reads 0.25 (1 + scale) m along the heading the earlier moves' yaw errors left.
+        headings = drift_bias * 0.25 * np.arange(40)
+        expected = 0.25 * (1 + scale) * np.array([np.cos(headings).sum(), np.sin(headings).sum()])
+        assert np.allclose(odo.pose[:2], expected, atol=1e-9)
+        odo.reset((0.0, 0.0, 0.0))
+        odo.update((0.0, 0.0, 0.5), rng)  # a pure turn: only the rotation scale applies
+        assert odo.pose[2] == pytest.approx(0.5 * (1 + turn_scale), abs=1e-12)
+    stds = np.std(np.array(biases), axis=0)
+    assert stds == pytest.approx((0.02, 0.05, 0.01), rel=0.15)
+
+
+def test_systematic_part_draws_nothing_when_absent():
+    """Old per-move noise keeps its sequence: begin_episode draws only where there are systematic errors."""
+    rng = np.random.default_rng(4)
+    state = rng.bit_generator.state
+    odo = Odometry(OdometryNoise(translation=0.05, rotation=0.1, drift=0.01))
+    odo.begin_episode(rng)
+    assert rng.bit_generator.state == state and odo.bias == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match=r"OdometryNoise\.drift_bias"):
+        OdometryNoise(drift_bias=float("nan"))

@@ -151,3 +151,73 @@ def test_dropped_objects_land_on_reachable_floor_next_to_the_robot(episodes):
     assert 0.3 <= math.hypot(dropped.xy[0] - x, dropped.xy[1] - y) <= 1.05
     assert task.house.is_reachable(np.asarray(dropped.xy))
     env.close()
+
+
+def _across_a_wall(house, rng_seed: int = 0, gap: float = 1.0):
+    """Two reachable points ``gap`` apart with a wall between them: the straight segment crosses occupied
+    cells and the way round is long (not a piece of furniture to look past)."""
+    from mjhot.geodesic import GeodesicCache
+
+    rng = np.random.default_rng(rng_seed)
+    rows, cols = np.nonzero(house.reachable)
+    geodesics = GeodesicCache(house.grid, house.reachable)
+    for i in rng.permutation(len(rows))[:4000]:
+        p = house.grid.cell_to_world((rows[i], cols[i]))
+        for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
+            q = p + gap * np.array([np.cos(a), np.sin(a)])
+            if not bool(house.is_reachable(q)):
+                continue
+            ts = np.linspace(0, 1, 41)[:, None]
+            crossed = house.grid.value_at(p + ts * (q - p)) == 1
+            if crossed.sum() >= 2 and geodesics.field(tuple(q)).at_nearest(tuple(p)) > 3.0:
+                return tuple(p), tuple(q)
+    raise AssertionError("no pair of points across a wall found")
+
+
+@pytest.mark.parametrize("reach", ["line_of_sight", "distance"])
+def test_no_pickup_or_delivery_through_a_wall(episodes, reach):
+    """An object 1 m away behind a wall: the line-of-sight rule refuses it (a wrong pickup naming the object
+    out of sight), the paper's distance rule takes it; the same for a drop at a goal behind a wall."""
+    import dataclasses
+
+    env = _env(episodes, reach=reach)
+    env.reset()
+    task, physics = env.task, env.physics
+    robot_xy, object_xy = _across_a_wall(task.house)
+    old = task.episode
+    far = [
+        c
+        for c in (old.container, old.goal, old.start[:2], *old.objects)
+        if min(math.dist(c, robot_xy), math.dist(c, object_xy)) > 2.0
+    ]
+    ep = dataclasses.replace(old, objects=(object_xy, *old.objects[1:]), container=tuple(far[0]))
+    task.set_next_episode(ep)
+    env.reset()
+    task.robot.place(physics, *robot_xy, 0.0)
+    env.step(PICKUP)
+    info = task.last_info
+    if reach == "line_of_sight":
+        assert info["picked"] is None and info["wrong_pickup"] and 0 in info["out_of_sight"]
+        assert "in sight" in info["outcome"]
+        # Standing at it, the same object is taken.
+        task.robot.place(physics, *object_xy, 0.0)
+        env.step(PICKUP)
+        assert task.last_info["picked"] == 0
+    else:
+        assert info["picked"] == 0 and not info["wrong_pickup"]
+    # Holding it, drop at a goal 1 m away behind a wall.
+    goal_ep = dataclasses.replace(task.episode, goal=robot_xy)
+    task.state.goal = goal_ep.goal
+    task.robot.place(physics, *object_xy, 0.0)
+    env.step(DROP)
+    info = task.last_info
+    if reach == "line_of_sight":
+        assert info["delivered"] == [] and info["out_of_sight"] == [-1] and "out of its sight" in info["outcome"]
+    else:
+        assert info["delivered"] == [0]
+    env.close()
+
+
+def test_an_unknown_reach_rule_is_named():
+    with pytest.raises(ValueError, match="unknown reach rule 'xray'.*'line_of_sight', 'distance'"):
+        LongHOTConfig(reach="xray")

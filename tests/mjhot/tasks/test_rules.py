@@ -92,3 +92,17 @@ def test_drop_with_empty_hands_does_nothing():
     s = state([(0.1, 0.0)])
     out = s.drop((0.0, 0.0), spots((0.0, 0.0)))
     assert not out.ok and out.message == "nothing held"
+
+
+def test_sight_gates_pickup_and_delivery():
+    """With a sight test, an object within R but unseen is not pickable (a wrong pickup that names it), a
+    seen one is; a drop near an unseen goal delivers nothing."""
+    seen = {"ok": False}
+    state = TransportState.new([(1.0, 0.0)], None, (0.0, 1.0), sees=lambda robot, xy, index: seen["ok"])
+    out = state.pickup((0.0, 0.0))
+    assert not out.ok and out.wrong_pickup and out.unseen == (0,) and "in sight" in out.message
+    seen["ok"] = True
+    assert state.pickup((0.0, 0.0)).ok
+    seen["ok"] = False
+    out = state.drop((0.0, 0.0), lambda n: [(0.5, 0.5)] * n)
+    assert out.delivered == () and out.unseen == (-1,) and state.targets[0].where is Where.FLOOR
