@@ -75,6 +75,34 @@ def world_block(data: dict) -> str:
                 f"| {kind.upper()} {res}x{res} RGB-D | {r['substeps_median']} | {r['env_step_ms']:.2f} | "
                 f"{r['raw_mujoco_ms']:.2f} | {_ratio(r)} | {r['n']} |"
             )
+    if "sizes_256" in data:
+        lines += [
+            "",
+            "The raw side renders every geom; the env sends the renderer only the rooms its camera can see "
+            "(room culling, same frames). What that makes of house size:",
+            "",
+            "| house size | geoms | FORWARD step (ms) | TURN step (ms) | frame, culled (ms) | frame, all geoms (ms) "
+            "| resolution |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for res in ("256", "128"):
+            block = data[f"sizes_{res}"]
+            for size in ("small", "medium", "large"):
+                r = block[size]
+                lines.append(
+                    f"| {size} | {r['geoms']} | {r['forward_step_ms']:.2f} | {r['turn_step_ms']:.2f} | "
+                    f"{r['frame_culled_ms']:.2f} | {r['frame_full_ms']:.2f} | {res}x{res} |"
+                )
+        lines += [
+            "",
+            "Large / small step (medians of the same moves, interleaved): "
+            + "; ".join(
+                f"{res}x{res} FORWARD {data[f'sizes_{res}']['large_over_small_forward']:.2f}, TURN "
+                f"{data[f'sizes_{res}']['large_over_small_turn']:.2f}"
+                for res in ("256", "128")
+            )
+            + f" (target <= 1.2: {'met' if data['targets'].get('large_over_small_step<=1.2') else 'not met'}).",
+        ]
     rr = data["env_large_256"]["rgbd_render"]
     phys = data["physics_large"]
     mem = data["memory_large_256"]

@@ -369,6 +369,68 @@ def bench_env_steps(size: str, seed: int, resolution: int, steps: int, render_pa
     return out
 
 
+def bench_size_scaling(resolution: int, steps: int, seed: int = 0, warmup: int = 10, render_pairs: int = 40) -> dict:
+    """What a step and a frame cost in a small, a medium and a large house, with room culling
+    (`mjhot.render.culling`) and, for the frame, without it.
+
+    The three Roam envs take the same random moves (60% FORWARD), each move timed in all three back to back,
+    the order reversed every other move, so drift hits all alike; ``large_over_small`` is the ratio of the
+    medians per move kind. Frames: at the env's last pose, ``render_pairs`` renders with culling and without,
+    alternating, with the frame cache cleared (the step's own render is in the step time)."""
+    from mjhot.env import make_roam_env
+    from mjhot.robot import CameraConfig, Move
+
+    sizes = ("small", "medium", "large")
+    cam = CameraConfig(width=resolution, height=resolution)
+    envs = {s: make_roam_env(seed, s, camera=cam, max_steps=10**9) for s in sizes}
+    try:
+        for env in envs.values():
+            env.reset()
+        rng = np.random.default_rng(seed)
+        times: dict[str, dict[str, list[float]]] = {s: {"forward": [], "turn": []} for s in sizes}
+        for i in range(warmup + steps):
+            move = Move.FORWARD if rng.uniform() < 0.6 else Move(int(rng.integers(1, 3)))
+            for s in sizes if i % 2 == 0 else sizes[::-1]:
+                env = envs[s]
+                elapsed, _ = _time_env_step(env, int(move))
+                if i >= warmup:
+                    times[s]["forward" if move == Move.FORWARD else "turn"].append(elapsed)
+                if env.task.robot.last_move.blocked:
+                    env.step(int(Move.TURN_LEFT))
+        out: dict = {"resolution": resolution, "moves": steps}
+        for s in sizes:
+            env = envs[s]
+            camera, physics = env.task.robot.camera, env.physics
+            culling = camera.culling
+            culled, full = [], []
+            for k in range(render_pairs):
+                for use in (True, False) if k % 2 == 0 else (False, True):
+                    camera.culling = culling if use else None
+                    camera._key = None  # render again, not from the frame cache
+                    t0 = time.perf_counter()
+                    camera.render(physics)
+                    (culled if use else full).append(time.perf_counter() - t0)
+            camera.culling = culling
+            m, d = physics.model.ptr, physics.data.ptr
+            hidden = len(culling.hidden(m, d, camera._camera.fixedcamid, cam.fovy, 1.0)) if culling else 0
+            out[s] = {
+                "geoms": int(m.ngeom),
+                "forward_step_ms": median_ms(times[s]["forward"]),
+                "turn_step_ms": median_ms(times[s]["turn"]),
+                "frame_culled_ms": median_ms(culled),
+                "frame_full_ms": median_ms(full),
+                "geoms_culled_at_last_pose": hidden,
+            }
+        for kind in ("forward", "turn"):
+            out[f"large_over_small_{kind}"] = round(
+                float(np.median(times["large"][kind]) / np.median(times["small"][kind])), 3
+            )
+        return out
+    finally:
+        for env in envs.values():
+            env.close()
+
+
 def bench_physics(size: str, seed: int) -> dict:
     from mjhot.env import make_roam_env
 
@@ -416,6 +478,8 @@ def run_world_benchmark(repeats: int = 5, seed: int = 0, steps: int = 1000) -> d
     result["env_large_256"] = bench_env_steps("large", seed, 256, steps)
     result["env_large_128"] = bench_env_steps("large", seed, 128, steps)
     result["memory_large_256"] = bench_memory("large", seed)
+    result["sizes_256"] = bench_size_scaling(256, steps // 2, seed)
+    result["sizes_128"] = bench_size_scaling(128, steps // 2, seed)
     gen = result["generation"]["large"]
     e256 = result["env_large_256"]
     result["targets"] = {
@@ -423,6 +487,9 @@ def run_world_benchmark(repeats: int = 5, seed: int = 0, steps: int = 1000) -> d
         "env_step_ratio<=1.3": all(e256[k]["ratio"] <= 1.3 for k in ("forward", "turn"))
         and all(result["env_large_128"][k]["ratio"] <= 1.3 for k in ("forward", "turn")),
         "one_pass_cheaper_than_two": e256["rgbd_render"]["two_over_one"] > 1.0,
+        "large_over_small_step<=1.2": all(
+            result[f"sizes_{r}"][f"large_over_small_{k}"] <= 1.2 for r in (128, 256) for k in ("forward", "turn")
+        ),
     }
     return result
 

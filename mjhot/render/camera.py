@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mjhot.render.culling import RoomCulling
+
 # Geom groups the robot's camera sees: walls and furniture (0), visual decor (1), props (2), ceiling (3).
 CAMERA_GEOM_GROUPS = (1, 1, 1, 1, 0, 0)
 
@@ -48,6 +50,8 @@ class RGBDCamera:
         self._key: tuple | None = None
         self._frame: RGBD | None = None
         self.renders = 0  # passes actually rendered (cache misses), for benchmarks and tests
+        # Room culling (`mjhot.render.culling.RoomCulling`): the task sets it for its house; None draws all.
+        self.culling: RoomCulling | None = None
 
     def _bind(self, physics) -> None:
         model = physics.model.ptr
@@ -76,15 +80,24 @@ class RGBDCamera:
         mujoco.mjr_render(self._rect, self._scene, context)
         mujoco.mjr_readPixels(rgb, depth, self._rect, context)
 
+    def _update_scene(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        mujoco.mjv_updateScene(model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+
     def render(self, physics) -> RGBD:
         """The current frame; rendered at most once per physics state (both observables share it)."""
         model, data = physics.model.ptr, physics.data.ptr
         if model is not self._model_ptr:
             self._bind(physics)
-        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes())  # props move by mocap
+        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), self.culling is None)  # props: mocap
         if key == self._key and self._frame is not None:
             return self._frame
-        mujoco.mjv_updateScene(model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        if self.culling is None:
+            self._update_scene(model, data)
+        else:
+            hide = self.culling.hidden(
+                model, data, self._camera.fixedcamid, model.cam_fovy[self._camera.fixedcamid], self.width / self.height
+            )
+            self.culling.render_culled(model, hide, lambda: self._update_scene(model, data))
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         raw = np.empty((self.height, self.width), dtype=np.float32)
         with physics.contexts.gl.make_current() as ctx:

@@ -18,6 +18,7 @@ from mjhot.agents import EnvInfo
 from mjhot.arena import HouseArena
 from mjhot.house import House
 from mjhot.house.spec import SIZE_CLASSES
+from mjhot.render.culling import RoomCulling
 from mjhot.robot import DiffDriveRobot
 
 PHYSICS_TIMESTEP = 0.01
@@ -74,6 +75,8 @@ class HouseTask(composer.Task):
         self._arena = HouseArena(house)
         self._robot = robot or DiffDriveRobot()
         self._arena.attach(self._robot)
+        # The camera draws only the rooms it can see (same frames, a cost that does not grow with the house).
+        self._robot.camera.culling = RoomCulling(house.plan, house.spec.wall_thickness)
         for name in ("rgb", "depth", "pose"):
             getattr(self._robot.observables, name).enabled = True
         self.set_timesteps(control_timestep=PHYSICS_TIMESTEP * substeps, physics_timestep=PHYSICS_TIMESTEP)

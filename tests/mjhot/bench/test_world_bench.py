@@ -208,3 +208,20 @@ def test_generation_benchmark_and_validation_mode() -> None:
         assert 1.0 <= row["total_ms"] <= 10_000, row
     summary = validate_houses(2, sizes=["small"], workers=1, rays=50)
     assert summary["small"]["houses"] == 2 and summary["small"]["failed"] == 0
+
+
+def test_size_scaling_reports_every_size_and_culls_the_large_house() -> None:
+    from mjhot.bench.world import bench_size_scaling
+
+    out = bench_size_scaling(48, steps=12, seed=0, warmup=2, render_pairs=4)
+    geoms = [out[s]["geoms"] for s in ("small", "medium", "large")]
+    assert geoms == sorted(geoms) and geoms[2] > 2 * geoms[0], geoms
+    for s in ("small", "medium", "large"):
+        row = out[s]
+        for key in ("forward_step_ms", "turn_step_ms", "frame_culled_ms", "frame_full_ms"):
+            assert 0.05 <= row[key] <= 500, (s, row)  # milliseconds, not microseconds or seconds
+        assert row["forward_step_ms"] > row["frame_culled_ms"] * 0.5, row  # a step renders one frame and more
+    # Standing in one room of a large house, most of its geoms are out of sight.
+    assert out["large"]["geoms_culled_at_last_pose"] > out["large"]["geoms"] // 3, out["large"]
+    for kind in ("forward", "turn"):
+        assert 0.3 <= out[f"large_over_small_{kind}"] <= 5.0, out
