@@ -157,10 +157,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mjhot.evaluate import evaluate, markdown_table
     from mjhot.tasks.longhot import LongHOTConfig
 
-    steps = {"max_steps": args.max_steps} if args.max_steps is not None else {}  # LongHOTConfig holds T's default
-    config = LongHOTConfig(
-        wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, reach=args.reach, **steps
-    )
+    # LongHOTConfig holds the defaults of T and the reach rule: pass only what was given.
+    given = {k: v for k, v in (("max_steps", args.max_steps), ("reach", args.reach)) if v is not None}
+    config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, **given)
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
     if not isinstance(agent_kwargs, dict):
         raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
@@ -290,9 +289,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--reach",
         choices=REACH_RULES,
-        default=LINE_OF_SIGHT,
-        help="PICKUP/DROP reach: within R and in sight from the camera height (default), or the paper's plain "
-        "distance rule",
+        default=None,
+        help=f"PICKUP/DROP reach: {LINE_OF_SIGHT} (the default: within R and in sight from the camera height) "
+        "or distance (the paper's plain rule)",
     )
     p.add_argument(
         "--max-steps",

@@ -114,6 +114,9 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
     agent = _agent()
     agent.seed(episode_seed(episode.episode_id))
     env.task.set_next_episode(episode)
+    # The environment's randomness (the sensor noise generators) is a function of the episode too, so an
+    # episode repeats itself whatever ran before it in this worker.
+    env.random_state.seed(episode_seed(episode.episode_id))
     agent.configure(env.task.env_info())
     t0 = time.perf_counter()
     ts = env.reset()

@@ -106,14 +106,14 @@ class OracleAgent(AgentBase):
             k = len(objs) - 2
             if index == k + 1:  # a DROP at the goal delivers what was held, unless the rules refused it
                 refused = not ((before[:k] == HELD) & (objs[:k, 2] == DELIVERED)).any()
-            else:
-                refused = objs[index, 2] == FLOOR
-            if refused:  # out of sight, though within R
-                self._refused[index] = self._refused.get(index, 0) + 1
+            else:  # a PICKUP that changed nothing (taking another item in reach is no refusal)
+                refused = bool(np.array_equal(objs[:, 2], before))
+            if refused:  # out of sight, though within R: come closer next time (up to the last of CLOSER)
+                self._refused[index] = min(self._refused.get(index, 0) + 1, len(CLOSER))
             self._acted = None
         kind, index, target = self._choose(pose, objs, info.capacity)
         refused = self._refused.get(index, 0)
-        tolerance = self.approach if refused == 0 else CLOSER[min(refused, len(CLOSER)) - 1]
+        tolerance = self.approach if refused == 0 else CLOSER[refused - 1]
         bumped = self._bumps.check(pose)
         grid = FixedMap(house.grid)
         action = self._nav.act(grid, pose, target, self._t, bumped, tolerance=tolerance)

@@ -20,6 +20,14 @@ mjhot bench htp --out docs/bench/htp.json
 python -m planners.bench_houses --out docs/bench/planners.json
 python scripts/pointnav_eval.py --workers "$W"
 python scripts/readme_media.py
+# The evaluations start anew (a resume refuses runs made by other code); the last runs move to
+# runs/previous/ for scripts/compare_runs.py.
+mkdir -p runs/previous
+for d in runs/oracle_* runs/htp_*; do
+  [ -e "$d" ] || continue
+  rm -rf "runs/previous/$(basename "$d")"
+  mv "$d" runs/previous/
+done
 WORKERS="$W" scripts/evaluate_oracle.sh
 WORKERS="$W" scripts/evaluate_htp.sh
 # VALIDATE=0 skips the validation (when the house generator and the MJCF are unchanged since its run; mark

@@ -29,6 +29,23 @@ _TOUCH = 0.02  # m beyond a wall's face that still counts as touching a room
 _MAX_DEPTH = 24  # doorways in a row; far more than any house has in one line of sight
 
 
+def _through(
+    xy: np.ndarray, yaw: float, p: np.ndarray, q: np.ndarray, lo: float, hi: float
+) -> list[tuple[float, float]]:
+    """The part of the view [lo, hi] (bearings relative to ``yaw``, within (-pi, pi)) that passes the segment
+    p-q. The segment subtends the short way round from p's bearing to q's, which may run through the
+    direction behind the camera (bearing +-pi): that sweep is tried as it is and shifted by a full turn."""
+    a = wrap_angle(math.atan2(p[1] - xy[1], p[0] - xy[0]) - yaw)
+    sweep = wrap_angle(math.atan2(q[1] - xy[1], q[0] - xy[0]) - math.atan2(p[1] - xy[1], p[0] - xy[0]))
+    s, e = (a, a + sweep) if sweep >= 0 else (a + sweep, a)
+    out = []
+    for shift in (0.0, -2 * math.pi, 2 * math.pi):
+        new_lo, new_hi = max(lo, s + shift - _MARGIN), min(hi, e + shift + _MARGIN)
+        if new_lo < new_hi:
+            out.append((new_lo, new_hi))
+    return out
+
+
 class RoomCulling:
     """Which static geoms of one house the camera cannot see from its current pose.
 
@@ -111,13 +128,7 @@ class RoomCulling:
             for other, p, q in self._doors[room]:
                 if other == came_from:
                     continue
-                a = wrap_angle(math.atan2(p[1] - xy[1], p[0] - xy[0]) - yaw)
-                b = wrap_angle(math.atan2(q[1] - xy[1], q[0] - xy[0]) - yaw)
-                a, b = min(a, b), max(a, b)
-                if b - a > math.pi:  # the doorway spans the direction behind the camera: not in the wedge
-                    continue
-                new_lo, new_hi = max(lo, a - _MARGIN), min(hi, b + _MARGIN)
-                if new_lo < new_hi:
+                for new_lo, new_hi in _through(xy, yaw, p, q, lo, hi):
                     seen.setdefault(other, []).append((new_lo, new_hi))
                     stack.append((other, room, new_lo, new_hi, depth + 1))
         return seen

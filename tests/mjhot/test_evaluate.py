@@ -211,3 +211,26 @@ def test_unknown_agents_list_the_registered_ones():
         load_agent_class("nope")
     with pytest.raises(ValueError, match="has no attribute 'Missing'"):
         load_agent_class("tests.mjhot.test_evaluate:Missing")
+
+
+def test_a_noisy_episode_repeats_itself_whatever_ran_before_it():
+    """The environment's randomness (sensor noise) is seeded from the episode id, like the agent's: an
+    episode run after another in the same worker is the same episode as run first."""
+    import dataclasses
+
+    from mjhot import evaluate as ev
+    from mjhot.robot.noise import SENSOR_PRESETS
+
+    cfg = dataclasses.asdict(LongHOTConfig(max_steps=40, privileged=True))
+    ev._init_worker("standard", "oracle", {}, cfg, None, SENSOR_PRESETS["noisy"].as_dict())
+    timing = {"seconds", "finished_at", "wall_s", "steps_per_s"}
+
+    def row(i):
+        r = ev.run_episode(i)
+        return {k: v for k, v in r.items() if k not in timing}, ev._WORKER["env"].task.robot.odometry.pose
+
+    first, pose_first = row(1)
+    row(0)
+    again, pose_again = row(1)
+    assert first == again and pose_first == pose_again
+    assert first["path_length"] > 0

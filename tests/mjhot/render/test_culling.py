@@ -17,12 +17,18 @@ def _poses(house, rng, n_random: int, n_doors: int):
         x, y = house.grid.cell_to_world((rows[i], cols[i]))
         out.append((x, y, rng.uniform(-math.pi, math.pi)))
     doors = list(house.plan.doors)
-    for d in (doors[i] for i in rng.choice(len(doors), min(n_doors, len(doors)), replace=False)):
+    # Open-plan openings first: wide ones are seen round the back of the camera from close by.
+    doors.sort(key=lambda d: (not d.open_plan, rng.uniform()))
+    for d in doors[:n_doors]:
         cx, cy = d.center
-        for off in (-0.6, 0.0, 0.6):
-            x, y = (cx, cy + off) if d.axis == "x" else (cx + off, cy)
-            if house.is_reachable(np.array([x, y])):
-                out.append((x, y, rng.uniform(-math.pi, math.pi)))
+        wall = 0.0 if d.axis == "x" else math.pi / 2
+        for off in (-0.6, -0.35, -0.15, 0.0, 0.15, 0.35, 0.6):
+            for turn in (rng.uniform(-math.pi, math.pi), wall + 0.3, wall - 0.6, wall + math.pi - 0.3):
+                x, y = (cx, cy + off) if d.axis == "x" else (cx + off, cy)
+                # Place the base so the camera, 0.13 m ahead of it, is at the point.
+                bx, by = x - 0.13 * math.cos(turn), y - 0.13 * math.sin(turn)
+                if house.is_reachable(np.array([bx, by])):
+                    out.append((bx, by, turn))
     return out
 
 
@@ -35,7 +41,7 @@ def test_the_culled_frame_equals_the_full_one(size, seed):
     assert culling is not None
     rng = np.random.default_rng(seed)
     shares = []
-    for x, y, yaw in _poses(task.house, rng, 25, 8):
+    for x, y, yaw in _poses(task.house, rng, 20, 6):
         task.robot.place(physics, x, y, yaw)
         culled = camera.render(physics)
         n_hidden = len(culling.hidden(physics.model.ptr, physics.data.ptr, camera._camera.fixedcamid, 90.0, 1.0))
@@ -53,7 +59,19 @@ def test_the_culled_frame_equals_the_full_one(size, seed):
 def test_geom_groups_are_restored_after_a_culled_render():
     env = make_roam_env(3, "large", camera=CameraConfig(width=64, height=64))
     env.reset()
-    before = env.physics.model.geom_group.copy()
-    env.task.robot.camera.render(env.physics)
-    assert np.array_equal(env.physics.model.geom_group, before)
+    physics, camera = env.physics, env.task.robot.camera
+    model = physics.model.ptr
+    before = model.geom_group.copy()
+    hide = camera.culling.hidden(model, physics.data.ptr, camera._camera.fixedcamid, 90.0, 1.0)
+    assert len(hide) > 0  # something was culled, so there was something to put back
+    camera.render(physics)
+    assert np.array_equal(model.geom_group, before)
+
+    def fails():
+        assert (model.geom_group[hide] != before[hide]).all()  # hidden while rendering
+        raise RuntimeError("render failed")
+
+    with pytest.raises(RuntimeError, match="render failed"):
+        camera.culling.render_culled(model, hide, fails)
+    assert np.array_equal(model.geom_group, before)  # and back after a failing render too
     env.close()

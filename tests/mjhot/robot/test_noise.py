@@ -57,11 +57,11 @@ def test_paper_preset_is_the_noiseless_code_path():
         env.reset()
         robot, physics = env.task.robot, env.physics
         assert robot.sensors is paper and env.task.env_info().sensors == "paper"
-        assert robot.true_pose(physics) == pytest.approx(RECORDED_START, abs=1e-9)
+        assert robot.true_pose(physics) == RECORDED_START  # exactly: the same floating-point path
         for action, expected in zip(ACTIONS, RECORDED_POSES, strict=True):
             ts = env.step(action)
-            assert robot.true_pose(physics) == pytest.approx(expected, abs=1e-9)
-            assert tuple(ts.observation["robot/pose"]) == pytest.approx(expected, abs=1e-9)
+            assert robot.true_pose(physics) == expected
+            assert tuple(float(v) for v in ts.observation["robot/pose"]) == expected
             # The depth observation is the camera's own frame, untouched.
             assert np.array_equal(ts.observation["robot/depth"], robot.camera.render(physics).depth)
             assert (ts.observation["robot/depth"] > 0).all()
