@@ -81,8 +81,8 @@ def world_block(data: dict) -> str:
             "The raw side renders every geom; the env sends the renderer only the rooms its camera can see "
             "(room culling, same frames). What that makes of house size:",
             "",
-            "| house size | geoms | FORWARD step (ms) | TURN step (ms) | frame, culled (ms) | frame, all geoms (ms) "
-            "| resolution |",
+            "| house size | geoms | FORWARD step (ms) | TURN step (ms) | one frame at the last pose, culled (ms) "
+            "| the same frame, all geoms (ms) | resolution |",
             "|---|---|---|---|---|---|---|",
         ]
         for res in ("256", "128"):
