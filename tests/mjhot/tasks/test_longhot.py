@@ -190,7 +190,9 @@ def test_no_pickup_or_delivery_through_a_wall(episodes, reach):
         for c in (old.container, old.goal, old.start[:2], *old.objects)
         if min(math.dist(c, robot_xy), math.dist(c, object_xy)) > 2.0
     ]
-    ep = dataclasses.replace(old, objects=(object_xy, *old.objects[1:]), container=tuple(far[0]))
+    # Everything else more than R away from both points, so object 0 is the only candidate.
+    spot = tuple(far[0])
+    ep = dataclasses.replace(old, objects=(object_xy, *[spot] * (old.k - 1)), container=spot)
     task.set_next_episode(ep)
     env.reset()
     task.robot.place(physics, *robot_xy, 0.0)
