@@ -150,11 +150,11 @@ def make_longhot_env(
     One house: the composer Environment itself. Several: a `HouseSwitchingEnvironment`. ``sensors``: the
     robot's noise preset (``"paper"``, noiseless as in the paper; ``"noisy"``) or a `SensorNoise`.
     """
+    from mjhot.episodes.dataset import EpisodeDataset, load_dataset
     from mjhot.robot.noise import sensor_noise
+    from mjhot.tasks.longhot import LongHOT
 
     sensors = sensor_noise(sensors)  # an unknown preset fails here, not at the first house
-    from mjhot.episodes.dataset import EpisodeDataset, load_dataset
-    from mjhot.tasks.longhot import LongHOT
 
     if episodes is None:
         ds = dataset if isinstance(dataset, EpisodeDataset) else load_dataset(dataset)  # type: ignore[arg-type]

@@ -92,6 +92,21 @@ class OracleAgent(AgentBase):
             return "object", i, objs[i, :2]
         return "goal", k + 1, objs[k + 1, :2]
 
+    def _note_refusal(self, objs: np.ndarray) -> None:
+        """Count the last PICKUP or DROP as refused (out of sight, though within R) when it changed nothing:
+        the next approach to that target comes closer, up to the last of `CLOSER`."""
+        if self._acted is None:
+            return
+        index, before = self._acted
+        self._acted = None
+        k = len(objs) - 2
+        if index == k + 1:  # a DROP at the goal delivers what was held, unless the rules refused it
+            refused = not ((before[:k] == HELD) & (objs[:k, 2] == DELIVERED)).any()
+        else:  # a PICKUP that changed nothing (taking another item in reach is no refusal)
+            refused = bool(np.array_equal(objs[:, 2], before))
+        if refused:
+            self._refused[index] = min(self._refused.get(index, 0) + 1, len(CLOSER))
+
     def __call__(self, time_step: dm_env.TimeStep) -> int:
         if time_step.first():
             self.reset()
@@ -101,16 +116,7 @@ class OracleAgent(AgentBase):
         house = self._house_for(info, obs)
         pose = np.asarray(obs["privileged/pose"], dtype=np.float64)
         objs = np.asarray(obs["privileged/objects"], dtype=np.float64)
-        if self._acted is not None:
-            index, before = self._acted
-            k = len(objs) - 2
-            if index == k + 1:  # a DROP at the goal delivers what was held, unless the rules refused it
-                refused = not ((before[:k] == HELD) & (objs[:k, 2] == DELIVERED)).any()
-            else:  # a PICKUP that changed nothing (taking another item in reach is no refusal)
-                refused = bool(np.array_equal(objs[:, 2], before))
-            if refused:  # out of sight, though within R: come closer next time (up to the last of CLOSER)
-                self._refused[index] = min(self._refused.get(index, 0) + 1, len(CLOSER))
-            self._acted = None
+        self._note_refusal(objs)
         kind, index, target = self._choose(pose, objs, info.capacity)
         refused = self._refused.get(index, 0)
         tolerance = self.approach if refused == 0 else CLOSER[refused - 1]

@@ -70,13 +70,10 @@ class RoomCulling:
     def _bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Room membership of every static, drawn geom of the world body, from its world bounding box."""
         static = np.nonzero((model.geom_bodyid == 0) & (model.geom_group != HIDDEN_GROUP))[0]
-        centre = np.empty((len(static), 3))
-        half = np.empty((len(static), 3))
-        for n, g in enumerate(static):
-            rot = data.geom_xmat[g].reshape(3, 3)
-            aabb = model.geom_aabb[g]
-            centre[n] = data.geom_xpos[g] + rot @ aabb[:3]
-            half[n] = np.abs(rot) @ aabb[3:]
+        rot = data.geom_xmat[static].reshape(-1, 3, 3)
+        aabb = model.geom_aabb[static]
+        centre = data.geom_xpos[static] + np.einsum("gij,gj->gi", rot, aabb[:, :3])
+        half = np.einsum("gij,gj->gi", np.abs(rot), aabb[:, 3:])
         pad = _TOUCH
         lo, hi = centre[:, :2] - half[:, :2], centre[:, :2] + half[:, :2]
         r = self._rects
@@ -101,7 +98,6 @@ class RoomCulling:
             axis=1,
         )  # (geoms, 4, 2): the floor-plane bounding box
         self._lo, self._hi = lo, hi
-        self._groups = model.geom_group[self._geoms].copy()
         self._model = model
 
     # -- visibility ---------------------------------------------------------------------------------

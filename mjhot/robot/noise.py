@@ -197,6 +197,9 @@ def _truncated_normal(rng: np.random.Generator, mean: float, std: float, low: fl
     return max(mean, low)  # the allowed interval is (almost) empty: its nearest point
 
 
+_PARTS = (("depth", DepthNoise), ("odometry", OdometryNoise), ("actuation", ActuationNoise))
+
+
 @dataclass(frozen=True)
 class SensorNoise:
     """The robot's noise models under one ``name`` (what results record): depth, odometry, actuation."""
@@ -209,7 +212,7 @@ class SensorNoise:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"SensorNoise.name must be a non-empty string, got {self.name!r}")
-        for f, cls in (("depth", DepthNoise), ("odometry", OdometryNoise), ("actuation", ActuationNoise)):
+        for f, cls in _PARTS:
             if not isinstance(getattr(self, f), cls):
                 raise ValueError(f"SensorNoise.{f} must be a {cls.__name__}, got {getattr(self, f)!r}")
 
@@ -224,12 +227,12 @@ class SensorNoise:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SensorNoise:
         """The inverse of `as_dict`; unknown keys are errors that name them."""
-        known = {"name", "depth", "odometry", "actuation"}
+        known = {"name", *(key for key, _ in _PARTS)}
         extra = set(d) - known
         if extra:
             raise ValueError(f"sensor noise: unknown keys {sorted(extra)} (known: {sorted(known)})")
         parts = {}
-        for key, part in (("depth", DepthNoise), ("odometry", OdometryNoise), ("actuation", ActuationNoise)):
+        for key, part in _PARTS:
             try:
                 parts[key] = part(**d.get(key, {}))
             except TypeError as e:

@@ -151,8 +151,9 @@ class TransportState:
             for it in self.items
             if it.where is Where.FLOOR and np.hypot(it.xy[0] - rx, it.xy[1] - ry) <= self.radius
         ]
-        in_reach = [t for t in near if self._seen(robot_xy, t[2].xy, t[1])]
-        unseen = tuple(i for _, i, _ in near if all(i != j for _, j, _ in in_reach))
+        seen = [self._seen(robot_xy, it.xy, i) for _, i, it in near]
+        in_reach = [t for t, s in zip(near, seen, strict=True) if s]
+        unseen = tuple(i for (_, i, _), s in zip(near, seen, strict=True) if not s)
         if not in_reach:
             why = f"nothing pickable within {self.radius} m"
             if unseen:

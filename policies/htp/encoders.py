@@ -9,6 +9,12 @@ import numpy as np
 from policies.htp.modules import Module
 
 
+def _quadrants(a: np.ndarray) -> list[np.ndarray]:
+    """Top-left, top-right, bottom-left, bottom-right quarters of an image."""
+    h, w = a.shape[:2]
+    return [a[: h // 2, : w // 2], a[: h // 2, w // 2 :], a[h // 2 :, : w // 2], a[h // 2 :, w // 2 :]]
+
+
 class ColourHistogramEncoder(Module):
     """A joint RGB histogram (``bins`` per channel, L1-normalised) of a 32x32 thumbnail, plus the mean depth
     of its four quadrants (over ``max_depth``): colour says which room, depth how open the view is."""
@@ -30,12 +36,10 @@ class ColourHistogramEncoder(Module):
         hist = np.bincount(idx.ravel(), minlength=self.bins**3).astype(np.float32)
         hist /= hist.sum()
         d = np.nan_to_num(np.clip(depth, 0, self.max_depth), nan=self.max_depth) / self.max_depth
-        h, w = d.shape
-        quads = [d[: h // 2, : w // 2], d[: h // 2, w // 2 :], d[h // 2 :, : w // 2], d[h // 2 :, w // 2 :]]
+        quads = _quadrants(d)
         missing = ~(np.asarray(depth) > 0)  # 0 (a noisy sensor's dropout) and NaN: no return, not "near"
         if missing.any():
-            m = missing
-            masks = [m[: h // 2, : w // 2], m[: h // 2, w // 2 :], m[h // 2 :, : w // 2], m[h // 2 :, w // 2 :]]
+            masks = _quadrants(missing)
             # A quadrant with no return at all reads as far, as NaN did.
             means = [q[~k].mean() if (~k).any() else 1.0 for q, k in zip(quads, masks, strict=True)]
         else:
