@@ -62,6 +62,7 @@ class EnvInfo:
     pick_radius: float | None = None
     capacity: int | None = None
     reach: str | None = None
+    visuals: str = "flat"
     house: HouseSpec | None = None
     sensors: str = "paper"
 

@@ -14,8 +14,10 @@ class HouseArena(composer.Arena):
     arena: its settings (elliptic cones, 5 noslip iterations, dt 0.002) cost 12-15% physics time here.
     """
 
-    def _build(self, house: House, name: str | None = None) -> None:  # type: ignore[override]
-        self._mjcf_root = mjcf.from_xml_string(house.to_xml())
+    def _build(self, house: House, name: str | None = None, visuals: str = "flat") -> None:  # type: ignore[override]
+        """``visuals``: the house's look, "flat" or "realistic" (`mjhot.house.appearance`)."""
+        self._mjcf_root = mjcf.from_xml_string(house.to_xml(visuals))
+        self.visuals = visuals
         self._mjcf_root.model = name or f"house_{house.size_class}_{house.seed}"
         self._house = house
 

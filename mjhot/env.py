@@ -30,15 +30,16 @@ def make_roam_env(
     sensors: str | SensorNoise = "paper",
     action_mode: str = "discrete",
     max_steps: int = 500,
+    visuals: str = "flat",
 ) -> composer.Environment:
     """The robot roaming house ``seed`` of ``size`` (or a given ``house``); see `mjhot.tasks.roam.Roam`.
     ``sensors``: the noise preset (`mjhot.robot.noise`: ``"paper"``, noiseless, or ``"noisy"``) or a
-    `SensorNoise`."""
+    `SensorNoise`. ``visuals``: the house's look, "flat" or "realistic" (`mjhot.house.appearance`)."""
     from mjhot.tasks.roam import Roam
 
     house = house or generate_house(seed, size)
     robot = DiffDriveRobot(camera=camera, sensors=sensors)
-    return make_environment(Roam(house, robot, action_mode=action_mode, max_steps=max_steps), seed)
+    return make_environment(Roam(house, robot, action_mode=action_mode, max_steps=max_steps, visuals=visuals), seed)
 
 
 class HouseSwitchingEnvironment(dm_env.Environment):

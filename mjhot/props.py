@@ -26,6 +26,7 @@ TARGET_PALETTE: tuple[tuple[str, tuple[float, float, float]], ...] = (
 )
 CONTAINER_RGB = (1.0, 0.85, 0.0)
 GOAL_RGB = (0.1, 0.8, 0.15)
+GLOW = 0.25  # the flat look's emission: props stand out from any room light
 HIDDEN_Z = -5.0  # where a carried prop waits, below the floor and out of every camera's view
 # (radius, height) in metres of each kind of prop.
 TARGET_SHAPE = (0.12, 0.5)
@@ -38,7 +39,7 @@ class Prop(composer.Entity):
 
     def _build(self, name: str, radius: float, height: float, rgb: tuple[float, float, float]) -> None:
         root = mjcf.RootElement(model=name)
-        root.asset.add("material", name="paint", rgba=(*rgb, 1.0), emission=0.25, specular=0.3)
+        self._material = root.asset.add("material", name="paint", rgba=(*rgb, 1.0), emission=GLOW, specular=0.3)
         body = root.worldbody.add("body", name="body")
         body.add(
             "geom",
@@ -67,6 +68,16 @@ class Prop(composer.Entity):
         if self._frame is None:
             raise RuntimeError(f"prop {self._root.model} is not attached to an arena")
         physics.bind(self._frame).mocap_pos = np.array([x, y, z])
+
+    def set_light(self, physics, light_rgb: np.ndarray | None) -> None:
+        """Show the prop under a room's light colour, without the flat look's glow (None: the flat look)."""
+        paint = physics.bind(self._material)
+        if light_rgb is None:
+            paint.rgba = (*self.rgb, 1.0)
+            paint.emission = GLOW
+        else:
+            paint.rgba = (*np.clip(np.asarray(self.rgb) * light_rgb, 0.0, 1.0), 1.0)
+            paint.emission = 0.0
 
     def hide(self, physics) -> None:
         self.move_to(physics, 0.0, 0.0, HIDDEN_Z)

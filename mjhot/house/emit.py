@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mjhot.house.materials import ALL_MATERIALS, TEXTURES
+from mjhot.house.appearance import FLAT, Look, house_look
 from mjhot.house.solids import (
     GROUP_CEILING,
     GROUP_COLLISION_ONLY,
@@ -78,9 +78,9 @@ def world_settings_xml(center: tuple[float, float, float] = (0.0, 0.0, 0.0), ext
     )
 
 
-def _assets_xml(meshes: list[MeshAsset]) -> list[str]:
+def _assets_xml(meshes: list[MeshAsset], look: Look) -> list[str]:
     out = ["  <asset>"]
-    for t in TEXTURES:
+    for t in look.textures:
         extra = {}
         if t.mark != "none":
             extra.update(mark=t.mark, markrgb=t.markrgb)
@@ -97,7 +97,7 @@ def _assets_xml(meshes: list[MeshAsset]) -> list[str]:
             **extra,
         )
         out.append(f"    <texture {attrs}/>")
-    for m in ALL_MATERIALS:
+    for m in look.materials:
         extra = {}
         if m.texture is not None:
             extra.update(texture=m.texture, texrepeat=m.texrepeat, texuniform=True)
@@ -133,14 +133,14 @@ def _defaults_xml() -> list[str]:
 _CLASS_OF_GROUP = {GROUP_SOLID: "solid", GROUP_VISUAL: "visual", GROUP_CEILING: "ceiling"}
 
 
-def _solid_xml(s: Solid, name: str) -> str:
+def _solid_xml(s: Solid, name: str, material: str) -> str:
     kw: dict = {"name": name, "class_": _CLASS_OF_GROUP[s.group]}
     if s.kind == "mesh":
         assert s.mesh is not None
         kw.update(type="mesh", mesh=s.mesh.name)
     else:
         kw.update(type=s.kind, size=s.size)
-    kw.update(material=s.material, pos=s.pos)
+    kw.update(material=material, pos=s.pos)
     if not s.collide and s.group == GROUP_SOLID:
         kw.update(contype=0, conaffinity=0)
     if s.yaw:
@@ -148,10 +148,12 @@ def _solid_xml(s: Solid, name: str) -> str:
     return f"    <geom {_attrs(**kw)}/>"
 
 
-def house_body_xml(house: House) -> str:
-    """Everything of the house inside <mujoco>: assets, classes, world geoms, lights and a top camera."""
+def house_body_xml(house: House, visuals: str = FLAT) -> str:
+    """Everything of the house inside <mujoco>: assets, classes, world geoms, lights and a top camera, with
+    the look ``visuals`` (`mjhot.house.appearance`)."""
     L, W = house.spec.length, house.spec.width
-    lines = _assets_xml(house.meshes) + _defaults_xml() + ["  <worldbody>"]
+    look = house_look(house, visuals)
+    lines = _assets_xml(house.meshes, look) + _defaults_xml() + ["  <worldbody>"]
     lines.append(
         "    <geom "
         + _attrs(
@@ -168,10 +170,10 @@ def house_body_xml(house: House) -> str:
         + "/>"
     )
     counts: dict[str, int] = {}
-    for s in house.solids:
+    for s, material in zip(house.solids, look.solid_materials, strict=True):
         label = s.label or s.kind
         counts[label] = counts.get(label, 0) + 1
-        lines.append(_solid_xml(s, f"{label}_{counts[label] - 1}"))
+        lines.append(_solid_xml(s, f"{label}_{counts[label] - 1}", material))
     # Two soft lights from above, no shadows (they cost ~15x on a CPU renderer); the headlight does the rest.
     lines.append(
         "    <light "
@@ -206,11 +208,11 @@ def house_body_xml(house: House) -> str:
     return "\n".join(lines)
 
 
-def house_xml(house: House) -> str:
+def house_xml(house: House, visuals: str = FLAT) -> str:
     """Stand-alone MJCF of the house (no robot), loadable by `mujoco.MjModel.from_xml_string`."""
     name = f"house_{house.spec.size}_{house.spec.seed}"
     center = (house.spec.length / 2, house.spec.width / 2, 1.0)
-    return f'<mujoco model="{name}">\n{world_settings_xml(center)}\n{house_body_xml(house)}\n</mujoco>\n'
+    return f'<mujoco model="{name}">\n{world_settings_xml(center)}\n{house_body_xml(house, visuals)}\n</mujoco>\n'
 
 
 def mesh_vertex_count(house: House) -> int:

@@ -43,7 +43,7 @@ class House:
     reachable: np.ndarray
     rooms: list[RoomInfo]
     generator_version: str = GENERATOR_VERSION
-    _xml: str | None = field(default=None, repr=False)
+    _xml: dict[str, str] = field(default_factory=dict, repr=False)
 
     # -- queries -----------------------------------------------------------------------------------
     @property
@@ -99,13 +99,13 @@ class House:
         }
 
     # -- MJCF --------------------------------------------------------------------------------------
-    def to_xml(self) -> str:
-        """The house alone as MJCF text (cached)."""
-        if self._xml is None:
+    def to_xml(self, visuals: str = "flat") -> str:
+        """The house alone as MJCF text with the look ``visuals`` ("flat" or "realistic"; cached)."""
+        if visuals not in self._xml:
             from mjhot.house.emit import house_xml
 
-            self._xml = house_xml(self)
-        return self._xml
+            self._xml[visuals] = house_xml(self, visuals)
+        return self._xml[visuals]
 
 
 def _layout(spec: HouseSpec, base: np.random.SeedSequence) -> Floorplan:

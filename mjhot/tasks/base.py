@@ -17,6 +17,7 @@ from dm_control.composer.observation import observable
 from mjhot.agents import EnvInfo
 from mjhot.arena import HouseArena
 from mjhot.house import House
+from mjhot.house.appearance import REALISTIC, check_visuals, room_light_at, room_lights
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.render.culling import RoomCulling
 from mjhot.robot import DiffDriveRobot
@@ -63,8 +64,11 @@ class HouseTask(composer.Task):
         substeps: int = 1,
         episodes: Sequence[Any] = (),
         check_episode: Callable[[House, Any], None] | None = None,
+        visuals: str = "flat",
     ) -> None:
         self._house = house
+        self._visuals = check_visuals(visuals)
+        self._room_lights = room_lights(house) if visuals == REALISTIC else None
         self._check_episode = check_episode
         for ep in episodes:
             self._check(ep)
@@ -72,7 +76,7 @@ class HouseTask(composer.Task):
         self._next_episode: Any = None
         self._episode_cursor = 0
         self._episode: Any = self._episodes[0] if self._episodes else None
-        self._arena = HouseArena(house)
+        self._arena = HouseArena(house, visuals=visuals)
         self._robot = robot or DiffDriveRobot()
         self._arena.attach(self._robot)
         # The camera draws only the rooms it can see (same frames, a cost that does not grow with the house).
@@ -95,6 +99,17 @@ class HouseTask(composer.Task):
     @property
     def house(self) -> House:
         return self._house
+
+    @property
+    def visuals(self) -> str:
+        """The house's look: "flat" or "realistic" (`mjhot.house.appearance`)."""
+        return self._visuals
+
+    def light_at(self, x: float, y: float) -> np.ndarray | None:
+        """The room light at (x, y) under realistic visuals (None under flat: props keep their glow)."""
+        if self._room_lights is None:
+            return None
+        return room_light_at(self._house, self._room_lights, x, y)
 
     @property
     def task_observables(self) -> dict:
@@ -141,6 +156,7 @@ class HouseTask(composer.Task):
             turn_deg=math.degrees(drive.turn_rad),
             camera=self._robot.camera_config,
             privileged=self.privileged,
+            visuals=self._visuals,
             house=self._house.spec if self.privileged else None,
             sensors=self._robot.sensors.name,
             **self.rules(),

@@ -19,6 +19,7 @@ from mjhot.episodes.episode import Episode
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
+from mjhot.house.appearance import check_visuals
 from mjhot.metrics import EpisodeMetrics, episode_metrics
 from mjhot.props import CONTAINER_SHAPE, GOAL_SHAPE, TARGET_SHAPE, Prop, container, goal_marker, target_object
 from mjhot.robot import DiffDriveRobot, Move
@@ -59,6 +60,7 @@ class LongHOTConfig:
     pick_radius: float = PICK_RADIUS  # R
     capacity: int = CAPACITY
     reach: str = LINE_OF_SIGHT  # "line_of_sight": within R and in sight; "distance": the paper's rule
+    visuals: str = "flat"  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
     wrong_pickup_terminates: bool = False  # appendix A.2
     reward: RewardWeights = field(default_factory=RewardWeights)
     reward_shaping: bool = True  # the geodesic terms (d2o, d2g); evaluation can switch them off
@@ -74,6 +76,7 @@ class LongHOTConfig:
         if not (isinstance(self.capacity, int) and self.capacity >= 1):
             raise ValueError(f"capacity must be a positive integer, got {self.capacity!r}")
         check_reach_rule(self.reach)
+        check_visuals(self.visuals)
         if not (isinstance(self.oracle_map_cells, int) and 8 <= self.oracle_map_cells <= 256):
             raise ValueError(f"oracle_map_cells must be an integer in 8..256, got {self.oracle_map_cells!r}")
 
@@ -111,7 +114,7 @@ class LongHOT(HouseTask):
             raise ValueError(f"all episodes of a task need the same K, got {sorted(ks)}")
         self.config = config or LongHOTConfig()
         self._k = ks.pop()
-        super().__init__(house, robot, episodes=episodes, check_episode=self._fits)
+        super().__init__(house, robot, episodes=episodes, check_episode=self._fits, visuals=self.config.visuals)
         self._targets: list[Prop] = [target_object(i) for i in range(self._k)]
         self._container = container()
         self._goal = goal_marker()
@@ -194,6 +197,7 @@ class LongHOT(HouseTask):
         self._start_episode(physics, random_state, episode.start)
         self._sync_props(physics)
         self._goal.move_to(physics, *episode.goal)
+        self._goal.set_light(physics, self.light_at(*episode.goal))
 
     # -- props ----------------------------------------------------------------------------------------
     def _sync_props(self, physics) -> None:
@@ -207,9 +211,11 @@ class LongHOT(HouseTask):
                 # Delivered objects stand in a ring around the goal marker.
                 angle = 2 * math.pi * delivered / max(self._k, 1)
                 prop.move_to(physics, gx + 0.35 * math.cos(angle), gy + 0.35 * math.sin(angle))
+                prop.set_light(physics, self.light_at(gx, gy))
                 delivered += 1
             else:
                 prop.move_to(physics, *it.xy)
+                prop.set_light(physics, self.light_at(*it.xy))
 
     def _free_spots(self, n: int) -> list[tuple[float, float]]:
         """``n`` reachable floor points around the robot, 0.45-1.0 m away and 0.3 m apart."""

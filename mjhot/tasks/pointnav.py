@@ -110,6 +110,7 @@ class PointNavConfig:
     success_distance: float = SUCCESS_DISTANCE  # m, base centre to goal (Euclidean)
     reward: PointNavReward = field(default_factory=PointNavReward)
     privileged: bool = False  # privileged/pose and privileged/house
+    visuals: str = "flat"  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.max_steps, int) and self.max_steps > 0):
@@ -220,7 +221,7 @@ class PointNav(HouseTask):
         if not episodes:
             raise ValueError("PointNav needs at least one episode")
         self.config = config or PointNavConfig()
-        super().__init__(house, robot, episodes=episodes, check_episode=check_episode)
+        super().__init__(house, robot, episodes=episodes, check_episode=check_episode, visuals=self.config.visuals)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._make_observables()
         self._reset_episode_state(self._episodes[0])

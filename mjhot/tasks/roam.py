@@ -31,13 +31,14 @@ class Roam(HouseTask):
         action_mode: str = "discrete",
         max_steps: int = 500,
         start: tuple[float, float, float] | None = None,
+        visuals: str = "flat",
     ) -> None:
         if action_mode not in ("discrete", "wheel_velocity"):
             raise ValueError(f"action_mode must be 'discrete' or 'wheel_velocity', got {action_mode!r}")
         if not (isinstance(max_steps, int) and max_steps > 0):
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
         substeps = 1 if action_mode == "discrete" else VELOCITY_CONTROL_SUBSTEPS
-        super().__init__(house, robot, substeps)
+        super().__init__(house, robot, substeps, visuals=visuals)
         self._action_mode = action_mode
         self._max_steps = max_steps
         self._start = start
