@@ -35,17 +35,22 @@ GOAL_SHAPE = (0.18, 1.0)
 
 
 class Prop(composer.Entity):
-    """A vertical cylinder standing on the floor."""
+    """A vertical cylinder (or a box or a sphere: distractors) standing on the floor."""
 
-    def _build(self, name: str, radius: float, height: float, rgb: tuple[float, float, float]) -> None:
+    def _build(
+        self, name: str, radius: float, height: float, rgb: tuple[float, float, float], shape: str = "cylinder"
+    ) -> None:
         root = mjcf.RootElement(model=name)
         self._material = root.asset.add("material", name="paint", rgba=(*rgb, 1.0), emission=GLOW, specular=0.3)
         body = root.worldbody.add("body", name="body")
-        body.add(
+        size = {"cylinder": (radius, height / 2), "box": (radius, radius, height / 2), "sphere": (radius,)}
+        if shape not in size:
+            raise ValueError(f"prop shape must be one of {', '.join(size)}, got {shape!r}")
+        self._geom = body.add(
             "geom",
             name="shape",
-            type="cylinder",
-            size=(radius, height / 2),
+            type=shape,
+            size=size[shape],
             pos=(0.0, 0.0, height / 2),
             material="paint",
             contype=0,
@@ -69,6 +74,20 @@ class Prop(composer.Entity):
             raise RuntimeError(f"prop {self._root.model} is not attached to an arena")
         physics.bind(self._frame).mocap_pos = np.array([x, y, z])
 
+    def resize(self, physics, radius: float, height: float) -> None:
+        """Give the shape another size (distractors take each episode's); no recompile."""
+        geom = physics.bind(self._geom)
+        kind = self._geom.type
+        geom.size[:] = {"cylinder": (radius, height / 2, 0), "box": (radius, radius, height / 2)}.get(
+            kind, (radius, 0, 0)
+        )
+        geom.pos[2] = radius if kind == "sphere" else height / 2
+        self.radius, self.height = radius, height
+
+    def paint(self, rgb: tuple[float, float, float]) -> None:
+        """Change the base colour (before `set_light`): distractors take each episode's colour."""
+        self.rgb = tuple(float(c) for c in rgb)
+
     def set_light(self, physics, light_rgb: np.ndarray | None) -> None:
         """Show the prop under a room's light colour, without the flat look's glow (None: the flat look)."""
         paint = physics.bind(self._material)
@@ -81,6 +100,11 @@ class Prop(composer.Entity):
 
     def hide(self, physics) -> None:
         self.move_to(physics, 0.0, 0.0, HIDDEN_Z)
+
+
+def distractor_prop(index: int, shape: str) -> Prop:
+    """A distractor slot of one shape; its size and colour come from each episode (`Distractor`)."""
+    return Prop(name=f"distractor_{index}_{shape}", radius=1.0, height=1.0, rgb=(0.5, 0.5, 0.5), shape=shape)
 
 
 def target_object(index: int) -> Prop:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mjhot.episodes.distractors import Distractor
 from mjhot.episodes.levels import LEVELS, check_k
 from mjhot.house.spec import SIZE_CLASSES
 
@@ -28,6 +29,7 @@ class Episode:
     reference_path_length: float  # G_ref, appendix B.4
     reference_order: tuple[int, ...]  # the order G_ref visits the objects in (after the container)
     object_goal_distances: tuple[float, ...]  # geodesic object-to-goal distances at the start
+    distractors: tuple[Distractor, ...] = ()  # props near the target palette (mjhot.episodes.distractors)
 
     @property
     def k(self) -> int:
@@ -46,6 +48,7 @@ class Episode:
             "reference_path_length": r(self.reference_path_length),
             "reference_order": list(self.reference_order),
             "object_goal_distances": [r(d) for d in self.object_goal_distances],
+            "distractors": [d.to_json() for d in self.distractors],
         }
 
     @classmethod
@@ -83,6 +86,10 @@ class Episode:
                 reference_path_length=float(rec["reference_path_length"]),
                 reference_order=order,
                 object_goal_distances=dists,
+                distractors=tuple(
+                    Distractor.from_json(d, f"{where}.distractors[{i}]")
+                    for i, d in enumerate(rec.get("distractors", []))
+                ),
             )
         except KeyError as e:
             raise DatasetError(f"{where}: missing field {e.args[0]!r}") from None

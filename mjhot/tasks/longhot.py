@@ -15,13 +15,23 @@ import numpy as np
 from dm_control.composer.observation import observable
 from dm_env import specs
 
+from mjhot.episodes.distractors import SHAPES
 from mjhot.episodes.episode import Episode
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
 from mjhot.house.appearance import check_visuals
 from mjhot.metrics import EpisodeMetrics, episode_metrics
-from mjhot.props import CONTAINER_SHAPE, GOAL_SHAPE, TARGET_SHAPE, Prop, container, goal_marker, target_object
+from mjhot.props import (
+    CONTAINER_SHAPE,
+    GOAL_SHAPE,
+    TARGET_SHAPE,
+    Prop,
+    container,
+    distractor_prop,
+    goal_marker,
+    target_object,
+)
 from mjhot.robot import DiffDriveRobot, Move
 from mjhot.tasks.base import HouseTask
 from mjhot.tasks.rules import (
@@ -118,7 +128,16 @@ class LongHOT(HouseTask):
         self._targets: list[Prop] = [target_object(i) for i in range(self._k)]
         self._container = container()
         self._goal = goal_marker()
-        for prop in [*self._targets, self._container, self._goal]:
+        # Distractor slots: per shape, as many as the most any episode of this task has.
+        self._distractor_slots: dict[str, list[Prop]] = {
+            shape: [
+                distractor_prop(i, shape)
+                for i in range(max(sum(d.shape == shape for d in e.distractors) for e in episodes))
+            ]
+            for shape in SHAPES
+        }
+        slots = [p for props in self._distractor_slots.values() for p in props]
+        for prop in [*self._targets, self._container, self._goal, *slots]:
             prop.attach_to(self._arena)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._make_observables()
@@ -198,6 +217,21 @@ class LongHOT(HouseTask):
         self._sync_props(physics)
         self._goal.move_to(physics, *episode.goal)
         self._goal.set_light(physics, self.light_at(*episode.goal))
+        self._place_distractors(physics, episode)
+
+    def _place_distractors(self, physics, episode: Episode) -> None:
+        used = {shape: 0 for shape in SHAPES}
+        for d in episode.distractors:
+            prop = self._distractor_slots[d.shape][used[d.shape]]
+            used[d.shape] += 1
+            prop.resize(physics, d.radius, d.height)
+            prop.paint(d.rgb)
+            prop.move_to(physics, *d.xy)
+            # Under flat visuals distractors glow like the targets, so the colour is all that tells them apart.
+            prop.set_light(physics, self.light_at(*d.xy))
+        for shape, props in self._distractor_slots.items():
+            for prop in props[used[shape] :]:
+                prop.hide(physics)
 
     # -- props ----------------------------------------------------------------------------------------
     def _sync_props(self, physics) -> None:
