@@ -99,8 +99,27 @@ def _cmd_house(args: argparse.Namespace) -> int:
     return 0
 
 
+def _houses(text: str) -> int | dict[str, int]:
+    """``--houses``: a positive number, or ``size=count`` pairs separated by commas."""
+    if "=" not in text:
+        return _positive_int(text)
+    out: dict[str, int] = {}
+    for part in text.split(","):
+        size, _, count = part.partition("=")
+        if size not in SIZE_CLASSES:
+            raise argparse.ArgumentTypeError(f"unknown size class {size!r} in --houses: use {', '.join(SIZE_CLASSES)}")
+        out[size] = _positive_int(count)
+    return out
+
+
 def _cmd_generate(args: argparse.Namespace) -> int:
-    from mjhot.episodes.dataset import DATA_DIR, SHIPPED, generate_dataset
+    from mjhot.episodes.dataset import (
+        DATA_DIR,
+        SHIPPED,
+        SHIPPED_DISTRACTORS,
+        SHIPPED_HUE_DISTANCE,
+        generate_dataset,
+    )
 
     command = shlex.join(["mjhot", *args.argv])
     if args.shipped:
@@ -109,12 +128,14 @@ def _cmd_generate(args: argparse.Namespace) -> int:
                 name,
                 spec["split"],
                 spec["level"],
-                spec["sizes"],
+                tuple(spec["houses"]),
                 spec["houses"],
                 spec["per_house"],
                 k=args.k,
                 workers=args.workers,
                 command=command,
+                distractors=SHIPPED_DISTRACTORS,
+                hue_distance=SHIPPED_HUE_DISTANCE,
             )
             path = ds.save(DATA_DIR / f"{name}.json.gz")
             print(f"{name}: {len(ds)} episodes -> {path}")
@@ -122,17 +143,21 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     if not args.out:
         raise ValueError("--out is required (or pass --shipped to rebuild the datasets shipped in mjhot/data)")
     name = args.name or Path(args.out).name.split(".")[0]
+    houses = args.houses
+    sizes = list(houses) if isinstance(houses, dict) else args.sizes
     ds = generate_dataset(
         name,
         args.split,
         args.level,
-        args.sizes,
-        args.houses,
+        sizes,
+        houses,
         args.episodes_per_house,
         k=args.k,
         workers=args.workers,
         first_house=args.first_house,
         command=command,
+        distractors=args.distractors,
+        hue_distance=args.hue_distance,
     )
     path = ds.save(args.out)
     print(
@@ -266,11 +291,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", choices=["train", "val", "test"], default="train")
     p.add_argument("--level", choices=["default", "hard", "harder"], default="default")
     p.add_argument("--sizes", nargs="+", choices=sorted(SIZE_CLASSES), default=["small", "medium", "large"])
-    p.add_argument("--houses", type=_positive_int, default=10, help="houses per size class")
+    p.add_argument(
+        "--houses",
+        type=_houses,
+        default=10,
+        help="houses per size class: a number for each of --sizes, or counts per class such as "
+        "small=7,medium=7,large=6 (then --sizes is not needed)",
+    )
     p.add_argument("--episodes-per-house", type=_positive_int, default=10)
     p.add_argument("--first-house", type=_seed, default=0, help="index of the first house within the split")
     p.add_argument("--k", type=int, default=4, help="target objects per episode (1..8)")
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
+    p.add_argument("--distractors", type=int, default=0, help="distractor props per episode (0..32)")
+    p.add_argument(
+        "--hue-distance", type=float, default=20.0, help="degrees between a distractor's hue and the target palette"
+    )
     p.add_argument("--shipped", action="store_true", help="rebuild the small datasets shipped in mjhot/data")
     p.set_defaults(func=_cmd_generate)
 

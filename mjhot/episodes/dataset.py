@@ -10,7 +10,7 @@ from __future__ import annotations
 import gzip
 import io
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -22,19 +22,39 @@ from mjhot.house import GENERATOR_VERSION, generate_house
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.parallel import process_pool
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: episodes list their distractors; sets follow the paper's protocol
 SPLITS = {"train": 0, "val": 1_000_000, "test": 2_000_000}  # house seeds of a split start here
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
 # The shipped sets (mjhot/data/NAME.json.gz) and the commands that make their full-size versions.
+# The paper's protocol: test houses of every size class, about 30 % of them with a side over 40 m (the
+# share of such scenes in Matterport3D; every large house has one), and 26 or more test houses per large
+# set. Each shipped set is the first ``per_house`` episodes of the house list; ``full_per_house`` gives the
+# full-size set, a command away (`full_command`). Distractors: ``distractors`` per episode, ``hue_distance``
+# degrees from the target palette.
+STANDARD_HOUSES = {"small": 7, "medium": 7, "large": 6}
 SHIPPED: dict[str, dict] = {
-    "standard": dict(split="test", level="default", sizes=("small", "medium"), houses=5, per_house=5),
-    "large_default": dict(split="test", level="default", sizes=("large",), houses=10, per_house=5),
-    "large_hard": dict(split="test", level="hard", sizes=("large",), houses=10, per_house=5),
-    "large_harder": dict(split="test", level="harder", sizes=("large",), houses=10, per_house=5),
-    "train_mini": dict(split="train", level="default", sizes=("small", "medium", "large"), houses=6, per_house=3),
-    "val_mini": dict(split="val", level="default", sizes=("small", "medium", "large"), houses=6, per_house=3),
+    "standard": dict(split="test", level="default", houses=STANDARD_HOUSES, per_house=10, full_per_house=50),
+    "large_default": dict(split="test", level="default", houses={"large": 40}, per_house=5, full_per_house=25),
+    "large_hard": dict(split="test", level="hard", houses={"large": 40}, per_house=5, full_per_house=25),
+    "large_harder": dict(split="test", level="harder", houses={"large": 40}, per_house=5, full_per_house=25),
+    "train_mini": dict(split="train", level="default", houses={"small": 6, "medium": 6, "large": 6}, per_house=3),
+    "val_mini": dict(split="val", level="default", houses={"small": 6, "medium": 6, "large": 6}, per_house=3),
 }
+SHIPPED_DISTRACTORS = 8
+SHIPPED_HUE_DISTANCE = 20.0
+
+
+def full_command(name: str) -> str:
+    """The `mjhot generate` command of shipped set ``name``'s full-size version."""
+    spec = SHIPPED[name]
+    houses = ",".join(f"{size}={n}" for size, n in spec["houses"].items())
+    per = spec.get("full_per_house", spec["per_house"])
+    return (
+        f"mjhot generate --split {spec['split']} --level {spec['level']} --houses {houses} "
+        f"--episodes-per-house {per} --distractors {SHIPPED_DISTRACTORS} --hue-distance {SHIPPED_HUE_DISTANCE:g} "
+        f"--name {name}_full --out {name}_full.json.gz"
+    )
 
 
 def house_seed(split: str, index: int) -> int:
@@ -132,7 +152,8 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
     if version != SCHEMA_VERSION:
         raise DatasetError(
             f"{path}: schema_version {version!r}, this mjhot reads {SCHEMA_VERSION}; regenerate it "
-            "with `mjhot generate`"
+            "with `mjhot generate` (the command it was made by is in its 'command' field; `mjhot generate "
+            "--shipped` rebuilds the shipped sets)"
         )
     gen = data.get("generator_version")
     if gen != GENERATOR_VERSION:
@@ -183,19 +204,27 @@ def check_episode_points(ep: Episode) -> None:
 
 
 def _episodes_for_house(job: tuple) -> list[dict]:
+    from mjhot.episodes.distractors import sample_distractors
     from mjhot.episodes.sampling import sample_episode
     from mjhot.geodesic import GeodesicCache
 
-    split, size, index, level_name, k, per_house = job
+    split, size, index, level_name, k, per_house, distractors, hue_distance = job
     seed = house_seed(split, index)
     house = generate_house(seed, size)
     cache = GeodesicCache(house.grid, house.reachable)
     level = get_level(level_name)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, sum(map(ord, size)), sum(map(ord, level_name)), k]))
-    return [
-        sample_episode(house, level, k, rng, f"{split}-{size}-{seed}-{level_name}-k{k}-{j:03d}", cache).to_json()
-        for j in range(per_house)
-    ]
+    key = [seed, sum(map(ord, size)), sum(map(ord, level_name)), k]
+    rng = np.random.default_rng(np.random.SeedSequence(key))
+    # Distractors draw from a stream of their own: the episodes are those of the same call without them.
+    rng_distractors = np.random.default_rng(np.random.SeedSequence([*key, 0xD157]))
+    out = []
+    for j in range(per_house):
+        ep = sample_episode(house, level, k, rng, f"{split}-{size}-{seed}-{level_name}-k{k}-{j:03d}", cache)
+        if distractors:
+            taken = [ep.start[:2], ep.goal, ep.container, *ep.objects]
+            ep = replace(ep, distractors=sample_distractors(house, taken, distractors, rng_distractors, hue_distance))
+        out.append(ep.to_json())
+    return out
 
 
 def generate_dataset(
@@ -203,15 +232,20 @@ def generate_dataset(
     split: str,
     level: str,
     sizes: tuple[str, ...] | list[str],
-    houses: int,
+    houses: int | dict[str, int],
     per_house: int,
     k: int = 4,
     workers: int = 1,
     first_house: int = 0,
     progress: bool = True,
     command: str = "",
+    distractors: int = 0,
+    hue_distance: float = 20.0,
 ) -> EpisodeDataset:
-    """``houses`` houses per size class, ``per_house`` episodes each; the same arguments give the same bytes."""
+    """``houses`` houses per size class (a number for every class in ``sizes``, or a count per class),
+    ``per_house`` episodes each with ``distractors`` distractors ``hue_distance`` degrees from the target
+    palette; the same arguments give the same bytes. A house's first episodes do not depend on
+    ``per_house``, so a shipped set is a prefix, house by house, of its full-size version."""
     from mjhot.episodes.levels import check_k
 
     check_k(k)
@@ -220,9 +254,18 @@ def generate_dataset(
     for size in sizes:
         if size not in SIZE_CLASSES:
             raise ValueError(f"unknown size class {size!r}: accepted values are {sorted(SIZE_CLASSES)}")
-    if houses < 1 or per_house < 1:
+    counts = {size: houses for size in sizes} if isinstance(houses, int) else dict(houses)
+    if set(counts) != set(sizes):
+        raise ValueError(f"houses per size {counts} must name exactly the sizes {list(sizes)}")
+    if any(n < 1 for n in counts.values()) or per_house < 1:
         raise ValueError("houses and per_house must be positive")
-    jobs = [(split, size, first_house + i, level, k, per_house) for size in sizes for i in range(houses)]
+    if not (isinstance(distractors, int) and 0 <= distractors <= 32):
+        raise ValueError(f"distractors must be an integer in 0..32 per episode, got {distractors!r}")
+    jobs = [
+        (split, size, first_house + i, level, k, per_house, distractors, float(hue_distance))
+        for size in sizes
+        for i in range(counts[size])
+    ]
     desc = f"generate {name}"
     if workers > 1:
         with process_pool(workers) as pool:
@@ -238,5 +281,10 @@ def generate_dataset(
         episodes=episodes,
         sizes=tuple(sizes),
         command=command,
-        meta={"houses_per_size": houses, "episodes_per_house": per_house},
+        meta={
+            "houses_per_size": counts,
+            "episodes_per_house": per_house,
+            "distractors": distractors,
+            "hue_distance": float(hue_distance),
+        },
     )

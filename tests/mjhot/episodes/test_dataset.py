@@ -1,3 +1,4 @@
+import dataclasses
 import gzip
 import json
 
@@ -87,7 +88,8 @@ def test_shipped_sets_are_valid_and_splits_are_disjoint():
     seen = {}
     for name, spec in SHIPPED.items():
         ds = load_dataset(name)
-        assert 40 <= len(ds) <= 60 and ds.k == 4 and ds.level == spec["level"]
+        assert len(ds) == sum(spec["houses"].values()) * spec["per_house"] and ds.k == 4 and ds.level == spec["level"]
+        assert all(len(ep.distractors) == 8 for ep in ds.episodes)
         for ep in ds.episodes[:: max(1, len(ds) // 6)]:
             check_episode_points(ep)
         for ep in ds.episodes:
@@ -95,6 +97,40 @@ def test_shipped_sets_are_valid_and_splits_are_disjoint():
             seen.setdefault((ep.house_size, ep.house_seed), set()).add(spec["split"])
         if name.startswith("large"):
             assert {e.house_size for e in ds.episodes} == {"large"}
+            assert len(ds.by_house()) >= 26  # the paper's count of test houses per large set
+        if name == "standard":  # every size class, about 30 % of the houses with a side over 40 m
+            houses = ds.by_house()
+            assert len(houses) >= 15 and {size for size, _ in houses} == {"small", "medium", "large"}
+            assert 0.25 <= sum(size == "large" for size, _ in houses) / len(houses) <= 0.35
     assert all(len(splits) == 1 for splits in seen.values())
     assert sorted(SPLITS) == ["test", "train", "val"]
     get_level("harder")
+
+
+def test_per_size_house_counts_distractors_and_prefixes(tmp_path):
+    """Counts per size class; distractors per episode; a set with fewer episodes per house is a prefix of one
+    with more, house by house, so a shipped set is a subset of its full-size version."""
+    few = generate_dataset(
+        "few", "val", "default", ["small", "medium"], {"small": 2, "medium": 1}, 2, k=2, progress=False, distractors=3
+    )
+    more = generate_dataset(
+        "more", "val", "default", ["small", "medium"], {"small": 2, "medium": 1}, 3, k=2, progress=False, distractors=3
+    )
+    assert len(few) == 6 and len(more) == 9
+    assert all(len(ep.distractors) == 3 for ep in few.episodes)
+    for key, eps in few.by_house().items():
+        assert more.by_house()[key][:2] == eps
+    plain = generate_dataset("plain", "val", "default", ["small"], 2, 2, k=2, progress=False)
+    same = [e for e in few.episodes if e.house_size == "small"]
+    assert [dataclasses.replace(e, distractors=()) for e in same] == plain.episodes  # their own stream
+    with pytest.raises(ValueError, match="must name exactly the sizes"):
+        generate_dataset("x", "val", "default", ["small"], {"medium": 1}, 1, progress=False)
+
+
+def test_a_version_1_file_says_how_to_rebuild(tmp_path):
+    _, path = _small(tmp_path)
+    raw = json.loads(gzip.decompress(path.read_bytes()))
+    raw["schema_version"] = 1
+    path.write_bytes(gzip.compress(json.dumps(raw).encode()))
+    with pytest.raises(DatasetError, match=r"schema_version 1, this mjhot reads 2.*mjhot generate --shipped"):
+        load_dataset(path)
