@@ -11,6 +11,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from mjhot.house.appearance import VISUALS
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot.noise import SENSOR_PRESETS
 from mjhot.tasks.rules import LINE_OF_SIGHT, REACH_RULES
@@ -183,7 +184,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from mjhot.tasks.longhot import LongHOTConfig
 
     # LongHOTConfig holds the defaults of T and the reach rule: pass only what was given.
-    given = {k: v for k, v in (("max_steps", args.max_steps), ("reach", args.reach)) if v is not None}
+    given = {k: v for k, v in (("max_steps", args.max_steps), ("reach", args.reach), ("visuals", args.visuals)) if v}
     config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, **given)
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
     if not isinstance(agent_kwargs, dict):
@@ -327,6 +328,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=f"PICKUP/DROP reach: {LINE_OF_SIGHT} (the default: within R and in sight from the camera height) "
         "or distance (the paper's plain rule)",
+    )
+    p.add_argument(
+        "--visuals",
+        choices=VISUALS,
+        default=None,
+        help="the houses' look: flat (the default) or realistic (textures, per-room light; mjhot.house.appearance)",
     )
     p.add_argument(
         "--max-steps",

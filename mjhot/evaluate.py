@@ -329,7 +329,12 @@ def evaluate(
         "first_episode_at": times[0] if times else None,
         "last_episode_at": times[-1] if times else None,
     }
-    title = f"{agent} on {ds.name} ({n} episodes{'' if noise.name == 'paper' else f', sensors {noise.name}'})"
+    notes = [f"{n} episodes"]
+    if config.visuals != "flat":
+        notes.append(f"{config.visuals} visuals")
+    if noise.name != "paper":
+        notes.append(f"sensors {noise.name}")
+    title = f"{agent} on {ds.name} ({', '.join(notes)})"
     return write_report(rows, out, title=title, meta=meta)
 
 

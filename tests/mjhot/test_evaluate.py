@@ -234,3 +234,16 @@ def test_a_noisy_episode_repeats_itself_whatever_ran_before_it():
     again, pose_again = row(1)
     assert first == again and pose_first == pose_again
     assert first["path_length"] > 0
+
+
+def test_the_visuals_reach_the_env_the_agent_and_the_title(tmp_path):
+    from mjhot import evaluate as ev
+    from mjhot.cli import build_parser
+
+    spin = dict(episodes=1, workers=1, progress=False, config=LongHOTConfig(max_steps=4, visuals="realistic"))
+    summary = evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "r", **spin)
+    assert summary["config"]["visuals"] == "realistic" and "realistic visuals" in summary["title"]
+    assert ev._WORKER["env"].task.visuals == "realistic" and ev._WORKER["agent"].info.visuals == "realistic"
+    parser = build_parser()
+    assert parser.parse_args(["evaluate", "--visuals", "realistic"]).visuals == "realistic"
+    assert parser.parse_args(["evaluate"]).visuals is None  # LongHOTConfig holds the default
