@@ -62,7 +62,7 @@ class EnvInfo:
     pick_radius: float | None = None
     capacity: int | None = None
     reach: str | None = None
-    visuals: str = "flat"
+    visuals: str | None = None
     house: HouseSpec | None = None
     sensors: str = "paper"
 

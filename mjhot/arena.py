@@ -5,6 +5,7 @@ from __future__ import annotations
 from dm_control import composer, mjcf
 
 from mjhot.house import House
+from mjhot.house.appearance import DEFAULT_VISUALS
 
 
 class HouseArena(composer.Arena):
@@ -14,7 +15,7 @@ class HouseArena(composer.Arena):
     arena: its settings (elliptic cones, 5 noslip iterations, dt 0.002) cost 12-15% physics time here.
     """
 
-    def _build(self, house: House, name: str | None = None, visuals: str = "flat") -> None:  # type: ignore[override]
+    def _build(self, house: House, name: str | None = None, visuals: str = DEFAULT_VISUALS) -> None:  # type: ignore[override]
         """``visuals``: the house's look, "flat" or "realistic" (`mjhot.house.appearance`)."""
         self._mjcf_root = mjcf.from_xml_string(house.to_xml(visuals))
         self.visuals = visuals

@@ -185,6 +185,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     # LongHOTConfig holds the defaults of T and the reach rule: pass only what was given.
     given = {k: v for k, v in (("max_steps", args.max_steps), ("reach", args.reach), ("visuals", args.visuals)) if v}
+    if args.no_distractors:
+        given["distractors"] = False
     config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, **given)
     agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
     if not isinstance(agent_kwargs, dict):
@@ -202,6 +204,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         args.dataset,
         args.out,
         episodes=args.episodes,
+        stride=args.stride,
         workers=args.workers,
         video=args.video,
         agent_kwargs=agent_kwargs,
@@ -318,6 +321,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--dataset", default="standard", help="a shipped dataset name or a .json.gz path")
     p.add_argument("--episodes", type=_positive_int, default=None, help="the first N episodes (default: all)")
+    p.add_argument(
+        "--stride",
+        type=_positive_int,
+        default=1,
+        help="every S-th of those episodes (datasets are grouped by house: an even sample over the houses)",
+    )
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
     p.add_argument("--out", default="runs/eval", help="output folder (a rerun with the same folder resumes)")
     p.add_argument("--video", type=int, default=0, metavar="N", help="save videos of the first N episodes")
@@ -333,7 +342,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--visuals",
         choices=VISUALS,
         default=None,
-        help="the houses' look: flat (the default) or realistic (textures, per-room light; mjhot.house.appearance)",
+        help="the houses' look: realistic (the default: textures, per-room light; mjhot.house.appearance) or flat "
+        "(one material set, glowing props: faster)",
+    )
+    p.add_argument(
+        "--no-distractors",
+        action="store_true",
+        help="the same episodes without their distractors (the near-palette props a dataset places)",
     )
     p.add_argument(
         "--max-steps",

@@ -7,6 +7,7 @@ import numpy as np
 from dm_control import composer
 
 from mjhot.house import House, generate_house
+from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.robot import CameraConfig, DiffDriveRobot, SensorNoise
 
 
@@ -30,7 +31,7 @@ def make_roam_env(
     sensors: str | SensorNoise = "paper",
     action_mode: str = "discrete",
     max_steps: int = 500,
-    visuals: str = "flat",
+    visuals: str = DEFAULT_VISUALS,
 ) -> composer.Environment:
     """The robot roaming house ``seed`` of ``size`` (or a given ``house``); see `mjhot.tasks.roam.Roam`.
     ``sensors``: the noise preset (`mjhot.robot.noise`: ``"paper"``, noiseless, or ``"noisy"``) or a

@@ -220,12 +220,14 @@ def evaluate(
     progress: bool = True,
     command: str = "",
     sensors: str | SensorNoise | dict = "paper",
+    stride: int = 1,
 ) -> dict:
     """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``. ``camera``:
     `CameraConfig` fields for the robot's camera (the agent is configured with it, as with everything the
     environment fixes). ``sensors``: the robot's noise preset (``"paper"``, noiseless as in the paper, or
     ``"noisy"``; `mjhot.robot.noise`) or a `SensorNoise`; its name and parameters go into the manifest and
-    the summary, and a resumed run must have the same."""
+    the summary, and a resumed run must have the same. ``stride``: every ``stride``-th of the first
+    ``episodes`` episodes (datasets are grouped by house, so this samples every house evenly)."""
     agent_kwargs = dict(agent_kwargs or {})
     noise = sensor_noise(sensors)
     probe = make_agent(agent, agent_kwargs)  # fail here, naming the problem, rather than in every worker
@@ -244,6 +246,9 @@ def evaluate(
     n = len(ds) if episodes is None else min(int(episodes), len(ds))
     if n <= 0:
         raise ValueError(f"--episodes must be positive, got {episodes}")
+    if not (isinstance(stride, int) and stride >= 1):
+        raise ValueError(f"--stride must be a positive integer, got {stride!r}")
+    chosen = list(range(0, n, stride))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     manifest = {
@@ -252,16 +257,21 @@ def evaluate(
         "dataset": str(dataset_path),
         "dataset_name": ds.name,
         "episodes": n,
+        "stride": stride,
         "config": asdict(config),
         "camera": dict(camera or {}),
         "sensors": noise.as_dict(),
     }
-    settings = ("agent", "agent_kwargs", "dataset", "config", "camera", "sensors")
+    settings = ("agent", "agent_kwargs", "dataset", "config", "camera", "sensors", "stride")
     manifest_path = out / "run.json"
     code = code_version()
     if manifest_path.exists():
         old = json.loads(manifest_path.read_text())
-        before = {"camera": {}, "sensors": sensor_noise("paper").as_dict()}  # what a manifest without the key meant
+        before = {
+            "camera": {},
+            "sensors": sensor_noise("paper").as_dict(),
+            "stride": 1,
+        }  # what a manifest without the key meant
         if {k: old.get(k, before.get(k)) for k in settings} != {k: manifest[k] for k in settings}:
             raise ValueError(
                 f"{out} holds a run with other settings ({manifest_path}); use another --out to start anew"
@@ -275,12 +285,18 @@ def evaluate(
     manifest_path.write_text(json.dumps(manifest, indent=2, default=str))
     results_path = out / RESULTS
     done = {r["episode_id"]: r for r in _read_results(results_path)}
-    todo = [i for i in range(n) if ds.episodes[i].episode_id not in done]
-    resumed = len(todo) < n
+    todo = [i for i in chosen if ds.episodes[i].episode_id not in done]
+    resumed = len(todo) < len(chosen)
     videos = out / "videos"
-    video_for = {i: str(videos / f"{ds.episodes[i].episode_id}.mp4") for i in range(min(video, n))}
+    video_for = {i: str(videos / f"{ds.episodes[i].episode_id}.mp4") for i in chosen[:video]}
     cfg_dict = asdict(config)
-    bar = tqdm(total=n, initial=n - len(todo), desc=f"evaluate {agent} on {ds.name}", disable=not progress, unit="ep")
+    bar = tqdm(
+        total=len(chosen),
+        initial=len(chosen) - len(todo),
+        desc=f"evaluate {agent} on {ds.name}",
+        disable=not progress,
+        unit="ep",
+    )
     with open(results_path, "a") as sink:
 
         def record(row: dict) -> None:
@@ -312,7 +328,7 @@ def evaluate(
                             nxt = queue.pop(0)
                             pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
     bar.close()
-    rows = [done[ds.episodes[i].episode_id] for i in range(n)]
+    rows = [done[ds.episodes[i].episode_id] for i in chosen]
     times = sorted(r["finished_at"] for r in rows if r.get("finished_at"))
     meta = {
         **machine_info(),
@@ -325,13 +341,13 @@ def evaluate(
         "sensors": noise.as_dict(),
         "workers": workers,
         "resumed": resumed,  # some episodes come from an earlier invocation into the same --out
-        "episode_ids": [ds.episodes[i].episode_id for i in range(n)],
+        "episode_ids": [ds.episodes[i].episode_id for i in chosen],
         "first_episode_at": times[0] if times else None,
         "last_episode_at": times[-1] if times else None,
     }
-    notes = [f"{n} episodes"]
-    if config.visuals != "flat":
-        notes.append(f"{config.visuals} visuals")
+    notes = [f"{len(chosen)} episodes" + (f", one in {stride}" if stride > 1 else ""), f"{config.visuals} visuals"]
+    if not config.distractors:
+        notes.append("no distractors")
     if noise.name != "paper":
         notes.append(f"sensors {noise.name}")
     title = f"{agent} on {ds.name} ({', '.join(notes)})"

@@ -32,6 +32,9 @@ if TYPE_CHECKING:
 
 FLAT, REALISTIC = "flat", "realistic"
 VISUALS = (FLAT, REALISTIC)
+# The look every environment gets unless told otherwise: the benchmark's. "flat" is kept for speed and for tests
+# that need the glow-painted props of the paper-era world.
+DEFAULT_VISUALS = REALISTIC
 _APPEARANCE_STREAM = 0xA9_9EA7  # the house rng stream of the look (independent of layout and furniture)
 TEMPERATURE_K = (2700.0, 6500.0)
 BRIGHTNESS = (0.72, 1.08)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mjhot.grid import OccupancyGrid
+from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.house.floorplan import Floorplan, FloorplanError, Room, make_floorplan
 from mjhot.house.furniture import furnish_room
 from mjhot.house.materials import room_palette
@@ -99,7 +100,7 @@ class House:
         }
 
     # -- MJCF --------------------------------------------------------------------------------------
-    def to_xml(self, visuals: str = "flat") -> str:
+    def to_xml(self, visuals: str = DEFAULT_VISUALS) -> str:
         """The house alone as MJCF text with the look ``visuals`` ("flat" or "realistic"; cached)."""
         if visuals not in self._xml:
             from mjhot.house.emit import house_xml

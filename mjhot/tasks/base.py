@@ -17,7 +17,7 @@ from dm_control.composer.observation import observable
 from mjhot.agents import EnvInfo
 from mjhot.arena import HouseArena
 from mjhot.house import House
-from mjhot.house.appearance import REALISTIC, check_visuals, room_light_at, room_lights
+from mjhot.house.appearance import DEFAULT_VISUALS, REALISTIC, check_visuals, room_light_at, room_lights
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.render.culling import RoomCulling
 from mjhot.robot import DiffDriveRobot
@@ -64,7 +64,7 @@ class HouseTask(composer.Task):
         substeps: int = 1,
         episodes: Sequence[Any] = (),
         check_episode: Callable[[House, Any], None] | None = None,
-        visuals: str = "flat",
+        visuals: str = DEFAULT_VISUALS,
     ) -> None:
         self._house = house
         self._visuals = check_visuals(visuals)

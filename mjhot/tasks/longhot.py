@@ -20,7 +20,7 @@ from mjhot.episodes.episode import Episode
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
-from mjhot.house.appearance import check_visuals
+from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
 from mjhot.metrics import EpisodeMetrics, episode_metrics
 from mjhot.props import (
     CONTAINER_SHAPE,
@@ -70,7 +70,8 @@ class LongHOTConfig:
     pick_radius: float = PICK_RADIUS  # R
     capacity: int = CAPACITY
     reach: str = LINE_OF_SIGHT  # "line_of_sight": within R and in sight; "distance": the paper's rule
-    visuals: str = "flat"  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
+    visuals: str = DEFAULT_VISUALS  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
+    distractors: bool = True  # place each episode's distractors (False: the same episodes without them)
     wrong_pickup_terminates: bool = False  # appendix A.2
     reward: RewardWeights = field(default_factory=RewardWeights)
     reward_shaping: bool = True  # the geodesic terms (d2o, d2g); evaluation can switch them off
@@ -132,7 +133,7 @@ class LongHOT(HouseTask):
         self._distractor_slots: dict[str, list[Prop]] = {
             shape: [
                 distractor_prop(i, shape)
-                for i in range(max(sum(d.shape == shape for d in e.distractors) for e in episodes))
+                for i in range(max(sum(d.shape == shape for d in self._distractors_of(e)) for e in episodes))
             ]
             for shape in SHAPES
         }
@@ -219,9 +220,12 @@ class LongHOT(HouseTask):
         self._goal.set_light(physics, self.light_at(*episode.goal))
         self._place_distractors(physics, episode)
 
+    def _distractors_of(self, episode: Episode) -> tuple:
+        return episode.distractors if self.config.distractors else ()
+
     def _place_distractors(self, physics, episode: Episode) -> None:
         used = {shape: 0 for shape in SHAPES}
-        for d in episode.distractors:
+        for d in self._distractors_of(episode):
             prop = self._distractor_slots[d.shape][used[d.shape]]
             used[d.shape] += 1
             prop.resize(physics, d.radius, d.height)

@@ -44,6 +44,7 @@ from dm_env import specs
 from mjhot.geodesic import GeodesicCache, UnreachableError, distance_field
 from mjhot.geometry import bearing
 from mjhot.house import House
+from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot import CameraConfig, DiffDriveRobot, Move, SensorNoise
 from mjhot.tasks.base import HouseTask
@@ -110,7 +111,7 @@ class PointNavConfig:
     success_distance: float = SUCCESS_DISTANCE  # m, base centre to goal (Euclidean)
     reward: PointNavReward = field(default_factory=PointNavReward)
     privileged: bool = False  # privileged/pose and privileged/house
-    visuals: str = "flat"  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
+    visuals: str = DEFAULT_VISUALS  # the house's look: "flat" or "realistic" (mjhot.house.appearance)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.max_steps, int) and self.max_steps > 0):

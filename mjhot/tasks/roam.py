@@ -8,6 +8,7 @@ import numpy as np
 from dm_env import specs
 
 from mjhot.house import House
+from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.robot import DiffDriveRobot, Move
 from mjhot.tasks.base import HouseTask
 
@@ -31,7 +32,7 @@ class Roam(HouseTask):
         action_mode: str = "discrete",
         max_steps: int = 500,
         start: tuple[float, float, float] | None = None,
-        visuals: str = "flat",
+        visuals: str = DEFAULT_VISUALS,
     ) -> None:
         if action_mode not in ("discrete", "wheel_velocity"):
             raise ValueError(f"action_mode must be 'discrete' or 'wheel_velocity', got {action_mode!r}")

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from mjhot.agents import AgentBase, load_agent_class, registered_agents
+from mjhot.episodes.dataset import load_dataset
 from mjhot.evaluate import evaluate
 from mjhot.tasks.longhot import LongHOTConfig
 
@@ -247,3 +248,17 @@ def test_the_visuals_reach_the_env_the_agent_and_the_title(tmp_path):
     parser = build_parser()
     assert parser.parse_args(["evaluate", "--visuals", "realistic"]).visuals == "realistic"
     assert parser.parse_args(["evaluate"]).visuals is None  # LongHOTConfig holds the default
+
+
+def test_a_stride_samples_every_house_and_resumes_only_with_the_same_stride(tmp_path):
+    spin = dict(workers=1, progress=False, config=LongHOTConfig(max_steps=2, visuals="flat"))
+    summary = evaluate(
+        "tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "r", episodes=30, stride=10, **spin
+    )
+    ds = load_dataset("standard")
+    assert summary["episode_ids"] == [ds.episodes[i].episode_id for i in (0, 10, 20)]
+    assert "3 episodes, one in 10" in summary["title"]
+    with pytest.raises(ValueError, match="other settings"):
+        evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "r", episodes=30, stride=5, **spin)
+    with pytest.raises(ValueError, match="--stride must be a positive integer"):
+        evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "s", stride=0, **spin)

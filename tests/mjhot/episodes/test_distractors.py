@@ -13,6 +13,7 @@ from mjhot.episodes.distractors import MIN_GAP, Distractor, near_palette_colour,
 from mjhot.episodes.episode import DatasetError, Episode
 from mjhot.house import generate_house
 from mjhot.props import TARGET_PALETTE
+from mjhot.tasks.longhot import LongHOTConfig
 
 
 def _hue_gap(a, b) -> float:
@@ -60,6 +61,11 @@ def test_distractors_stand_in_the_world_and_cannot_be_picked():
     env.task.robot.place(physics, *ds[0].xy, 0.0)
     env.step(3)  # PICKUP beside a distractor only: nothing to take
     assert env.task.last_info["picked"] is None
+    env.close()
+    # The same episode without its distractors: no slot stands in the world.
+    env = make_longhot_env(episodes=[ep], config=LongHOTConfig(distractors=False))
+    env.reset()
+    assert not any(env.task._distractor_slots.values())
     env.close()
 
 
