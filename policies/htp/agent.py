@@ -160,7 +160,10 @@ class HTPAgent(AgentBase):
         k = int(np.asarray(obs["goal_state"]).shape[0])
         self.k = k
         if self.segmenter is None or self.segmenter.k != k:
-            self.segmenter = ColourSegmenter(k, info.camera, min_pixels=self.config.min_pixels)
+            cfg = self.config
+            self.segmenter = ColourSegmenter(
+                k, info.camera, cfg.hue_tol, cfg.sat_tol, cfg.value_frac, cfg.min_pixels, cfg.max_depth
+            )
         shape = np.asarray(obs["robot/depth"]).shape
         if shape != (info.camera.height, info.camera.width):
             raise ValueError(

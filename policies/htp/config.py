@@ -49,16 +49,25 @@ class HTPConfig:
     closeness_update: str = "max"  # "max" or "overwrite" (the paper's), see policies.htp.graph
     discover_threshold: float = 0.1  # closeness above which an object counts as discovered (d < 4.5 m)
     # F_O^th, the closeness the pick-drop module acts above. None: from the environment's pick radius R,
-    # ``pick_margin`` / ``drop_margin`` inside it (R = 1.5 m: 0.72, d < 1.4 m, and 0.74, d < 1.3 m; a drop
-    # that misses the goal costs a re-pick, so it waits for a closer view).
+    # ``pick_margin`` / ``drop_margin`` inside it (R = 1.5 m: 0.71, d < 1.45 m, and 0.73, d < 1.35 m). The pick
+    # margin is the 95th percentile of the distance estimate's shortfall on train houses (it reads long, so
+    # the floor of 0.05 m); a drop that misses the goal costs a re-pick, so it waits 0.1 m more
+    # (scripts/calibrate_htp.py).
     pick_threshold: float | None = None
     drop_threshold: float | None = None
-    pick_margin: float = 0.1  # m inside R
-    drop_margin: float = 0.2  # m inside R
+    pick_margin: float = 0.05  # m inside R
+    drop_margin: float = 0.15  # m inside R
     t_p: int = 60  # object-nav steps before the pick-drop module gives control back
     approach: str = "sighting"  # pick-drop: drive to the stored sighting ("sighting") or the node ("node")
     initial_scan: bool = True  # turn a full circle at the start
-    min_pixels: int = 20  # smallest colour segment that counts
+    # The colour segmenter's ranges (policies.htp.perception.ColourSegmenter): hue within hue_tol of the
+    # paint's (OpenCV units, 2 degrees), saturation at least the paint's minus sat_tol, value at least
+    # value_frac of the paint's, and at least min_pixels pixels. Fitted on train houses, realistic visuals
+    # with distractors, by scripts/calibrate_htp.py (docs/results/htp_calibration.json; a test keeps them equal).
+    hue_tol: int = 4
+    sat_tol: int = 15
+    value_frac: float = 0.55
+    min_pixels: int = 20
     frontier_min_size: int = 10  # cells
     map_size_m: float = 100.0
     max_depth: float = 8.0
