@@ -103,6 +103,29 @@ def world_block(data: dict) -> str:
             )
             + f" (target <= 1.2: {'met' if data['targets'].get('large_over_small_step<=1.2') else 'not met'}).",
         ]
+    if "visuals_256" in data:
+        lines += [
+            "",
+            "What realistic visuals (textures, per-room light colour and brightness) cost over flat ones, the "
+            "same large house in both looks, the same moves interleaved:",
+            "",
+            "| resolution | look | FORWARD step (ms) | TURN step (ms) | one frame (ms) |",
+            "|---|---|---|---|---|",
+        ]
+        for res in ("256", "128"):
+            block = data[f"visuals_{res}"]
+            for look in ("flat", "realistic"):
+                r = block[look]
+                lines.append(
+                    f"| {res}x{res} | {look} | {r['forward_step_ms']:.2f} | {r['turn_step_ms']:.2f} | "
+                    f"{r['frame_ms']:.2f} |"
+                )
+            lines.append(
+                f"| {res}x{res} | realistic / flat | {block['realistic_over_flat_forward']:.2f} | "
+                f"{block['realistic_over_flat_turn']:.2f} | {block['realistic_over_flat_frame']:.2f} |"
+            )
+        met = data["targets"].get("realistic_over_flat_step<=1.3")
+        lines += ["", f"Target: a realistic step at most 1.3x a flat one at 256x256: {'met' if met else 'not met'}."]
     rr = data["env_large_256"]["rgbd_render"]
     phys = data["physics_large"]
     mem = data["memory_large_256"]
@@ -165,17 +188,24 @@ ABLATIONS = {
 }
 
 
+def _world(d: dict) -> str:
+    """The look and the distractors a run had (runs from before either existed: flat, none)."""
+    cfg = d.get("config", {})
+    distractors = cfg.get("distractors", "distractors" in cfg)
+    return f"{cfg.get('visuals', 'flat')}, {'distractors' if distractors else 'no distractors'}"
+
+
 def _table(rows: list[tuple[str, dict]]) -> str:
     """Paper-style rows (label, evaluation summary), then the command, machine and time of each."""
     if not rows:
         return "(no results yet)"
     lines = [
-        "| agent | dataset | episodes | " + " | ".join(COLUMNS) + " |",
-        "|---|---|---|" + "---|" * len(COLUMNS),
+        "| agent | dataset | world | episodes | " + " | ".join(COLUMNS) + " |",
+        "|---|---|---|---|" + "---|" * len(COLUMNS),
     ]
     for name, d in rows:
         vals = [format_cell(c, d[c]) for c in COLUMNS]
-        lines.append(f"| {name} | {d['dataset']} | {d['episodes']} | " + " | ".join(vals) + " |")
+        lines.append(f"| {name} | {d['dataset']} | {_world(d)} | {d['episodes']} | " + " | ".join(vals) + " |")
     lines.append("")
     lines += [f"- {_made(d)}" for _, d in rows]
     return "\n".join(lines)
@@ -186,8 +216,14 @@ def _summaries(prefix: str) -> dict[str, dict]:
 
 
 def _by_set(found: dict[str, dict]) -> list[tuple[str, dict]]:
+    """Rows by set (in ``SET_ORDER``), then the benchmark's world before its variants (flat, no distractors)."""
     order = {name: i for i, name in enumerate(SET_ORDER)}
-    return [(d["agent"], d) for key, d in sorted(found.items(), key=lambda kv: (order.get(kv[0], 99), kv[0]))]
+
+    def key(kv: tuple[str, dict]) -> tuple:
+        d = kv[1]
+        return (order.get(d["dataset"], 99), d["dataset"], _world(d) != "realistic, distractors", _world(d), kv[0])
+
+    return [(d["agent"], d) for _, d in sorted(found.items(), key=key)]
 
 
 def results_block(_: dict) -> str:

@@ -2,7 +2,9 @@
 # Rerun every figure of the README on the code in the tree, then rewrite the README's blocks and check them.
 # Order keeps the timings honest: the benchmarks first, one at a time (run them on an otherwise idle
 # machine), then the evaluations (2 workers), then the world validation (VALIDATE houses per size class,
-# 10,000 by default: the longest part, about 2 hours on 2 cores). A few hours in all.
+# 10,000 by default: about half an hour on 2 cores). Knobs for a shorter run, all recorded in the tables'
+# commands: HTP_STRIDE / ORACLE_STRIDE (every S-th test episode; 1 = all 200 per set, many hours for HTP on
+# 2 cores), ABLATIONS=0, VALIDATE=0 (mark the skipped blocks "kept: REASON", or the check below fails).
 # Results record the commit of the code that made them, so the code must be committed first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +22,7 @@ mjhot bench htp --out docs/bench/htp.json
 python -m planners.bench_houses --out docs/bench/planners.json
 python scripts/pointnav_eval.py --workers "$W"
 python scripts/readme_media.py
+python scripts/path_length_histogram.py
 # The evaluations start anew (a resume refuses runs made by other code); the last runs move to
 # runs/previous/ for scripts/compare_runs.py.
 mkdir -p runs/previous
@@ -28,8 +31,8 @@ for d in runs/oracle_* runs/htp_*; do
   rm -rf "runs/previous/$(basename "$d")"
   mv "$d" runs/previous/
 done
-WORKERS="$W" scripts/evaluate_oracle.sh
-WORKERS="$W" scripts/evaluate_htp.sh
+WORKERS="$W" ORACLE_STRIDE="${ORACLE_STRIDE:-1}" scripts/evaluate_oracle.sh
+WORKERS="$W" HTP_STRIDE="${HTP_STRIDE:-1}" ABLATIONS="${ABLATIONS:-1}" scripts/evaluate_htp.sh
 # VALIDATE=0 skips the validation (when the house generator and the MJCF are unchanged since its run; mark
 # its README block "kept: REASON" then, or the check below fails).
 if [ "${VALIDATE:-10000}" != 0 ]; then

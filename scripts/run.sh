@@ -9,5 +9,5 @@ scripts/setup.sh
 # shellcheck disable=SC1091
 . "${MJHOT_VENV:-.venv}/bin/activate"
 export MUJOCO_GL=egl MESA_SHADER_CACHE_DISABLE=true
-mjhot evaluate --agent htp-nearest --dataset standard --workers "${WORKERS:-2}" --video 2 --out runs/main
+mjhot evaluate --agent htp-nearest --dataset standard --stride 4 --workers "${WORKERS:-2}" --video 2 --out runs/main
 echo "tables: runs/main/summary.md (.csv, .json); episodes: runs/main/results.jsonl; videos: runs/main/videos/"

@@ -369,6 +369,78 @@ def bench_env_steps(size: str, seed: int, resolution: int, steps: int, render_pa
     return out
 
 
+def _interleaved_moves(envs: dict, steps: int, seed: int, warmup: int) -> dict[str, dict[str, list[float]]]:
+    """Step times of ``envs`` (name -> Roam env) taking the same random moves (60% FORWARD), each move timed
+    in all of them back to back, the order reversed every other move, so drift hits all alike."""
+    from mjhot.robot import Move
+
+    names = list(envs)
+    for env in envs.values():
+        env.reset()
+    rng = np.random.default_rng(seed)
+    times: dict[str, dict[str, list[float]]] = {s: {"forward": [], "turn": []} for s in names}
+    for i in range(warmup + steps):
+        move = Move.FORWARD if rng.uniform() < 0.6 else Move(int(rng.integers(1, 3)))
+        for s in names if i % 2 == 0 else names[::-1]:
+            env = envs[s]
+            elapsed, _ = _time_env_step(env, int(move))
+            if i >= warmup:
+                times[s]["forward" if move == Move.FORWARD else "turn"].append(elapsed)
+            if env.task.robot.last_move.blocked:
+                env.step(int(Move.TURN_LEFT))
+    return times
+
+
+def _frame_times(env, render_pairs: int) -> tuple[list[float], list[float]]:
+    """Render times at the env's current pose with room culling and without, alternating, the frame cache
+    cleared (the step's own render is in the step time)."""
+    camera, physics = env.task.robot.camera, env.physics
+    culling = camera.culling
+    culled: list[float] = []
+    full: list[float] = []
+    try:
+        for k in range(render_pairs):
+            for use in (True, False) if k % 2 == 0 else (False, True):
+                camera.culling = culling if use else None
+                camera._key = None  # render again, not from the frame cache
+                t0 = time.perf_counter()
+                camera.render(physics)
+                (culled if use else full).append(time.perf_counter() - t0)
+    finally:
+        camera.culling = culling
+    return culled, full
+
+
+def bench_visuals(resolution: int, steps: int, seed: int = 0, size: str = "large", render_pairs: int = 40) -> dict:
+    """What realistic visuals (`mjhot.house.appearance`) cost over flat ones: the same house in both looks,
+    the same random moves timed back to back (`_interleaved_moves`), and the frame at the last pose."""
+    from mjhot.env import make_roam_env
+    from mjhot.robot import CameraConfig
+
+    cam = CameraConfig(width=resolution, height=resolution)
+    looks = ("flat", "realistic")
+    envs = {v: make_roam_env(seed, size, camera=cam, max_steps=10**9, visuals=v) for v in looks}
+    try:
+        times = _interleaved_moves(envs, steps, seed, warmup=10)
+        out: dict = {"resolution": resolution, "moves": steps, "house": size}
+        for v in looks:
+            culled, _ = _frame_times(envs[v], render_pairs)
+            out[v] = {
+                "forward_step_ms": median_ms(times[v]["forward"]),
+                "turn_step_ms": median_ms(times[v]["turn"]),
+                "frame_ms": median_ms(culled),
+            }
+        for kind in ("forward", "turn"):
+            out[f"realistic_over_flat_{kind}"] = round(
+                float(np.median(times["realistic"][kind]) / np.median(times["flat"][kind])), 3
+            )
+        out["realistic_over_flat_frame"] = round(out["realistic"]["frame_ms"] / out["flat"]["frame_ms"], 3)
+        return out
+    finally:
+        for env in envs.values():
+            env.close()
+
+
 def bench_size_scaling(resolution: int, steps: int, seed: int = 0, warmup: int = 10, render_pairs: int = 40) -> dict:
     """What a step and a frame cost in a small, a medium and a large house, with room culling
     (`mjhot.render.culling`) and, for the frame, without it.
@@ -378,39 +450,19 @@ def bench_size_scaling(resolution: int, steps: int, seed: int = 0, warmup: int =
     medians per move kind. Frames: at the env's last pose, ``render_pairs`` renders with culling and without,
     alternating, with the frame cache cleared (the step's own render is in the step time)."""
     from mjhot.env import make_roam_env
-    from mjhot.robot import CameraConfig, Move
+    from mjhot.robot import CameraConfig
 
     sizes = ("small", "medium", "large")
     cam = CameraConfig(width=resolution, height=resolution)
     envs = {s: make_roam_env(seed, s, camera=cam, max_steps=10**9) for s in sizes}
     try:
-        for env in envs.values():
-            env.reset()
-        rng = np.random.default_rng(seed)
-        times: dict[str, dict[str, list[float]]] = {s: {"forward": [], "turn": []} for s in sizes}
-        for i in range(warmup + steps):
-            move = Move.FORWARD if rng.uniform() < 0.6 else Move(int(rng.integers(1, 3)))
-            for s in sizes if i % 2 == 0 else sizes[::-1]:
-                env = envs[s]
-                elapsed, _ = _time_env_step(env, int(move))
-                if i >= warmup:
-                    times[s]["forward" if move == Move.FORWARD else "turn"].append(elapsed)
-                if env.task.robot.last_move.blocked:
-                    env.step(int(Move.TURN_LEFT))
-        out: dict = {"resolution": resolution, "moves": steps}
+        times = _interleaved_moves(envs, steps, seed, warmup)
+        out: dict = {"resolution": resolution, "moves": steps, "visuals": envs["small"].task.visuals}
         for s in sizes:
             env = envs[s]
             camera, physics = env.task.robot.camera, env.physics
             culling = camera.culling
-            culled, full = [], []
-            for k in range(render_pairs):
-                for use in (True, False) if k % 2 == 0 else (False, True):
-                    camera.culling = culling if use else None
-                    camera._key = None  # render again, not from the frame cache
-                    t0 = time.perf_counter()
-                    camera.render(physics)
-                    (culled if use else full).append(time.perf_counter() - t0)
-            camera.culling = culling
+            culled, full = _frame_times(env, render_pairs)
             m, d = physics.model.ptr, physics.data.ptr
             hidden = len(culling.hidden(m, d, camera._camera.fixedcamid, cam.fovy, 1.0)) if culling else 0
             out[s] = {
@@ -480,6 +532,8 @@ def run_world_benchmark(repeats: int = 5, seed: int = 0, steps: int = 1000) -> d
     result["memory_large_256"] = bench_memory("large", seed)
     result["sizes_256"] = bench_size_scaling(256, steps // 2, seed)
     result["sizes_128"] = bench_size_scaling(128, steps // 2, seed)
+    result["visuals_256"] = bench_visuals(256, steps // 2, seed)
+    result["visuals_128"] = bench_visuals(128, steps // 2, seed)
     gen = result["generation"]["large"]
     e256 = result["env_large_256"]
     result["targets"] = {
@@ -487,6 +541,9 @@ def run_world_benchmark(repeats: int = 5, seed: int = 0, steps: int = 1000) -> d
         "env_step_ratio<=1.3": all(e256[k]["ratio"] <= 1.3 for k in ("forward", "turn"))
         and all(result["env_large_128"][k]["ratio"] <= 1.3 for k in ("forward", "turn")),
         "one_pass_cheaper_than_two": e256["rgbd_render"]["two_over_one"] > 1.0,
+        "realistic_over_flat_step<=1.3": all(
+            result["visuals_256"][f"realistic_over_flat_{k}"] <= 1.3 for k in ("forward", "turn")
+        ),
         "large_over_small_step<=1.2": all(
             result[f"sizes_{r}"][f"large_over_small_{k}"] <= 1.2 for r in (128, 256) for k in ("forward", "turn")
         ),

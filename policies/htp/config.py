@@ -57,7 +57,7 @@ class HTPConfig:
     drop_threshold: float | None = None
     pick_margin: float = 0.05  # m inside R
     drop_margin: float = 0.15  # m inside R
-    t_p: int = 60  # object-nav steps before the pick-drop module gives control back
+    t_p: int = 30  # object-nav steps before the pick-drop module gives control back (chosen on val)
     approach: str = "sighting"  # pick-drop: drive to the stored sighting ("sighting") or the node ("node")
     initial_scan: bool = True  # turn a full circle at the start
     # The colour segmenter's ranges (policies.htp.perception.ColourSegmenter): hue within hue_tol of the
@@ -68,7 +68,7 @@ class HTPConfig:
     sat_tol: int = 15
     value_frac: float = 0.55
     min_pixels: int = 20
-    frontier_min_size: int = 10  # cells
+    frontier_min_size: int = 5  # cells (chosen on val)
     map_size_m: float = 100.0
     max_depth: float = 8.0
     options: dict[str, Any] = field(default_factory=dict)  # free-form notes kept with the run

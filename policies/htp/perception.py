@@ -1,13 +1,13 @@
 """What one RGB-D frame says about the task's objects: colour segments of the targets, container and goal.
 
 Every prop is painted one saturated colour (`mjhot.props`: targets from ``TARGET_PALETTE``, the yellow
-container, the green goal) and no furniture, wall or floor material comes close: over 4 M background pixels
-sampled from 20 standard and large houses none had HSV saturation above 200, while every prop pixel had
-saturation within 25 of its paint's (the rendered colour is the paint times a light level, which keeps hue and
-saturation and scales value). So a pixel belongs to object ``c`` when its hue is within ``hue_tol`` of the
+container, the green goal). A pixel belongs to object ``c`` when its hue is within ``hue_tol`` of the
 paint's, its saturation at least the paint's minus ``sat_tol``, and its value at least ``value_frac`` of the
-paint's (the one near miss, a dark book spine at the rose target's hue, reads V <= 127 against the rose's
-~170+). A segment also needs ``min_pixels`` pixels and heights (from depth) inside the prop's height band.
+paint's; a segment also needs ``min_pixels`` pixels and heights (from depth) inside the prop's height band.
+Under flat visuals that is an exact detector (no furniture, wall or floor material comes near the paints'
+saturation). Under the benchmark's realistic visuals it is not: each room's light tints the paint, and
+the episodes' distractors are painted 20 degrees of hue from the targets, so the ranges trade misses
+against false detections; scripts/calibrate_htp.py fits them on train houses (HTPConfig's defaults).
 
 From a segment and the depth image we estimate the object's centre on the floor (each pixel's floor point
 pushed one prop radius further along its ray, median over the segment) and its 2D distance from the base

@@ -225,3 +225,14 @@ def test_size_scaling_reports_every_size_and_culls_the_large_house() -> None:
     assert out["large"]["geoms_culled_at_last_pose"] > out["large"]["geoms"] // 3, out["large"]
     for kind in ("forward", "turn"):
         assert 0.3 <= out[f"large_over_small_{kind}"] <= 5.0, out
+
+
+def test_visuals_benchmark_times_both_looks_of_one_house() -> None:
+    from mjhot.bench.world import bench_visuals
+
+    out = bench_visuals(48, steps=12, seed=0, size="small", render_pairs=4)
+    for look in ("flat", "realistic"):
+        for key in ("forward_step_ms", "turn_step_ms", "frame_ms"):
+            assert 0.05 <= out[look][key] <= 500, (look, out[look])
+    for kind in ("forward", "turn", "frame"):
+        assert 0.3 <= out[f"realistic_over_flat_{kind}"] <= 5.0, out
