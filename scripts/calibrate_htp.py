@@ -17,7 +17,7 @@ label max(1 - d / 5, 0) where the object is in the field of view and in sight (M
 3. ``--behaviour``: T_p and the smallest frontier (cells), each varied around the default with the others
    fixed, by HTP-NearestFrontier runs on val_mini episodes (``--stride``), chosen by success then SPL.
 
-    python scripts/calibrate_htp.py [--out docs/results/htp_calibration.json] [--behaviour --stride 3]
+    python scripts/calibrate_htp.py [--out docs/results/calibration_htp.json] [--behaviour --stride 3]
 
 HTPConfig's defaults are these choices; tests/policies/htp/test_calibration.py keeps them equal.
 """
@@ -208,7 +208,7 @@ def behaviour(stride: int, workers: int, base: dict) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default="docs/results/htp_calibration.json")
+    ap.add_argument("--out", default="docs/results/calibration_htp.json")
     ap.add_argument("--per-aim", type=int, default=2, help="frames per object and distractor of each episode")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--behaviour", action="store_true", help="also choose T_p and the frontier size (HTP runs)")

@@ -63,7 +63,7 @@ class HTPConfig:
     # The colour segmenter's ranges (policies.htp.perception.ColourSegmenter): hue within hue_tol of the
     # paint's (OpenCV units, 2 degrees), saturation at least the paint's minus sat_tol, value at least
     # value_frac of the paint's, and at least min_pixels pixels. Fitted on train houses, realistic visuals
-    # with distractors, by scripts/calibrate_htp.py (docs/results/htp_calibration.json; a test keeps them equal).
+    # with distractors, by scripts/calibrate_htp.py (docs/results/calibration_htp.json; a test keeps them equal).
     hue_tol: int = 4
     sat_tol: int = 15
     value_frac: float = 0.55

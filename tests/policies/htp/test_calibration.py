@@ -6,7 +6,7 @@ from pathlib import Path
 
 from policies.htp.config import HTPConfig
 
-CALIBRATION = Path(__file__).resolve().parents[3] / "docs" / "results" / "htp_calibration.json"
+CALIBRATION = Path(__file__).resolve().parents[3] / "docs" / "results" / "calibration_htp.json"
 
 
 def test_the_defaults_are_the_calibrated_choices():
