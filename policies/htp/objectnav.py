@@ -2,7 +2,9 @@
 
 ``ServoObjectNav`` is the non-learned stand-in for the paper's PPO policy. With the target's colour segment
 in view it turns until the segment is within ``centre_deg`` (default: half a TURN) of the heading and steps
-forward, as long as
+forward -- or until a turn would undo the one before, which means the target lies between two headings the
+turns can reach, a little over half a TURN from each, and the nearer one is as centred as the moves allow
+(without this the robot turned back and forth for ever in front of a target at such a bearing) -- as long as
 the step is clear: no obstacle return in the depth image inside the body's corridor within ``clear_m`` (prop
 pixels excluded: props do not collide), and the straight line to the target clear of mapped obstacles by the
 body radius. When it is not clear it lets the low-level controller plan around the obstacle to the target's
@@ -51,6 +53,7 @@ class ServoObjectNav(Module):
         self._last_xy: np.ndarray | None = None
         self._searched = 0
         self._commit = 0
+        self._last_turn: int | None = None  # the servo's previous centring turn, while still centring
 
     def _depth_clear(self, ctx: StepContext, ahead: float) -> bool:
         """No obstacle return (at the body's heights, not a prop) in the body's corridor within ``ahead`` m."""
@@ -83,6 +86,7 @@ class ServoObjectNav(Module):
             self._target = target
             self._last_xy = None if hint is None else np.asarray(hint, dtype=np.float64)
         det = ctx.detections.get(target)
+        prev_turn, self._last_turn = self._last_turn, None  # only the call just before counts
         if det is not None:
             self._last_xy = np.asarray(det.xy)
             self._searched = 0
@@ -91,7 +95,11 @@ class ServoObjectNav(Module):
                 return self._go(ctx, self._last_xy)
             centre = math.radians(ctx.turn_deg / 2 if self.centre_deg is None else self.centre_deg)
             if abs(det.bearing) > centre:
-                return TURN_LEFT if det.bearing > 0 else TURN_RIGHT
+                turn = TURN_LEFT if det.bearing > 0 else TURN_RIGHT
+                undo = prev_turn is not None and turn != prev_turn and abs(det.bearing) < math.radians(ctx.turn_deg)
+                if not undo:
+                    self._last_turn = turn
+                    return turn
             ahead = min(self.clear_m, max(det.distance - 0.2, 0.1))
             if self._depth_clear(ctx, ahead) and self._line_clear(ctx, self._last_xy):
                 return FORWARD
