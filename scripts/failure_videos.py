@@ -37,7 +37,7 @@ def failure_mode(row: dict) -> str:
     return "every target picked up, not all delivered"
 
 
-def strip(video: Path, frames: int = 6, width: int = 1600) -> np.ndarray:
+def strip(video: Path, frames: int = 6, width: int = 1400) -> np.ndarray:
     reader = imageio.get_reader(str(video))
     try:
         n = reader.count_frames()
@@ -45,7 +45,8 @@ def strip(video: Path, frames: int = 6, width: int = 1600) -> np.ndarray:
         rows = [label(np.asarray(reader.get_data(i)), f"frame {i} of {n}") for i in at]
     finally:
         reader.close()
-    sheet = np.concatenate([np.concatenate(rows[:3], axis=1), np.concatenate(rows[3:], axis=1)], axis=0)
+    # Two frames a row: each frame is already four panels wide.
+    sheet = np.concatenate([np.concatenate(rows[i : i + 2], axis=1) for i in range(0, len(rows), 2)], axis=0)
     step = max(1, int(np.ceil(sheet.shape[1] / width)))
     return sheet[::step, ::step]
 
@@ -55,6 +56,7 @@ def main() -> int:
     ap.add_argument("run", type=Path, help="an evaluation folder (run.json, results.jsonl)")
     ap.add_argument("--n", type=int, default=2)
     ap.add_argument("--media", type=Path, default=Path("docs/media"))
+    ap.add_argument("--reuse", action="store_true", help="make the strips from videos already there (no rerun)")
     args = ap.parse_args()
     manifest = json.loads((args.run / "run.json").read_text())
     rows = [json.loads(line) for line in (args.run / RESULTS).read_text().splitlines() if line.strip()]
@@ -81,12 +83,17 @@ def main() -> int:
     out_dir = args.run / "failure_videos"
     out_dir.mkdir(exist_ok=True)
     args.media.mkdir(parents=True, exist_ok=True)
+    old = args.media / "failures.json"
+    earlier = {s["episode_id"]: s["repeated"] for s in json.loads(old.read_text())["shown"]} if old.exists() else {}
     shown = []
     for n, row in enumerate(chosen, 1):
         video = out_dir / f"{row['episode_id']}.mp4"
-        again = run_episode(int(row["index"]), str(video))
-        same = (again["success"], again["steps"], again["picked"]) == (row["success"], row["steps"], row["picked"])
-        if not same:
+        if args.reuse and video.exists():
+            same = earlier.get(row["episode_id"])  # what the rerun that made the video found
+        else:
+            again = run_episode(int(row["index"]), str(video))
+            same = (again["success"], again["steps"], again["picked"]) == (row["success"], row["steps"], row["picked"])
+        if same is False:
             print(f"warning: {row['episode_id']} did not repeat ({again['steps']} steps, recorded {row['steps']})")
         png = args.media / f"failure_{n}.png"
         imageio.imwrite(png, strip(video))

@@ -355,6 +355,26 @@ def media_block(data: dict) -> str:
     return f"Images made by {_made(data, 'python scripts/readme_media.py')}."
 
 
+def failures_block(data: dict) -> str:
+    """The failure strips of scripts/failure_videos.py, with the run, the modes and the episodes shown."""
+    modes = "; ".join(f"{mode}: {n}" for mode, n in data["modes"].items())
+    lines = [
+        f"{data['failures']} of {data['episodes']} episodes of `{data['run']}` ({data['run_title']}) failed ({modes}). "
+        f"Two of them, rerun alone with the recorder (the videos under the run's `failure_videos/`); strips by "
+        f"{_made(data, 'python scripts/failure_videos.py')}:",
+        "",
+    ]
+    for s in data["shown"]:
+        lines += [
+            f"**{s['episode_id']}**: {s['mode']}; {s['steps']} steps, {100 * s['progress']:.0f}% progress"
+            + (" (the rerun did not repeat the recorded episode)" if s["repeated"] is False else ""),
+            "",
+            f"![{s['episode_id']}: frames of its video](docs/media/{s['image']})",
+            "",
+        ]
+    return "\n".join(lines).rstrip()
+
+
 def _glob(pattern: str) -> Callable[[], list[Path]]:
     return lambda: sorted(ROOT.glob(pattern))
 
@@ -383,6 +403,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "ablations": (_ablation_sources, _many(ablations_block)),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "media": (_file("docs/media/media.json"), _one(media_block, "docs/media/media.json")),
+    "failures": (_file("docs/media/failures.json"), _one(failures_block, "docs/media/failures.json")),
 }
 
 
