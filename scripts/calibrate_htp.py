@@ -270,6 +270,7 @@ def main() -> int:
         for key, r in report["behaviour"].items():
             chosen[key] = r["chosen"]
             print(f"  {key} = {r['chosen']}")
+    report["seconds"] = round(time.time() - t0, 1)  # the whole calibration, the HTP runs included
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
     print(f"wrote {args.out} ({report['seconds']} s)")
