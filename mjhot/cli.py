@@ -265,9 +265,28 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+COMMAND_GROUP = "mjhot.commands"
+
+
+def _plugin_commands() -> dict:
+    """Commands other packages register (``policies``: collect, train), as entry points ``main(argv) -> int``;
+    mjhot finds them by name and never imports them itself."""
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=COMMAND_GROUP)}
+
+
+_PLUGIN_HELP = {
+    "collect": "frames with perception labels from exploring agents in train/val houses (for learned modules)",
+    "train": "train one of HTP's learned modules from collected frames (resumes from its checkpoint)",
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mjhot", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
+    for name in sorted(_plugin_commands()):
+        sub.add_parser(name, help=_PLUGIN_HELP.get(name, f"registered by {COMMAND_GROUP}"), add_help=False)
 
     p = sub.add_parser("render", help="headless video of a random walk: rgb, depth and the top-down map")
     _add_house_args(p)
@@ -386,6 +405,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    plugins = _plugin_commands()
+    if argv and argv[0] in plugins:
+        try:
+            return int(plugins[argv[0]].load()(argv[1:]) or 0)
+        except (ValueError, TypeError, FileNotFoundError) as e:
+            if os.environ.get("MJHOT_DEBUG"):
+                raise
+            print(f"mjhot {argv[0]}: error: {e} (set MJHOT_DEBUG=1 for the traceback)", file=sys.stderr)
+            return 2
     args = build_parser().parse_args(argv)
     args.argv = argv
     try:

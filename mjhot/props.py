@@ -65,6 +65,17 @@ class Prop(composer.Entity):
     def mjcf_model(self) -> mjcf.RootElement:
         return self._root
 
+    @property
+    def geom(self) -> mjcf.Element:
+        """The prop's one geom (segmentation renders name objects by it)."""
+        return self._geom
+
+    def position(self, physics) -> np.ndarray:
+        """Where the prop stands now, (x, y, z) of its base (z = HIDDEN_Z while hidden)."""
+        if self._frame is None:
+            raise RuntimeError(f"prop {self._root.model} is not attached to an arena")
+        return np.array(physics.bind(self._frame).mocap_pos, dtype=np.float64)
+
     def attach_to(self, arena: composer.Arena) -> None:
         self._frame = arena.attach(self)
         self._frame.mocap = True

@@ -179,6 +179,7 @@ def task_block(data: dict) -> str:
 
 COLUMNS = TABLE_COLUMNS
 SET_ORDER = ("standard", "large_default", "large_hard", "large_harder")
+AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-cnn": 2}
 # The appendix A.1 ablations that need no learning, in the order of the paper's appendix Fig. 1.
 ABLATIONS = {
     "no_graph": "HTP w/o graph",
@@ -221,7 +222,15 @@ def _by_set(found: dict[str, dict]) -> list[tuple[str, dict]]:
 
     def key(kv: tuple[str, dict]) -> tuple:
         d = kv[1]
-        return (order.get(d["dataset"], 99), d["dataset"], _world(d) != "realistic, distractors", _world(d), kv[0])
+        agent = AGENT_ORDER.get(d["agent"], 99)
+        return (
+            order.get(d["dataset"], 99),
+            d["dataset"],
+            _world(d) != "realistic, distractors",
+            _world(d),
+            agent,
+            kv[0],
+        )
 
     return [(d["agent"], d) for _, d in sorted(found.items(), key=key)]
 
@@ -231,7 +240,8 @@ def results_block(_: dict) -> str:
 
 
 def htp_block(_: dict) -> str:
-    return _table([("HTP-NearestFrontier" if n == "htp-nearest" else n, d) for n, d in _by_set(_summaries("htp_"))])
+    names = {"htp-nearest": "HTP-NearestFrontier", "htp-cnn": "HTP-CNN"}
+    return _table([(names.get(n, n), d) for n, d in _by_set(_summaries("htp_"))])
 
 
 def ablations_block(_: dict) -> str:
@@ -247,6 +257,43 @@ def ablations_block(_: dict) -> str:
             rows.append(("HTP-NearestFrontier (full)", full[name]))
         rows += [(label, by_set[name][key]) for key, label in ABLATIONS.items() if key in by_set[name]]
     return _table(rows)
+
+
+def models_block(_: dict) -> str:
+    """The shipped learned modules: their val quality (the colour module beside F_O on the same frames),
+    training budget and size, from docs/models/<module>.json (written by `mjhot train --export`)."""
+    found = {p.stem: json.loads(p.read_text()) for p in sorted((ROOT / "docs/models").glob("*.json"))}
+    if not found:
+        return "(no learned modules shipped yet)"
+    lines = [
+        "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
+        "|---|---|---|---|---|",
+    ]
+    for name in ("closeness", "exploration", "autoencoder"):
+        d = found.get(name)
+        if d is None:
+            continue
+        v = d["val"]
+        if name == "closeness":
+            c, m = v["cnn"], v["colour_module"]
+            quality = (
+                f"MAE in view {c['mae_in_view']:.3f} (colour module {m['mae_in_view']:.3f}); F1 of d < 1.45 m "
+                f"{c['pick']['f1']:.3f} (colour {m['pick']['f1']:.3f}); F1 of found {c['found']['f1']:.3f} "
+                f"(colour {m['found']['f1']:.3f})"
+            )
+        elif name == "exploration":
+            quality = f"Pearson r {v['pearson']} (sectors with a frontier {v['pearson_with_frontier']}); MAE {v['mae']}"
+        else:
+            quality = f"reconstruction MSE {v['mse']}, weighted {v['weighted_mse']}"
+        t = d["train_data"]
+        lines.append(
+            f"| [{name}](docs/models/{name}.md) | {quality} | {t['frames']:,} frames, {t['houses']} train houses | "
+            f"{d['epochs']} epochs, {d['steps']:,} steps, {d['minutes']} min | "
+            f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
+        )
+    lines.append("")
+    lines += [f"- {name}: {_made(d)}" for name, d in found.items()]
+    return "\n".join(lines)
 
 
 def htp_bench_block(data: dict) -> str:
@@ -402,6 +449,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "htp": (_glob("docs/results/htp_*.json"), _many(htp_block)),
     "ablations": (_ablation_sources, _many(ablations_block)),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
+    "models": (_glob("docs/models/*.json"), _many(models_block)),
     "media": (_file("docs/media/media.json"), _one(media_block, "docs/media/media.json")),
     "failures": (_file("docs/media/failures.json"), _one(failures_block, "docs/media/failures.json")),
 }

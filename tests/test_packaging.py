@@ -33,7 +33,7 @@ def _copy_ignore(folder: str, names: list[str]) -> set[str]:
     skip = {n for n in names if n in {".git", "__pycache__", ".pytest_cache", ".ruff_cache"} or n.endswith(".egg-info")}
     skip |= {n for n in names if (here / n / "pyvenv.cfg").is_file()}
     if here == ROOT:
-        skip |= {n for n in names if n in {"build", "dist", "runs", "out"}}
+        skip |= {n for n in names if n in {"build", "dist", "runs", "out", "data"}}
     return skip
 
 

@@ -83,6 +83,16 @@ class RGBDCamera:
     def _update_scene(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         mujoco.mjv_updateScene(model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
 
+    def _prepare_scene(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """The scene of the current view, through room culling where the task set it."""
+        if self.culling is None:
+            self._update_scene(model, data)
+        else:
+            hide = self.culling.hidden(
+                model, data, self._camera.fixedcamid, model.cam_fovy[self._camera.fixedcamid], self.width / self.height
+            )
+            self.culling.render_culled(model, hide, lambda: self._update_scene(model, data))
+
     def render(self, physics) -> RGBD:
         """The current frame; rendered at most once per physics state (both observables share it)."""
         model, data = physics.model.ptr, physics.data.ptr
@@ -91,13 +101,7 @@ class RGBDCamera:
         key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), self.culling is None)  # props: mocap
         if key == self._key and self._frame is not None:
             return self._frame
-        if self.culling is None:
-            self._update_scene(model, data)
-        else:
-            hide = self.culling.hidden(
-                model, data, self._camera.fixedcamid, model.cam_fovy[self._camera.fixedcamid], self.width / self.height
-            )
-            self.culling.render_culled(model, hide, lambda: self._update_scene(model, data))
+        self._prepare_scene(model, data)
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         raw = np.empty((self.height, self.width), dtype=np.float32)
         with physics.contexts.gl.make_current() as ctx:
@@ -107,3 +111,36 @@ class RGBDCamera:
         self._key = key
         self.renders += 1
         return self._frame
+
+    def _segment_on_gl_thread(self, context: mujoco.MjrContext, rgb: np.ndarray) -> None:
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
+        mujoco.mjr_render(self._rect, self._scene, context)
+        mujoco.mjr_readPixels(rgb, None, self._rect, context)
+
+    def segment(self, physics) -> np.ndarray:
+        """(H, W) int32: the geom id each pixel of the current view shows, -1 for none (sky, far plane).
+
+        A separate pass with MuJoCo's segmentation colours (every geom drawn in a flat colour that encodes
+        its scene index), culled like `render`: for labels and tests, not for the robot's own frames."""
+        model, data = physics.model.ptr, physics.data.ptr
+        if model is not self._model_ptr:
+            self._bind(physics)
+        self._prepare_scene(model, data)
+        scene = self._scene
+        seg, idcolor = mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR
+        rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        scene.flags[seg] = scene.flags[idcolor] = 1
+        try:
+            with physics.contexts.gl.make_current() as ctx:
+                ctx.call(self._segment_on_gl_thread, physics.contexts.mujoco.ptr, rgb)
+        finally:
+            scene.flags[seg] = scene.flags[idcolor] = 0
+        codes = rgb[::-1].astype(np.int32)
+        index = codes[..., 0] | (codes[..., 1] << 8) | (codes[..., 2] << 16)  # scene index + 1, 0: none
+        lookup = np.full(scene.ngeom + 1, -1, dtype=np.int32)
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+                lookup[i + 1] = g.objid
+        index[index > scene.ngeom] = 0
+        return lookup[index]

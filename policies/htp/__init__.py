@@ -8,13 +8,14 @@ finite-state controller (`fsm`) and the pick-drop module (`pickdrop`). `render` 
 No module reads a privileged observation.
 """
 
-from policies.htp.agent import HTPAgent, HTPNearestFrontier
+from policies.htp.agent import HTPCNN, HTPAgent, HTPNearestFrontier
 from policies.htp.config import PRESETS, HTPConfig
 from policies.htp.fsm import Kind, Knowledge, SubTask, decide
 from policies.htp.graph import TopoGraph, direction_bin
 from policies.htp.modules import HTPModule, StepContext
 
 __all__ = [
+    "HTPCNN",
     "PRESETS",
     "HTPAgent",
     "HTPConfig",

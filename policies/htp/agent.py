@@ -353,3 +353,23 @@ class HTPNearestFrontier(HTPAgent):
                 f"htp-nearest is HTP with the nearest_frontier scorer, but the configuration names {scorer!r}: "
                 "use --agent htp for other scorers"
             )
+
+
+class HTPCNN(HTPAgent):
+    """HTP-CNN, the registered ``htp-cnn``: the ``cnn`` preset (learned F_A, F_O and exploration CNN, from the
+    shipped checkpoints; the servo object navigation) unless a configuration says otherwise."""
+
+    def __init__(
+        self, config: HTPConfig | Mapping[str, Any] | str | Path | None = None, seed: int = 0, **overrides: Any
+    ) -> None:
+        if config is None:
+            config = "cnn"
+        elif isinstance(config, Mapping) and "preset" not in config:
+            config = {"preset": "cnn", **config}  # a partial configuration changes the preset's slots
+        super().__init__(config, seed, **overrides)
+        scorer = spec_name(self.config.scorer, SCORERS, "scorer")
+        if scorer != "cnn":
+            raise ValueError(
+                f"htp-cnn is HTP with the cnn scorer, but the configuration names {scorer!r}: "
+                "use --agent htp for others"
+            )

@@ -1,8 +1,9 @@
 """Object-closeness sources F_O: the current view -> max(1 - d / 5, 0) per object (K targets, container, goal).
 
 ``ColourCloseness`` is the non-learned predictor: d is the distance the colour segment and depth give
-(`policies.htp.perception`), 0 where the object is not in view. ``RandomCloseness`` is the ablation of the
-paper's appendix A.1 (random closeness scores).
+(`policies.htp.perception`), 0 where the object is not in view. ``CNNCloseness`` is the paper's learned F_O
+(`policies.learned`, shipped checkpoint ``closeness``, card docs/models/closeness.md). ``RandomCloseness`` is
+the ablation of the paper's appendix A.1 (random closeness scores).
 """
 
 from __future__ import annotations
@@ -30,6 +31,39 @@ class ColourCloseness(Module):
         out = np.full((ctx.k + 2, 2), np.nan)
         for obj, det in ctx.detections.items():
             if closeness_of(det.distance, self.scale) > 0:
+                out[obj] = det.xy
+        return out
+
+
+SIGHTING_MIN = 0.05  # a CNN score above this (d < 4.75 m) lends the object the colour segment's position
+
+
+class CNNCloseness(Module):
+    """The closeness CNN on the current RGB-D frame. It says how close each object is, not where: the
+    position of an object it scores above 0 comes from the colour segment where the segmenter has one
+    (pick-drop drives to such sightings), else it is unknown (pick-drop drives to the node)."""
+
+    name = "cnn"
+
+    def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
+        super().__init__(seed)
+        from policies.learned.infer import FrameModel
+
+        self.net = FrameModel("closeness", checkpoint)
+        self.k = int(self.net.model.k)
+
+    def closeness(self, ctx: StepContext) -> np.ndarray:
+        if ctx.k != self.k:
+            raise ValueError(
+                f"the closeness CNN was trained for K = {self.k} targets, this episode has K = {ctx.k}: train one on "
+                f"frames of K = {ctx.k} episodes (mjhot collect, mjhot train closeness) or use closeness='colour'"
+            )
+        return np.asarray(self.net(ctx.rgb, ctx.depth), dtype=np.float32)
+
+    def positions(self, ctx: StepContext) -> np.ndarray:
+        out = np.full((ctx.k + 2, 2), np.nan)
+        for obj, det in ctx.detections.items():
+            if ctx.closeness.size and ctx.closeness[obj] > SIGHTING_MIN:
                 out[obj] = det.xy
         return out
 

@@ -2,8 +2,8 @@
 
 A module slot takes a registered name (``"nearest_frontier"``) or ``{"name": ..., **options}``. The
 registries map names to factories, so a new module is one entry here and nothing else changes. Presets are
-the variants the paper evaluates without learning: HTP-NearestFrontier (the default) and the appendix A.1
-ablations.
+the variants: HTP-NearestFrontier (the default), HTP-CNN (``"cnn"``: the shipped learned perception) and the
+appendix A.1 ablations.
 """
 
 from __future__ import annotations
@@ -14,19 +14,28 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from policies.htp.closeness import ColourCloseness, RandomCloseness
+from policies.htp.closeness import CNNCloseness, ColourCloseness, RandomCloseness
 from policies.htp.controller import PlannerController
-from policies.htp.encoders import ColourHistogramEncoder, ThumbnailEncoder
-from policies.htp.exploration import NearestFrontierScorer, RandomScorer
+from policies.htp.encoders import AutoEncoderEncoder, ColourHistogramEncoder, ThumbnailEncoder
+from policies.htp.exploration import CNNScorer, NearestFrontierScorer, RandomScorer
 from policies.htp.memory import GraphMemory, ViewMemory
 from policies.htp.objectnav import ServoObjectNav
 from policies.htp.perception import closeness_of, distance_of
 
 ModuleSpec = str | Mapping[str, Any]
 
-ENCODERS: dict[str, Callable[..., Any]] = {"colour_histogram": ColourHistogramEncoder, "thumbnail": ThumbnailEncoder}
-CLOSENESS: dict[str, Callable[..., Any]] = {"colour": ColourCloseness, "random": RandomCloseness}
-SCORERS: dict[str, Callable[..., Any]] = {"nearest_frontier": NearestFrontierScorer, "random": RandomScorer}
+# The learned modules ("autoencoder", "cnn") load their shipped checkpoints (policies.learned) when built.
+ENCODERS: dict[str, Callable[..., Any]] = {
+    "colour_histogram": ColourHistogramEncoder,
+    "thumbnail": ThumbnailEncoder,
+    "autoencoder": AutoEncoderEncoder,
+}
+CLOSENESS: dict[str, Callable[..., Any]] = {"colour": ColourCloseness, "cnn": CNNCloseness, "random": RandomCloseness}
+SCORERS: dict[str, Callable[..., Any]] = {
+    "nearest_frontier": NearestFrontierScorer,
+    "cnn": CNNScorer,
+    "random": RandomScorer,
+}
 OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav}
 MEMORY: dict[str, Callable[..., Any]] = {"graph": GraphMemory, "view": ViewMemory}
 PLANNERS: dict[str, Callable[..., Any]] = {
@@ -150,6 +159,8 @@ def build(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: st
 
 PRESETS: dict[str, dict[str, Any]] = {
     "nearest_frontier": {},
+    # HTP-CNN (issue 11): learned F_A, F_O and exploration CNN; object navigation stays the servo.
+    "cnn": {"encoder": "autoencoder", "closeness": "cnn", "scorer": "cnn"},
     "no_graph": {"memory": "view"},
     "random_closeness": {"closeness": "random"},
     "random_exploration": {"scorer": "random"},

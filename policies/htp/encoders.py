@@ -1,5 +1,6 @@
-"""Node-direction feature encoders F_A. The paper uses a pre-trained auto-encoder's 32-d latent; these are
-cheap deterministic stand-ins with the same role (a vector per node-direction), until a learned one lands."""
+"""Node-direction feature encoders F_A. The paper's is a pre-trained auto-encoder's 32-d latent
+(``AutoEncoderEncoder``, `policies.learned`, card docs/models/autoencoder.md); the colour histogram and the
+thumbnail are cheap deterministic ones with the same role (a vector per node-direction)."""
 
 from __future__ import annotations
 
@@ -61,3 +62,19 @@ class ThumbnailEncoder(Module):
         grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
         small = cv2.resize(grey, (self.size, self.size), interpolation=cv2.INTER_AREA)
         return (small / 255.0).astype(np.float32).ravel()
+
+
+class AutoEncoderEncoder(Module):
+    """The shipped auto-encoder's 32-d latent of the frame."""
+
+    name = "autoencoder"
+
+    def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
+        super().__init__(seed)
+        from policies.learned.infer import FrameModel
+
+        self.net = FrameModel("autoencoder", checkpoint)
+        self.dim = int(self.net.model.latent_dim)
+
+    def encode(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        return np.asarray(self.net.encode(rgb, depth), dtype=np.float32)

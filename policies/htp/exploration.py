@@ -10,6 +10,11 @@ every step. Scorers:
     refreshed every ``field_every`` steps or when the robot has moved ``field_moved`` m; off the field the
     straight-line distance, times ``detour``). The node-direction chosen last keeps a ``commit`` m bonus, so
     two frontiers at about the same distance do not take turns.
+``CNNScorer`` (the paper's HTP-CNN scorer, `policies.learned`, card docs/models/exploration.md): the
+    exploration CNN scores the current frame's three sectors (-45..-15, -15..15, 15..45 degrees), written
+    to the node-directions theta - 1, theta, theta + 1 of the current node; a node-direction keeps its last
+    score, one never in view scores 0. Equal scores go to the nearer frontier (``tie_break`` per metre of the
+    nearest-frontier path distance).
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -111,6 +116,38 @@ class NearestFrontierScorer(Module):
             out[i, j] = -d
         i, j = np.unravel_index(int(np.argmax(out)), out.shape)
         self._last_choice = g.representative[i, j].copy()
+        return out
+
+
+class CNNScorer(Module):
+    name = "cnn"
+
+    def __init__(self, checkpoint: str | None = None, tie_break: float = 0.01, seed: int = 0) -> None:
+        super().__init__(seed)
+        from policies.learned.infer import FrameModel
+
+        self.net = FrameModel("exploration", checkpoint)
+        self.tie_break = float(tie_break)
+        self.nearest = NearestFrontierScorer(seed=seed)
+        self.reset()
+
+    def reset(self) -> None:
+        self._scores: dict[tuple[int, int], float] = {}
+        self.nearest.reset()
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.nearest.seed(seed)
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        g = ctx.graph
+        node, theta = ctx.loc.node, ctx.loc.direction
+        for offset, value in zip((-1, 0, 1), self.net(ctx.rgb, ctx.depth), strict=True):
+            self._scores[(node, (theta + offset) % g.d)] = float(value)
+        near = self.nearest.scores(ctx)  # minus the path distance where a frontier is, -inf elsewhere
+        out = np.full((g.num_nodes, g.d), -np.inf)
+        for i, j in np.argwhere(g.frontier_mask):
+            out[i, j] = self._scores.get((int(i), int(j)), 0.0) + self.tie_break * near[i, j]
         return out
 
 

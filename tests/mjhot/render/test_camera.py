@@ -71,3 +71,44 @@ def test_unknown_camera_name_lists_the_cameras(env):
     cam = RGBDCamera("nope", 32, 32)
     with pytest.raises(ValueError, match=r"no camera named 'nope'.*head_camera"):
         cam.render(env.physics)
+
+
+def test_segmentation_names_the_props_in_view_culled_or_not():
+    """A target placed 1.5 m ahead fills the segmentation's centre with its geom id; culling changes nothing,
+    and the frame cache still serves the same RGB-D afterwards."""
+    import math
+
+    from mjhot.env import make_longhot_env
+    from mjhot.episodes.dataset import load_dataset
+
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        env.reset()
+        task, physics = env.task, env.physics
+        ids = task.prop_geom_ids(physics)
+        assert len(set(ids.tolist())) == ep.k + 2
+        x, y, _ = task.robot.true_pose(physics)
+        for yaw in np.linspace(0, 2 * math.pi, 24, endpoint=False):  # a heading with 2 m of floor ahead
+            ahead = [(x + r * math.cos(yaw), y + r * math.sin(yaw)) for r in np.linspace(0.3, 2.0, 12)]
+            if all(bool(task.house.is_reachable(np.asarray(p))) for p in ahead):
+                break
+        task.robot.place(physics, x, y, float(yaw))
+        physics.forward()
+        cam = task.robot.camera
+        before = cam.render(physics).rgb.copy()
+        task._targets[0].move_to(physics, x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw))
+        physics.forward()
+        seg = cam.segment(physics)
+        h, w = seg.shape
+        assert seg[3 * h // 4, w // 2] == ids[0] and (seg == ids[0]).sum() > 500  # the lower half: it is 0.5 m tall
+        where = task.prop_positions(physics)
+        assert np.allclose(where[0, :2], (x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw)))
+        culling, cam.culling = cam.culling, None
+        try:
+            assert np.array_equal(cam.segment(physics), seg)
+        finally:
+            cam.culling = culling
+        assert not np.array_equal(cam.render(physics).rgb, before)  # the target is in the frame now
+    finally:
+        env.close()

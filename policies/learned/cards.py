@@ -1,0 +1,161 @@
+"""Model cards: a markdown page per shipped checkpoint (docs/models/<module>.md) with a learning-curve PNG,
+written from the card `mjhot train --export` stores in the checkpoint (nothing typed by hand)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+TITLES = {
+    "closeness": 'F_O, the object-closeness CNN (`closeness="cnn"`)',
+    "exploration": 'The exploration CNN (`scorer="cnn"`)',
+    "autoencoder": 'F_A, the auto-encoder whose latent is the node feature (`encoder="autoencoder"`)',
+}
+
+
+def _curve_series(name: str, curve: list[dict]) -> dict[str, list[float]]:
+    series: dict[str, list[float]] = {"train loss": [c["train_loss"] for c in curve]}
+    if name == "closeness":
+        series["val MAE (in view)"] = [c["val"]["cnn"]["mae_in_view"] or 0.0 for c in curve]
+        series["val F1 at F_O^th"] = [c["val"]["cnn"]["pick"]["f1"] for c in curve]
+    elif name == "exploration":
+        series["val Pearson r"] = [c["val"]["pearson"] or 0.0 for c in curve]
+    else:
+        series["val weighted MSE"] = [c["val"]["weighted_mse"] for c in curve]
+    return series
+
+
+def plot_curves(series: dict[str, list[float]], path: Path, size: tuple[int, int] = (640, 360)) -> None:
+    """Each series on its own min-max scale against the epoch (a legend gives each one's range)."""
+    w, h = size
+    img = np.full((h, w, 3), 255, np.uint8)
+    left, right, top, bottom = 50, 20, 20, 40
+    cv2.rectangle(img, (left, top), (w - right, h - bottom), (0, 0, 0), 1)
+    colours = [(200, 60, 30), (30, 120, 220), (40, 160, 60), (150, 50, 150)]
+    n = max(len(v) for v in series.values())
+    for i, (label, values) in enumerate(series.items()):
+        v = np.asarray(values, dtype=np.float64)
+        lo, hi = float(v.min()), float(v.max())
+        span = hi - lo if hi > lo else 1.0
+        xs = left + (np.arange(len(v)) / max(n - 1, 1)) * (w - left - right)
+        ys = h - bottom - (v - lo) / span * (h - top - bottom)
+        pts = np.stack([xs, ys], axis=1).round().astype(np.int32)
+        c = colours[i % len(colours)]
+        cv2.polylines(img, [pts], False, c, 2, cv2.LINE_AA)
+        for p in pts:
+            cv2.circle(img, tuple(int(q) for q in p), 3, c, -1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            f"{label}: {lo:.3g} .. {hi:.3g}",
+            (left + 8, top + 18 + 18 * i),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.45,
+            c,
+            1,
+            cv2.LINE_AA,
+        )
+    cv2.putText(
+        img, f"epoch 1 .. {n}", (w // 2 - 40, h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), img[..., ::-1])
+
+
+def _data_line(d: dict) -> str:
+    agents = ", ".join(f"{v} {k}" for k, v in d["agents"].items())
+    return (
+        f"{d['frames']:,} frames from {d['episodes']} episodes in {d['houses']} houses of "
+        f"{', '.join(d['datasets'])} (split {', '.join(d['splits'])}; "
+        f"episode generator {', '.join(d['generator_versions'])}; "
+        f"frames schema {d['schema_version']}; {d['resolution']} x {d['resolution']} px; visuals "
+        f"{', '.join(d['visuals'])}; episodes played by {agents}), folders {', '.join(d['folders'])}"
+    )
+
+
+def _quality(name: str, val: dict) -> list[str]:
+    if name == "closeness":
+        rows = [
+            "| on val frames | MAE (all) | MAE (in view) | P / R / F1 at F_O^th | P / R / F1 of found (> 0.1) |",
+            "|---|---|---|---|---|",
+        ]
+        for who, key in (("closeness CNN", "cnn"), ("colour module (HTP's default)", "colour_module")):
+            q = val[key]
+            p, f = q["pick"], q["found"]
+            rows.append(
+                f"| {who} | {q['mae']:.4f} | {q['mae_in_view']:.4f} | {p['precision']:.3f} / {p['recall']:.3f} / "
+                f"{p['f1']:.3f} | {f['precision']:.3f} / {f['recall']:.3f} / {f['f1']:.3f} |"
+            )
+        rows.append("")
+        rows.append(
+            f"F_O^th = {val['pick_threshold']} (HTP's pick threshold for R = 1.5 m); {val['cnn']['pick']['positives']} "
+            f"(frame, object) pairs closer than it and {val['cnn']['found']['positives']} in view within 4.5 m, "
+            f"of {val['frames']} frames with distractors present."
+        )
+        return rows
+    if name == "exploration":
+        return [
+            "| on val frames | Pearson r (all sectors) | r (sectors with a frontier) | MAE | MAE of the mean |",
+            "|---|---|---|---|---|",
+            f"| exploration CNN | {val['pearson']} | {val['pearson_with_frontier']} | {val['mae']} "
+            f"| {val['mae_of_the_mean']} |",
+        ]
+    return [
+        "| on val frames | reconstruction MSE | weighted MSE (lambda = 2 on object pixels) |",
+        "|---|---|---|",
+        f"| auto-encoder | {val['mse']} | {val['weighted_mse']} |",
+    ]
+
+
+def write_card(name: str, card: dict, checkpoint: Path, path: Path) -> None:
+    path = Path(path)
+    curve_png = path.with_name(f"{name}_curve.png")
+    plot_curves(_curve_series(name, card["learning_curve"]), curve_png)
+    code = card.get("code", {})
+    lines = [
+        f"# {TITLES[name]}",
+        "",
+        "Written by `mjhot train --export` from the checkpoint's own card; do not edit by hand.",
+        "",
+        f"- Command: `{card.get('command', '?')}`",
+        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16), {card['parameters']:,} parameters",
+        f"- CPU inference: {card['cpu_inference_ms']} ms per frame (one thread, batch 1)",
+        f"- Training: {card['epochs']} epochs, {card['steps']:,} steps of batch {card['batch']}",
+        f"- Train data: {_data_line(card['train_data'])}",
+        f"- Val data: {_data_line(card['val_data'])}",
+        f"- Code: commit {code.get('commit')}{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        "",
+        "## Quality on val",
+        "",
+        *_quality(name, card["val"]),
+        "",
+        "## Learning curve",
+        "",
+        f"![learning curve]({curve_png.name})",
+        "",
+        "| epoch | train loss | val |",
+        "|---|---|---|",
+    ]
+    for c in card["learning_curve"]:
+        v = c["val"]
+        short = (
+            json.dumps({k: x for k, x in v.items() if k in ("pearson", "mse", "weighted_mse")})
+            if name != "closeness"
+            else (
+                f"MAE in view {v['cnn']['mae_in_view']}, F1 at F_O^th {v['cnn']['pick']['f1']}, "
+                f"F1 found {v['cnn']['found']['f1']}"
+            )
+        )
+        lines.append(f"| {c['epoch']} | {c['train_loss']} | {short} |")
+    if name == "autoencoder" and card.get("reconstructions"):
+        lines += [
+            "",
+            "## Val inputs (top) and reconstructions (bottom)",
+            "",
+            f"![reconstructions]({card['reconstructions']})",
+        ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")

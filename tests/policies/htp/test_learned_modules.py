@@ -1,0 +1,84 @@
+"""HTP with the learned modules (policies.learned): the registries build them from a checkpoint, the agent
+runs with them, and a checkpoint for another K is refused by name."""
+
+import numpy as np
+import pytest
+
+from mjhot.env import make_longhot_env
+from mjhot.episodes.dataset import load_dataset
+from policies.htp.agent import HTPCNN, HTPAgent
+from policies.learned import store
+from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN
+
+
+@pytest.fixture(scope="module")
+def untrained(tmp_path_factory) -> dict:
+    """Untrained checkpoints (the wiring is under test, not the weights)."""
+    import torch
+
+    torch.manual_seed(0)
+    folder = tmp_path_factory.mktemp("ckpt")
+    card = {"train_data": {"resolution": 64}}
+    made = {
+        "closeness": (ClosenessCNN(4, 64), {"k": 4, "resolution": 64}),
+        "exploration": (ExplorationCNN(64), {"resolution": 64}),
+        "autoencoder": (AutoEncoder(), {"latent": 32, "size": 64}),
+        "closeness_k2": (ClosenessCNN(2, 64), {"k": 2, "resolution": 64}),
+    }
+    paths = {}
+    for key, (model, kwargs) in made.items():
+        name = key.split("_")[0]
+        paths[key] = folder / f"{key}.pt"
+        store.save(paths[key], store.pack(name, model, kwargs, card))
+    return {k: str(v) for k, v in paths.items()}
+
+
+def _config(paths: dict, closeness: str = "closeness") -> dict:
+    return {
+        "encoder": {"name": "autoencoder", "checkpoint": paths["autoencoder"]},
+        "closeness": {"name": "cnn", "checkpoint": paths[closeness]},
+        "scorer": {"name": "cnn", "checkpoint": paths["exploration"]},
+    }
+
+
+def test_htp_cnn_runs_on_learned_modules(untrained) -> None:
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        agent = HTPCNN(_config(untrained))
+        assert [type(m).__name__ for m in (agent.encoder, agent.closeness_source, agent.scorer)] == [
+            "AutoEncoderEncoder",
+            "CNNCloseness",
+            "CNNScorer",
+        ]
+        agent.configure(env.task.env_info())
+        ts = env.reset()
+        for _ in range(20):
+            ts = env.step(agent(ts))
+        g = agent.graph
+        assert g is not None and g.features.shape[-1] == 32 and np.isfinite(g.features).all()
+        closeness = agent.ctx.closeness
+        assert closeness.shape == (6,) and ((0 <= closeness) & (closeness <= 1)).all()
+        scores = g.exploration
+        assert scores.shape == g.frontier_mask.shape and np.isfinite(scores[g.frontier_mask]).all()
+        assert np.isneginf(scores[~g.frontier_mask]).all()
+    finally:
+        env.close()
+
+
+def test_a_closeness_cnn_for_another_k_is_refused(untrained) -> None:
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        agent = HTPAgent(_config(untrained, "closeness_k2"))
+        agent.configure(env.task.env_info())
+        ts = env.reset()
+        with pytest.raises(ValueError, match="trained for K = 2 targets, this episode has K = 4"):
+            agent(ts)
+    finally:
+        env.close()
+
+
+def test_htp_cnn_keeps_its_scorer(untrained) -> None:
+    with pytest.raises(ValueError, match="htp-cnn is HTP with the cnn scorer"):
+        HTPCNN({**_config(untrained), "scorer": "nearest_frontier"})
