@@ -119,7 +119,7 @@ class FrameSet:
     metas: list[dict]
 
     def __len__(self) -> int:
-        return int(self.arrays["rgb"].shape[0])
+        return int(next(iter(self.arrays.values())).shape[0])
 
     @property
     def resolution(self) -> int:
