@@ -275,7 +275,7 @@ def models_block(_: dict) -> str:
             continue
         v = d["val"]
         if name == "closeness":
-            c, m = v["cnn"], v["colour_module"]
+            c, m = v.get("cnn_calibrated", v["cnn"]), v["colour_module"]
             quality = (
                 f"MAE in view {c['mae_in_view']:.3f} (colour module {m['mae_in_view']:.3f}); F1 of d < 1.45 m "
                 f"{c['pick']['f1']:.3f} (colour {m['pick']['f1']:.3f}); F1 of found {c['found']['f1']:.3f} "

@@ -48,9 +48,14 @@ class CNNCloseness(Module):
     def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
         super().__init__(seed)
         from policies.learned.infer import FrameModel
+        from policies.learned.train import calibrate
 
+        self._calibrate = calibrate
         self.net = FrameModel("closeness", checkpoint)
         self.k = int(self.net.model.k)
+        # Fitted on val by `mjhot train closeness` (policies.learned.train.fit_calibration): raw score
+        # thresholds that map onto HTP's discover threshold and F_O^th.
+        self.calibration = self.net.card.get("calibration")
 
     def closeness(self, ctx: StepContext) -> np.ndarray:
         if ctx.k != self.k:
@@ -58,7 +63,7 @@ class CNNCloseness(Module):
                 f"the closeness CNN was trained for K = {self.k} targets, this episode has K = {ctx.k}: train one on "
                 f"frames of K = {ctx.k} episodes (mjhot collect, mjhot train closeness) or use closeness='colour'"
             )
-        return np.asarray(self.net(ctx.rgb, ctx.depth), dtype=np.float32)
+        return self._calibrate(np.asarray(self.net(ctx.rgb, ctx.depth), dtype=np.float32), self.calibration)
 
     def positions(self, ctx: StepContext) -> np.ndarray:
         out = np.full((ctx.k + 2, 2), np.nan)

@@ -81,7 +81,11 @@ def _quality(name: str, val: dict) -> list[str]:
             "| on val frames | MAE (all) | MAE (in view) | P / R / F1 at F_O^th | P / R / F1 of found (> 0.1) |",
             "|---|---|---|---|---|",
         ]
-        for who, key in (("closeness CNN", "cnn"), ("colour module (HTP's default)", "colour_module")):
+        who_key = [("closeness CNN (raw scores)", "cnn"), ("closeness CNN, calibrated on val", "cnn_calibrated")]
+        who_key.append(("colour module (HTP's default)", "colour_module"))
+        for who, key in who_key:
+            if key not in val:
+                continue
             q = val[key]
             p, f = q["pick"], q["found"]
             rows.append(
@@ -94,6 +98,14 @@ def _quality(name: str, val: dict) -> list[str]:
             f"(frame, object) pairs closer than it and {val['cnn']['found']['positives']} in view within 4.5 m, "
             f"of {val['frames']} frames with distractors present."
         )
+        if "calibration" in val:
+            cal = val["calibration"]
+            rows.append("")
+            rows.append(
+                f"Calibration (fitted on these val frames by F1, so the calibrated row is optimistic; the test sets "
+                f"are the check): raw scores {cal['thresholds']} map onto HTP's thresholds {cal['targets']}, "
+                "linearly in between."
+            )
         return rows
     if name == "exploration":
         return [

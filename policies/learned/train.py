@@ -158,6 +158,36 @@ def closeness_quality(pred: np.ndarray, truth: np.ndarray) -> dict:
     }
 
 
+def fit_calibration(pred: np.ndarray, truth: np.ndarray) -> dict:
+    """Thresholds on the raw scores that best tell, by F1 on val, "found" (truth > `DISCOVER_THRESHOLD`) and
+    "within reach" (truth > `PICK_THRESHOLD`); `CNNCloseness` maps them piecewise-linearly onto those two
+    values, so HTP's thresholds mean for the CNN what they mean for the colour module."""
+    grid = np.round(np.arange(0.02, 0.98, 0.01), 2)
+    out: dict = {"targets": [DISCOVER_THRESHOLD, round(PICK_THRESHOLD, 4)], "thresholds": []}
+    lower = 0.0
+    for target in out["targets"]:
+        t_true = truth > target
+        best, best_f1 = None, -1.0
+        for t in grid[grid > lower]:
+            p = pred > t
+            tp = int((p & t_true).sum())
+            f1 = 2 * tp / max(int(p.sum()) + int(t_true.sum()), 1)
+            if f1 > best_f1 + 1e-9:
+                best, best_f1 = float(t), f1
+        out["thresholds"].append(best)
+        lower = best
+    return out
+
+
+def calibrate(pred: np.ndarray, calibration: dict | None) -> np.ndarray:
+    """Raw closeness scores -> calibrated ones (`fit_calibration`; None: unchanged)."""
+    if not calibration:
+        return pred
+    xs = [0.0, *calibration["thresholds"], 1.0]
+    ys = [0.0, *calibration["targets"], 1.0]
+    return np.interp(pred, xs, ys).astype(np.float32)
+
+
 def evaluate(name: str, model, frames: FrameSet, device: str, torch) -> dict:
     """The val figures of the module's card."""
     a = frames.arrays
@@ -397,6 +427,14 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
             "machine": machine_info(),
             "minutes": round(sum(h.get("minutes", 0.0) for h in history), 1),
         }
+        if settings.model == "closeness":
+            pred = _predict(model, val_set, "cpu", torch)
+            card["calibration"] = fit_calibration(pred, val_set.arrays["closeness"])
+            card["val"] = {
+                **card["val"],
+                "cnn_calibrated": closeness_quality(calibrate(pred, card["calibration"]), val_set.arrays["closeness"]),
+                "calibration": card["calibration"],
+            }
         if settings.model == "autoencoder":
             _reconstructions(model, val_set, out / "reconstructions.png", torch)
             card["reconstructions"] = "autoencoder_reconstructions.png"

@@ -74,3 +74,19 @@ def test_export_writes_the_checkpoint_and_its_card(frames_dir, tmp_path) -> None
     assert "mjhot train autoencoder" in text and "reconstruction MSE" in text and "16 frames" in text
     for png in ("autoencoder_curve.png", "autoencoder_reconstructions.png"):
         assert (tmp_path / "docs" / png).stat().st_size > 1000
+
+
+def test_calibration_maps_the_val_fitted_thresholds_onto_htps() -> None:
+    from policies.learned.train import DISCOVER_THRESHOLD, PICK_THRESHOLD, calibrate, fit_calibration
+
+    rng = np.random.default_rng(0)
+    truth = np.clip(rng.uniform(-0.5, 1.0, 5000), 0, None)
+    raw = np.clip(truth * 0.6 + 0.2 * (truth > 0), 0, 1)  # a predictor that reads low, but in order
+    cal = fit_calibration(raw, truth)
+    lo, hi = cal["thresholds"]
+    assert lo < hi and cal["targets"] == [DISCOVER_THRESHOLD, round(PICK_THRESHOLD, 4)]
+    fixed = calibrate(raw, cal)
+    assert ((fixed > DISCOVER_THRESHOLD) == (truth > DISCOVER_THRESHOLD)).mean() > 0.99
+    assert ((fixed > PICK_THRESHOLD) == (truth > PICK_THRESHOLD)).mean() > 0.99
+    assert np.all(np.diff(calibrate(np.linspace(0, 1, 50), cal)) >= 0)
+    assert calibrate(raw, None) is raw
