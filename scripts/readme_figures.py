@@ -17,6 +17,7 @@ full one -- unless the block is marked as kept on purpose, with the reason:
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import re
 import subprocess
@@ -24,7 +25,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from mjhot.bench.common import CODE_PATHS, code_digest
+from mjhot.bench.common import CODE_PATHS, MODELS_PATH, code_digest, models_digest
 from mjhot.metrics import TABLE_COLUMNS, format_cell
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -467,13 +468,32 @@ def _git(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
 
 
+LEARNED_NAMES = ('"cnn"', '"autoencoder"', "htp-cnn")  # what names the learned modules in a result's settings
+
+
+def _uses_models(d: dict) -> bool:
+    """Whether a result's agent loaded the shipped checkpoints (its settings name a learned module)."""
+    return any(n in json.dumps([d.get("agent"), d.get("agent_kwargs"), d.get("config")]) for n in LEARNED_NAMES)
+
+
+def _file_sha(path: Path) -> str | None:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.exists() else None
+
+
 def stale_sources(paths: list[Path]) -> list[str]:
-    """Why each of ``paths`` (result JSONs) was not made by the code in the working tree."""
+    """Why each of ``paths`` (result JSONs) was not made by the code (and the shipped checkpoints, for results
+    that use them) in the working tree."""
     problems = []
     current = code_digest(ROOT)
+    models = models_digest(ROOT / MODELS_PATH)
     for path in paths:
         d = json.loads(path.read_text())
         rel = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+        if "checkpoint_sha" in d:  # a model card: it describes one checkpoint file
+            if d["checkpoint_sha"] != _file_sha(ROOT / MODELS_PATH / f"{d['module']}.pt"):
+                problems.append(f"{rel} describes another {d['module']}.pt than the one shipped (export it again)")
+        elif _uses_models(d) and d.get("models_id") != models:
+            problems.append(f"{rel}: made with other shipped checkpoints than these (rerun it)")
         commit, made_by = d.get("commit"), d.get("code_id")
         if not made_by:
             problems.append(f"{rel} records no code version (made before versions were recorded, or outside git)")

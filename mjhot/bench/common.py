@@ -17,6 +17,9 @@ import numpy as np
 # The code that makes the results (the packages and the robot's MJCF): a change anywhere else (docs, README,
 # tests, scripts) leaves them valid. The one list for the dirty flag, the code's identity, the README check.
 CODE_PATHS = ("mjhot", "planners", "policies", "xml")
+# The trained weights the learned modules ship: data a result depends on, not code. They stay out of the
+# code's identity (else every export would make its own card "other code"); ``models_id`` names them.
+MODELS_PATH = "policies/learned/checkpoints"
 
 
 def median_ms(samples: list[float]) -> float:
@@ -54,16 +57,39 @@ def code_version() -> dict:
     changes), equal for equal code whatever the commit; all None outside a git checkout (an installed
     wheel). Cached per process: a run's code does not change while it runs."""
     root = Path(__file__).resolve().parents[2]
-    none = {"commit": None, "dirty": None, "dirty_paths": [], "code_id": None}
+    models_id = models_digest(root / MODELS_PATH)
+    none = {"commit": None, "dirty": None, "dirty_paths": [], "code_id": None, "models_id": models_id}
     if not (root / ".git").exists():
         return none
     try:
         commit = _git(root, "rev-parse", "HEAD").strip()
-        status = [line[3:] for line in _git(root, "status", "--porcelain", "--", *CODE_PATHS).splitlines() if line]
+        porcelain = _git(root, "status", "--porcelain", "--", *CODE_PATHS, _NOT_MODELS).splitlines()
+        status = [line[3:] for line in porcelain if line]
         code_id = code_digest(root)
     except (OSError, subprocess.CalledProcessError):
         return none
-    return {"commit": commit, "dirty": bool(status), "dirty_paths": status[:10], "code_id": code_id}
+    return {
+        "commit": commit,
+        "dirty": bool(status),
+        "dirty_paths": status[:10],
+        "code_id": code_id,
+        "models_id": models_id,
+    }
+
+
+_NOT_MODELS = f":(exclude){MODELS_PATH}"
+
+
+def models_digest(folder: Path) -> str | None:
+    """A digest of the shipped checkpoints' contents (None when there are none)."""
+    files = sorted(folder.glob("*.pt")) if folder.is_dir() else []
+    if not files:
+        return None
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _git(root: Path, *args: str) -> str:
@@ -72,11 +98,14 @@ def _git(root: Path, *args: str) -> str:
 
 def code_digest(root: Path) -> str:
     """A digest of the code under `CODE_PATHS` in the working tree at ``root``: the trees HEAD holds there,
-    the uncommitted changes to them, and untracked files' contents. A shallow clone computes it too."""
+    the uncommitted changes to them, and untracked files' contents, all but the shipped checkpoints
+    (`MODELS_PATH`). A shallow clone computes it too."""
     h = hashlib.sha256()
-    h.update(_git(root, "rev-parse", *(f"HEAD:{p}" for p in CODE_PATHS)).encode())
-    h.update(_git(root, "diff", "HEAD", "--binary", "--", *CODE_PATHS).encode())
-    for rel in sorted(_git(root, "ls-files", "--others", "--exclude-standard", "--", *CODE_PATHS).split()):
+    tree = _git(root, "ls-tree", "-r", "HEAD", "--", *CODE_PATHS).splitlines()
+    h.update("\n".join(line for line in tree if not line.split("\t", 1)[-1].startswith(MODELS_PATH + "/")).encode())
+    h.update(_git(root, "diff", "HEAD", "--binary", "--", *CODE_PATHS, _NOT_MODELS).encode())
+    untracked = _git(root, "ls-files", "--others", "--exclude-standard", "--", *CODE_PATHS, _NOT_MODELS).split()
+    for rel in sorted(untracked):
         h.update(rel.encode())
         h.update((root / rel).read_bytes())
     return h.hexdigest()[:16]

@@ -17,6 +17,7 @@ CPU defaults (2 cores) finish within an hour: see each module's ``epochs`` below
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -511,6 +512,7 @@ def export(name: str, run: Path, command: str, card_path: Path | None, dest: Pat
             "dirty_paths": code.get("dirty_paths", []),
             "code_id": code.get("code_id"),
             "checkpoint_bytes": dest.stat().st_size,
+            "checkpoint_sha": hashlib.sha256(dest.read_bytes()).hexdigest()[:16],
             **{k: card[k] for k in ("epochs", "steps", "batch", "minutes", "parameters", "cpu_inference_ms", "val")},
             "train_data": card["train_data"],
             "val_data": card["val_data"],
