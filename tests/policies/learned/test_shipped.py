@@ -1,0 +1,27 @@
+"""The checkpoints shipped in the package: each loads by name, is small, and its card says what made it and
+how it measured on val (the numbers docs/models/<module>.json and the README show)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from policies.learned import store
+
+DOCS = Path(__file__).resolve().parents[3] / "docs" / "models"
+
+
+@pytest.mark.parametrize("name", sorted(store.MODEL_CLASSES))
+def test_shipped_checkpoint_loads_with_its_card(name) -> None:
+    model, card = store.load(name)
+    assert not model.training
+    assert card["command"].startswith(f"mjhot train {name}") and card["steps"] > 0
+    assert card["train_data"]["splits"] == ["train"] and card["val_data"]["splits"] == ["val"]
+    record = json.loads((DOCS / f"{name}.json").read_text())
+    assert record["val"] == card["val"] and record["steps"] == card["steps"]
+    assert (DOCS / f"{name}.md").exists() and (DOCS / f"{name}_curve.png").exists()
+
+
+def test_shipped_checkpoints_are_small() -> None:
+    total = sum(store.checkpoint_path(n).stat().st_size for n in store.MODEL_CLASSES)
+    assert total < 20e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 20 MB)"
