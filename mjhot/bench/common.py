@@ -20,6 +20,7 @@ CODE_PATHS = ("mjhot", "planners", "policies", "xml")
 # The trained weights the learned modules ship: data a result depends on, not code. They stay out of the
 # code's identity (else every export would make its own card "other code"); ``models_id`` names them.
 MODELS_PATH = "policies/learned/checkpoints"
+_NOT_MODELS = f":(exclude){MODELS_PATH}"  # the git pathspec that leaves them out
 
 
 def median_ms(samples: list[float]) -> float:
@@ -55,7 +56,8 @@ def code_version() -> dict:
     (uncommitted changes under `CODE_PATHS`, tracked or untracked, the first few in ``dirty_paths``) and
     ``code_id``, a digest of the code under `CODE_PATHS` as it is (HEAD's trees, plus the uncommitted
     changes), equal for equal code whatever the commit; all None outside a git checkout (an installed
-    wheel). Cached per process: a run's code does not change while it runs."""
+    wheel); and ``models_id``, the digest of the shipped checkpoints (`MODELS_PATH`). Cached per process: a
+    run's code does not change while it runs."""
     root = Path(__file__).resolve().parents[2]
     models_id = models_digest(root / MODELS_PATH)
     none = {"commit": None, "dirty": None, "dirty_paths": [], "code_id": None, "models_id": models_id}
@@ -75,9 +77,6 @@ def code_version() -> dict:
         "code_id": code_id,
         "models_id": models_id,
     }
-
-
-_NOT_MODELS = f":(exclude){MODELS_PATH}"
 
 
 def models_digest(folder: Path) -> str | None:

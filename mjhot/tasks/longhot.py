@@ -180,17 +180,20 @@ class LongHOT(HouseTask):
         """Geodesic distance fields of this house (the metrics' and the shaping terms'), for labels and tests."""
         return self._geodesics
 
+    @property
+    def _object_props(self) -> list[Prop]:
+        """The targets, the container and the goal: the object order of closeness vectors (K + 2)."""
+        return [*self._targets, self._container, self._goal]
+
     def prop_geom_ids(self, physics) -> np.ndarray:
         """(K + 2,) geom ids of the targets, the container and the goal in ``physics`` (a segmentation
         render's ids map to object indices through this)."""
-        props = [*self._targets, self._container, self._goal]
-        return np.array([int(physics.bind(p.geom).element_id) for p in props], dtype=np.int32)
+        return np.array([int(physics.bind(p.geom).element_id) for p in self._object_props], dtype=np.int32)
 
     def prop_positions(self, physics) -> np.ndarray:
         """(K + 2, 3) where the targets, the container and the goal are drawn now (a held prop waits below
         the floor, delivered ones stand in a ring around the goal)."""
-        props = [*self._targets, self._container, self._goal]
-        return np.array([p.position(physics) for p in props], dtype=np.float64)
+        return np.array([p.position(physics) for p in self._object_props], dtype=np.float64)
 
     def rules(self) -> dict:
         return {"pick_radius": self.config.pick_radius, "capacity": self.config.capacity, "reach": self.config.reach}

@@ -342,17 +342,22 @@ class _Clock:
         self.t = now
 
 
+def _require_scorer(agent: HTPAgent, registered: str, scorer: str) -> None:
+    """A named HTP variant is defined by its frontier scorer: refuse a configuration that swaps it."""
+    named = spec_name(agent.config.scorer, SCORERS, "scorer")
+    if named != scorer:
+        raise ValueError(
+            f"{registered} is HTP with the {scorer} scorer, but the configuration names {named!r}: "
+            "use --agent htp for other scorers"
+        )
+
+
 class HTPNearestFrontier(HTPAgent):
     """HTP-NearestFrontier (the paper's Table 2 row), the registered ``htp-nearest``."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        scorer = spec_name(self.config.scorer, SCORERS, "scorer")
-        if scorer != "nearest_frontier":
-            raise ValueError(
-                f"htp-nearest is HTP with the nearest_frontier scorer, but the configuration names {scorer!r}: "
-                "use --agent htp for other scorers"
-            )
+        _require_scorer(self, "htp-nearest", "nearest_frontier")
 
 
 class HTPCNN(HTPAgent):
@@ -367,9 +372,4 @@ class HTPCNN(HTPAgent):
         elif isinstance(config, Mapping) and "preset" not in config:
             config = {"preset": "cnn", **config}  # a partial configuration changes the preset's slots
         super().__init__(config, seed, **overrides)
-        scorer = spec_name(self.config.scorer, SCORERS, "scorer")
-        if scorer != "cnn":
-            raise ValueError(
-                f"htp-cnn is HTP with the cnn scorer, but the configuration names {scorer!r}: "
-                "use --agent htp for others"
-            )
+        _require_scorer(self, "htp-cnn", "cnn")

@@ -47,13 +47,13 @@ class CNNCloseness(Module):
 
     def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
         super().__init__(seed)
+        from policies.learned.calibration import calibrate
         from policies.learned.infer import FrameModel
-        from policies.learned.train import calibrate
 
         self._calibrate = calibrate
         self.net = FrameModel("closeness", checkpoint)
         self.k = int(self.net.model.k)
-        # Fitted on val by `mjhot train closeness` (policies.learned.train.fit_calibration): raw score
+        # Fitted on val by `mjhot train closeness` (policies.learned.calibration): raw score
         # thresholds that map onto HTP's discover threshold and F_O^th.
         self.calibration = self.net.card.get("calibration")
 

@@ -93,9 +93,8 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
     from mjhot.episodes.dataset import load_dataset
     from mjhot.walk import RandomWalk
     from planners.egomap import EgoMap
-    from planners.frontiers import find_frontiers, frontier_mask
     from policies.htp.config import HTPConfig
-    from policies.htp.perception import CLOSENESS_RANGE_M, ColourSegmenter
+    from policies.htp.perception import CLOSENESS_RANGE_M, ColourSegmenter, closeness_of
 
     t0 = time.perf_counter()
     ds = load_dataset(settings.dataset)
@@ -145,13 +144,11 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
                 shown & (visible >= MIN_VISIBLE_PX) & (dist < CLOSENESS_RANGE_M), 1.0 - dist / CLOSENESS_RANGE_M, 0.0
             )
             if t % settings.every == 0 and len(rows.get("step", [])) < budget:
-                explore, has_frontier = _exploration_labels(
-                    task, ego, odom, where, ~found, find_frontiers, frontier_mask
-                )
+                explore, has_frontier = _exploration_labels(task, ego, odom, where, ~found)
                 dets = colour.detect(rgb, depth, odom)
                 colour_c = np.zeros(k + 2, dtype=np.float32)
                 for obj, det in dets.items():
-                    colour_c[obj] = max(1.0 - det.distance / CLOSENESS_RANGE_M, 0.0)
+                    colour_c[obj] = closeness_of(det.distance)
                 small_rgb, small_depth = frame_input(rgb, depth, settings.resolution)
                 row = {
                     "rgb": small_rgb,
@@ -196,11 +193,11 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
         env.close()
 
 
-def _exploration_labels(
-    task, ego, odom, where, not_found, find_frontiers, frontier_mask
-) -> tuple[np.ndarray, np.ndarray]:
+def _exploration_labels(task, ego, odom, where, not_found) -> tuple[np.ndarray, np.ndarray]:
     """Per sector: the label of its farthest frontier cell, and whether it has one (module docstring). The
     map is in the odometry frame, which is the world frame under the noiseless sensors the collector uses."""
+    from planners.frontiers import find_frontiers
+
     out = np.zeros(len(EXPLORE_SECTORS_DEG), dtype=np.float32)
     has = np.zeros(len(EXPLORE_SECTORS_DEG), dtype=bool)
     box = ego.box_around(np.array([odom[:2]]), 0.5)

@@ -183,15 +183,17 @@ def load_frames(folders: str | Path | Iterable[str | Path], keys: Sequence[str] 
             with z:
                 meta = json.loads(str(z["meta"]))
                 _check_meta(path, meta)
-                this = (z["rgb"].shape[1], z["closeness"].shape[1])
-                if shape is None:
-                    shape = this
-                elif this != shape:
-                    raise ValueError(
-                        f"{path} has resolution {this[0]} and K + 2 = {this[1]} objects, the first shard "
-                        f"{shape[0]} and {shape[1]}: train on frames collected with the same settings"
-                    )
-                for k in keys:
-                    parts[k].append(z[k])
-                metas.append(meta)
+                arrays = {k: z[k] for k in keys}  # each read once: an npz decompresses on every access
+            images = [a for k, a in arrays.items() if k in ("rgb", "depth", "mask")]
+            this = (images[0].shape[1] if images else None, int(meta["k"]))
+            if shape is None:
+                shape = this
+            elif this != shape:
+                raise ValueError(
+                    f"{path} has resolution {this[0]} and K = {this[1]}, the first shard {shape[0]} and "
+                    f"{shape[1]}: train on frames collected with the same settings"
+                )
+            for k in keys:
+                parts[k].append(arrays[k])
+            metas.append(meta)
     return FrameSet({k: np.concatenate(v) for k, v in parts.items()}, metas)

@@ -24,18 +24,15 @@ import os
 import shlex
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from policies.learned.calibration import DISCOVER_THRESHOLD, PICK_THRESHOLD, calibrate, fit_calibration
 from policies.learned.frames import FrameSet, load_frames, network_input
 
-# F_O^th of HTPConfig's defaults for the environment's pick radius R = 1.5 m (precision / recall of "closer
-# than F_O^th" on the cards), and its discover threshold (F1 of "found").
-PICK_THRESHOLD = 1.0 - (1.5 - 0.05) / 5.0
-DISCOVER_THRESHOLD = 0.1
 AE_TARGET_WEIGHT = 2.0  # lambda of appendix B.3's weighted MSE, on object pixels
 
 
@@ -59,19 +56,16 @@ class TrainSettings:
 
 
 # -- the three modules -------------------------------------------------------------------------------------
-@dataclass
+@dataclass(frozen=True)
 class ModuleSpec:
-    name: str
     keys: tuple[str, ...]  # frame arrays the module trains on, besides rgb and depth
     epochs: int  # CPU default
-    notes: str = ""
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 SPECS: dict[str, ModuleSpec] = {
-    "closeness": ModuleSpec("closeness", ("closeness", "colour_closeness"), epochs=10),
-    "exploration": ModuleSpec("exploration", ("explore", "explore_frontier"), epochs=8),
-    "autoencoder": ModuleSpec("autoencoder", ("mask",), epochs=4),
+    "closeness": ModuleSpec(("closeness", "colour_closeness"), epochs=10),
+    "exploration": ModuleSpec(("explore", "explore_frontier"), epochs=8),
+    "autoencoder": ModuleSpec(("mask",), epochs=4),
 }
 
 
@@ -157,36 +151,6 @@ def closeness_quality(pred: np.ndarray, truth: np.ndarray) -> dict:
         "pick": _detection(pred, truth, PICK_THRESHOLD),
         "found": _detection(pred, truth, DISCOVER_THRESHOLD),
     }
-
-
-def fit_calibration(pred: np.ndarray, truth: np.ndarray) -> dict:
-    """Thresholds on the raw scores that best tell, by F1 on val, "found" (truth > `DISCOVER_THRESHOLD`) and
-    "within reach" (truth > `PICK_THRESHOLD`); `CNNCloseness` maps them piecewise-linearly onto those two
-    values, so HTP's thresholds mean for the CNN what they mean for the colour module."""
-    grid = np.round(np.arange(0.02, 0.98, 0.01), 2)
-    out: dict = {"targets": [DISCOVER_THRESHOLD, round(PICK_THRESHOLD, 4)], "thresholds": []}
-    lower = 0.0
-    for target in out["targets"]:
-        t_true = truth > target
-        best, best_f1 = None, -1.0
-        for t in grid[grid > lower]:
-            p = pred > t
-            tp = int((p & t_true).sum())
-            f1 = 2 * tp / max(int(p.sum()) + int(t_true.sum()), 1)
-            if f1 > best_f1 + 1e-9:
-                best, best_f1 = float(t), f1
-        out["thresholds"].append(best)
-        lower = best
-    return out
-
-
-def calibrate(pred: np.ndarray, calibration: dict | None) -> np.ndarray:
-    """Raw closeness scores -> calibrated ones (`fit_calibration`; None: unchanged)."""
-    if not calibration:
-        return pred
-    xs = [0.0, *calibration["thresholds"], 1.0]
-    ys = [0.0, *calibration["targets"], 1.0]
-    return np.interp(pred, xs, ys).astype(np.float32)
 
 
 def evaluate(name: str, model, frames: FrameSet, device: str, torch) -> dict:

@@ -77,7 +77,7 @@ def test_export_writes_the_checkpoint_and_its_card(frames_dir, tmp_path) -> None
 
 
 def test_calibration_maps_the_val_fitted_thresholds_onto_htps() -> None:
-    from policies.learned.train import DISCOVER_THRESHOLD, PICK_THRESHOLD, calibrate, fit_calibration
+    from policies.learned.calibration import DISCOVER_THRESHOLD, PICK_THRESHOLD, calibrate, fit_calibration
 
     rng = np.random.default_rng(0)
     truth = np.clip(rng.uniform(-0.5, 1.0, 5000), 0, None)
