@@ -12,9 +12,12 @@ every step. Scorers:
     two frontiers at about the same distance do not take turns.
 ``CNNScorer`` (the paper's HTP-CNN scorer, `policies.learned`, card docs/models/exploration.md): the
     exploration CNN scores the current frame's three sectors (-45..-15, -15..15, 15..45 degrees), written
-    to the node-directions theta - 1, theta, theta + 1 of the current node; a node-direction keeps its last
-    score, one never in view scores 0. Equal scores go to the nearer frontier (``tie_break`` per metre of the
-    nearest-frontier path distance).
+    to the node-directions theta - 1, theta, theta + 1 of the current node. A node-direction keeps the
+    score of the last frame that faced it (its centre sector); a side sector only fills a node-direction no
+    frame has faced yet; one never in view scores 0. Without that precedence every TURN rewrote the scores
+    of the two frontiers on either side, and the robot turned back and forth between them for the rest of
+    the episode. The node-direction chosen last keeps a ``commit`` bonus (as the nearest scorer's), and
+    equal scores go to the nearer frontier (``tie_break`` per metre of the nearest-frontier path distance).
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -122,17 +125,22 @@ class NearestFrontierScorer(Module):
 class CNNScorer(Module):
     name = "cnn"
 
-    def __init__(self, checkpoint: str | None = None, tie_break: float = 0.01, seed: int = 0) -> None:
+    def __init__(
+        self, checkpoint: str | None = None, tie_break: float = 0.01, commit: float = 0.05, seed: int = 0
+    ) -> None:
         super().__init__(seed)
         from policies.learned.infer import FrameModel
 
         self.net = FrameModel("exploration", checkpoint)
         self.tie_break = float(tie_break)
+        self.commit = float(commit)
         self.nearest = NearestFrontierScorer(seed=seed)
         self.reset()
 
     def reset(self) -> None:
         self._scores: dict[tuple[int, int], float] = {}
+        self._faced: set[tuple[int, int]] = set()  # node-directions scored by a frame facing them
+        self._last_choice: tuple[int, int] | None = None
         self.nearest.reset()
 
     def seed(self, seed: int) -> None:
@@ -143,11 +151,22 @@ class CNNScorer(Module):
         g = ctx.graph
         node, theta = ctx.loc.node, ctx.loc.direction
         for offset, value in zip((-1, 0, 1), self.net(ctx.rgb, ctx.depth), strict=True):
-            self._scores[(node, (theta + offset) % g.d)] = float(value)
+            key = (node, (theta + offset) % g.d)
+            if offset == 0:
+                self._faced.add(key)
+            elif key in self._faced:
+                continue
+            self._scores[key] = float(value)
         near = self.nearest.scores(ctx)  # minus the path distance where a frontier is, -inf elsewhere
         out = np.full((g.num_nodes, g.d), -np.inf)
         for i, j in np.argwhere(g.frontier_mask):
-            out[i, j] = self._scores.get((int(i), int(j)), 0.0) + self.tie_break * near[i, j]
+            key = (int(i), int(j))
+            out[i, j] = self._scores.get(key, 0.0) + self.tie_break * near[i, j]
+            if key == self._last_choice:
+                out[i, j] += self.commit
+        if np.isfinite(out).any():
+            i, j = np.unravel_index(int(np.argmax(out)), out.shape)
+            self._last_choice = (int(i), int(j))
         return out
 
 

@@ -82,3 +82,34 @@ def test_a_closeness_cnn_for_another_k_is_refused(untrained) -> None:
 def test_htp_cnn_keeps_its_scorer(untrained) -> None:
     with pytest.raises(ValueError, match="htp-cnn is HTP with the cnn scorer"):
         HTPCNN({**_config(untrained), "scorer": "nearest_frontier"})
+
+
+def test_cnn_scores_come_from_the_frame_facing_each_node_direction(untrained) -> None:
+    """A TURN does not rewrite a faced node-direction from a side sector (which made the robot turn back
+    and forth between two frontiers), and the last choice keeps its commitment bonus."""
+    from dataclasses import replace
+
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        agent = HTPCNN(_config(untrained))
+        agent.configure(env.task.env_info())
+        ts = env.reset()
+        for _ in range(agent.full_turn + 2):  # the initial scan faces every direction of node 0
+            ts = env.step(agent(ts))
+        scorer, ctx = agent.scorer, agent.ctx
+        node, d = ctx.loc.node, ctx.graph.d
+        assert {(node, j) for j in range(d)} <= scorer._faced
+        before = dict(scorer._scores)
+        theta = (ctx.loc.direction + 3) % d
+        dark = replace(ctx, loc=replace(ctx.loc, direction=theta), rgb=np.zeros_like(ctx.rgb))
+        scorer.scores(dark)
+        changed = {key for key in before if scorer._scores[key] != before[key]}
+        assert changed <= {(node, theta)}, changed  # only the faced one may change; the sides are kept
+        out = scorer.scores(dark)
+        chosen = scorer._last_choice
+        assert chosen is not None and np.isfinite(out[chosen])
+        scorer.commit = 0.0
+        assert scorer.scores(dark)[chosen] == pytest.approx(out[chosen] - 0.05)
+    finally:
+        env.close()
