@@ -159,8 +159,14 @@ def build(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: st
 
 PRESETS: dict[str, dict[str, Any]] = {
     "nearest_frontier": {},
-    # HTP-CNN (issue 11): learned F_A, F_O and exploration CNN; object navigation stays the servo.
-    "cnn": {"encoder": "autoencoder", "closeness": "cnn", "scorer": "cnn"},
+    # HTP-CNN (issue 11): learned F_A, F_O and exploration CNN; object navigation stays the servo. A failed
+    # pick/drop ignores that object's views from that node for 300 steps (GraphMemory: the CNN's phantoms).
+    "cnn": {
+        "encoder": "autoencoder",
+        "closeness": "cnn",
+        "scorer": "cnn",
+        "memory": {"name": "graph", "retry_after": 300},
+    },
     "no_graph": {"memory": "view"},
     "random_closeness": {"closeness": "random"},
     "random_exploration": {"scorer": "random"},

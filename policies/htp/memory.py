@@ -4,6 +4,11 @@
 the view put each object, at the current node-direction of the topological graph; an object counts as
 discovered once some node-direction scores it above the discovery threshold, at the distance of that
 node; the pick-drop module drives back to the best stored view before object navigation takes over.
+When a pick/drop fails from a stored view, that view is cleared; with ``retry_after`` > 0 the failed
+object's views from that node are also ignored for the next ``retry_after`` steps. A learned closeness
+(HTP-CNN) scores objects that the object navigation then cannot find; from the same place it scored them
+again at once, and the agent alternated between two such phantoms at one node for the rest of the episode.
+The colour module's sightings are real objects, so HTP-NearestFrontier keeps the default 0 (off).
 
 ``ViewMemory`` is the appendix A.1 ablation "HTP w/o graph": nothing is stored, only what is in view now
 counts, and the pick-drop module hands control straight to object navigation. Since an object out of view
@@ -32,7 +37,22 @@ class GraphMemory(Module):
     drives_to_views = True  # the pick-drop module first drives to the best stored view
     redecides_after_give_up = True  # a failed pick-drop cleared its view: decide again at once
 
+    def __init__(self, retry_after: int = 0, seed: int = 0) -> None:
+        super().__init__(seed)
+        if retry_after < 0:
+            raise ValueError(f"retry_after must be >= 0 steps, got {retry_after}")
+        self.retry_after = int(retry_after)
+        self.reset()
+
+    def reset(self) -> None:
+        self._ignored_until: dict[tuple[int, int], int] = {}  # (object, node) -> first step views count again
+
     def store(self, ctx: StepContext, closeness: np.ndarray, positions: np.ndarray | None) -> None:
+        node = ctx.loc.node
+        ignored = [obj for (obj, i), until in self._ignored_until.items() if i == node and ctx.t < until]
+        if ignored:
+            closeness = closeness.copy()  # the current view itself still counts for PICKUP / DROP
+            closeness[ignored] = 0.0
         ctx.graph.store(ctx.loc, closeness=closeness, positions=positions)
 
     def put_down(self, ctx: StepContext, obj: int) -> None:
@@ -56,6 +76,9 @@ class GraphMemory(Module):
         """The pick-drop module could not reach ``obj`` from the view stored at ``node``: clear it."""
         if node is not None:
             ctx.graph.forget(obj, *node)
+            if self.retry_after:
+                ctx.graph.forget(obj, node[0])
+                self._ignored_until[(obj, node[0])] = ctx.t + self.retry_after
 
     def hold(self, choice: SubTask, current: SubTask | None, running: bool) -> SubTask:
         """The sub-task to run when the controller decides ``choice`` while ``current`` is ``running``."""
