@@ -27,14 +27,20 @@ _LAZY = {
 __all__ = [*sorted(_LAZY), "__version__"]
 
 
+# The Gymnasium ids and their factories (`mjhot.gym`), registered on `import mjhot`.
+GYM_ENV_IDS = {"mjhot/LongHOT-v0": "mjhot.gym:make_longhot_gym", "mjhot/ObjectNav-v0": "mjhot.gym:make_objectnav_gym"}
+
+
 def _register_gymnasium_ids() -> None:
-    """``gymnasium.make("mjhot/LongHOT-v0")`` after ``import mjhot``; the env itself loads on make."""
+    """``gymnasium.make("mjhot/LongHOT-v0")`` (and ``mjhot/ObjectNav-v0``) after ``import mjhot``; the env
+    itself loads on make."""
     try:
         import gymnasium
     except ImportError:  # gymnasium is a dependency, but keep mjhot importable without it
         return
-    if "mjhot/LongHOT-v0" not in gymnasium.registry:
-        gymnasium.register(id="mjhot/LongHOT-v0", entry_point="mjhot.gym:make_longhot_gym", disable_env_checker=True)
+    for env_id, entry_point in GYM_ENV_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, disable_env_checker=True)
 
 
 _register_gymnasium_ids()

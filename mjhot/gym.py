@@ -1,9 +1,16 @@
 """The one adapter between composer and Gymnasium: a dm_env environment as a `gymnasium.Env` with a Dict
 observation space and a Discrete action space, ready for stable-baselines3.
 
-`import mjhot` registers ``mjhot/LongHOT-v0``, so `gymnasium.make("mjhot/LongHOT-v0", dataset="train_mini")`
-works after it; ``gymnasium.make("mjhot.gym:mjhot/LongHOT-v0")`` needs no import at all (Gymnasium 1.x
-dropped entry-point plugins).
+With ``images=True`` (the default of the mjhot envs) the camera's frames are what SB3 takes as images: the
+RGB frame as (3, H, W) uint8 and the depth as (1, H, W) uint8 over 0..`DEPTH_IMAGE_RANGE_M` m (about 4 cm a
+level), both channel-first, so `PPO("MultiInputPolicy", env)` gives each a CNN (NatureCNN) instead of
+flattening a float depth image into an MLP (21M parameters at 256 x 256). ``images=False`` keeps the
+observations as the composer task gives them (H, W, 3 uint8 and H, W float metres).
+
+`import mjhot` registers ``mjhot/LongHOT-v0`` and ``mjhot/ObjectNav-v0``, so
+`gymnasium.make("mjhot/LongHOT-v0", dataset="train_mini")` works after it;
+``gymnasium.make("mjhot.gym:mjhot/LongHOT-v0")`` needs no import at all (Gymnasium 1.x dropped entry-point
+plugins).
 """
 
 from __future__ import annotations
@@ -17,11 +24,17 @@ import numpy as np
 from dm_env import specs
 from gymnasium import spaces
 
+# Depth images for SB3: 0..DEPTH_IMAGE_RANGE_M metres onto 0..255 (farther saturates; indoors most returns are
+# nearer, and the robot's obstacle band is under 1 m).
+DEPTH_IMAGE_RANGE_M = 10.0
+IMAGE_KEYS = ("robot/rgb", "robot/depth")
+
 # Known ranges of observations whose composer specs carry no bounds.
 BOUNDS: dict[str, tuple[float, float]] = {
     "hand_state": (0.0, 1.0),
     "goal_state": (0.0, 1.0),
     "prev_action": (-1.0, 4.0),
+    "objectgoal": (0.0, 1.0),
     "robot/depth": (0.0, 30.0),
 }
 
@@ -48,6 +61,20 @@ def _space(spec: specs.Array, bounds: tuple[float, float] | None = None) -> spac
     return spaces.Box(-np.inf, np.inf, spec.shape, dtype)
 
 
+def depth_image(depth: np.ndarray) -> np.ndarray:
+    """(H, W) metres -> (1, H, W) uint8 over 0..`DEPTH_IMAGE_RANGE_M` (see the module docstring)."""
+    scaled = np.asarray(depth, dtype=np.float32) * (255.0 / DEPTH_IMAGE_RANGE_M) + 0.5
+    return np.clip(scaled, 0, 255).astype(np.uint8)[None]
+
+
+def _image(key: str, spec: specs.Array) -> tuple[spaces.Box, Callable[[np.ndarray], np.ndarray]]:
+    """The channel-first uint8 space of a camera observation, and the conversion to it."""
+    h, w = spec.shape[:2]
+    if key == "robot/depth":
+        return spaces.Box(0, 255, (1, h, w), np.uint8), depth_image
+    return spaces.Box(0, 255, (3, h, w), np.uint8), lambda rgb: np.ascontiguousarray(np.moveaxis(rgb, -1, 0))
+
+
 def _gym_shape(spec: specs.Array) -> specs.Array:
     """Scalars become (1,) vectors and single-channel images (H, W, 1), the layouts SB3's policies read."""
     if spec.shape == ():
@@ -58,7 +85,8 @@ def _gym_shape(spec: specs.Array) -> specs.Array:
 
 
 class DmEnvToGym(gym.Env):
-    """Wraps a dm_env.Environment. ``keys`` picks observations (default: all); ``info_fn(env)`` adds info."""
+    """Wraps a dm_env.Environment. ``keys`` picks observations (default: all); ``info_fn(env)`` adds info;
+    ``images``: the camera's frames as SB3 images (see the module docstring)."""
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
@@ -68,6 +96,7 @@ class DmEnvToGym(gym.Env):
         keys: Sequence[str] | None = None,
         info_fn: Callable[[dm_env.Environment], dict] | None = None,
         render_key: str = "robot/rgb",
+        images: bool = False,
     ) -> None:
         self._env = env
         obs_spec = env.observation_spec()
@@ -75,7 +104,14 @@ class DmEnvToGym(gym.Env):
         missing = [k for k in self._keys if k not in obs_spec]
         if missing:
             raise ValueError(f"observations {missing} not in the environment; it has {sorted(obs_spec)}")
-        self.observation_space = spaces.Dict({k: _space(_gym_shape(obs_spec[k]), BOUNDS.get(k)) for k in self._keys})
+        self._convert: dict[str, Callable[[np.ndarray], np.ndarray]] = {}
+        obs_spaces: dict[str, spaces.Space] = {}
+        for k in self._keys:
+            if images and k in IMAGE_KEYS:
+                obs_spaces[k], self._convert[k] = _image(k, obs_spec[k])
+            else:
+                obs_spaces[k] = _space(_gym_shape(obs_spec[k]), BOUNDS.get(k))
+        self.observation_space = spaces.Dict(obs_spaces)
         self.action_space = _space(env.action_spec())
         self._info_fn = info_fn
         self._render_key = render_key
@@ -90,7 +126,10 @@ class DmEnvToGym(gym.Env):
         out = {}
         for k in self._keys:
             space = self.observation_space[k]
-            out[k] = np.asarray(ts.observation[k], dtype=space.dtype).reshape(space.shape)
+            if k in self._convert:
+                out[k] = self._convert[k](np.asarray(ts.observation[k]))
+            else:
+                out[k] = np.asarray(ts.observation[k], dtype=space.dtype).reshape(space.shape)
         return out
 
     def _info(self) -> dict:
@@ -120,7 +159,7 @@ class DmEnvToGym(gym.Env):
     def render(self) -> np.ndarray | None:
         if self._last is None:
             return None
-        return np.asarray(self._last.observation[self._render_key])
+        return np.asarray(self._last.observation[self._render_key])  # H, W, 3 as the camera gives it
 
     def close(self) -> None:
         self._env.close()
@@ -138,25 +177,74 @@ def make_longhot_gym(
     keys: Sequence[str] | None = ("robot/rgb", "robot/depth", "hand_state", "goal_state", "prev_action"),
     seed: int = 0,
     order: str = "random",
+    images: bool = True,
     **config: Any,
 ) -> DmEnvToGym:
     """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`, except
-    ``camera`` and ``sensors`` (the noise preset, ``"paper"`` by default), which go to the robot."""
+    ``camera`` (`CameraConfig` or its fields as a dict) and ``sensors`` (the noise preset, ``"paper"`` by
+    default), which go to the robot. ``images``: SB3 images (see the module docstring)."""
     from mjhot.env import make_longhot_env
     from mjhot.tasks.longhot import LongHOTConfig
 
-    camera = config.pop("camera", None)
+    camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     env = make_longhot_env(
         dataset, config=LongHOTConfig(**config), camera=camera, sensors=sensors, seed=seed, order=order
     )
-    return DmEnvToGym(env, keys=keys, info_fn=_longhot_info)
+    return DmEnvToGym(env, keys=keys, info_fn=_longhot_info, images=images)
+
+
+def _camera(camera: Any) -> Any:
+    from mjhot.robot import CameraConfig
+
+    if camera is None or isinstance(camera, CameraConfig):
+        return camera
+    try:
+        return CameraConfig(**dict(camera))
+    except TypeError as e:
+        raise ValueError(f"camera: {e} (fields: width, height, fovy, mount_height)") from None
+
+
+def _objectnav_info(env: dm_env.Environment) -> dict:
+    task = env.task
+    info = dict(task.last_info)
+    info["episode_id"] = task.episode.episode_id
+    info["target"] = int(task.episode.target)
+    return info
+
+
+def make_objectnav_gym(
+    dataset: str = "train_mini",
+    per_house: int = 20,
+    episodes: Sequence[Any] | None = None,
+    keys: Sequence[str] | None = ("robot/rgb", "robot/depth", "objectgoal"),
+    seed: int = 0,
+    sampling_seed: int = 0,
+    order: str = "random",
+    images: bool = True,
+    **config: Any,
+) -> DmEnvToGym:
+    """ObjectNav (`mjhot.tasks.objectnav`) as a Gymnasium env: ``episodes``, or ``per_house`` sampled in each
+    house of the Long-HOT ``dataset`` (from ``sampling_seed``). ``config`` fields go to `ObjectNavConfig`,
+    except ``camera`` and ``sensors``, which go to the robot. ``images``: SB3 images."""
+    from mjhot.tasks.objectnav import ObjectNavConfig, make_objectnav_env, objectnav_episodes
+
+    camera = _camera(config.pop("camera", None))
+    sensors = config.pop("sensors", "paper")
+    cfg = ObjectNavConfig(**config)
+    if episodes is None:
+        episodes = objectnav_episodes(dataset, per_house=per_house, seed=sampling_seed)
+    env = make_objectnav_env(episodes, config=cfg, camera=camera, sensors=sensors, seed=seed, order=order)
+    return DmEnvToGym(env, keys=keys, info_fn=_objectnav_info, images=images)
 
 
 def register_envs() -> None:
-    """Gymnasium entry point: registers ``mjhot/LongHOT-v0``."""
-    if "mjhot/LongHOT-v0" not in gym.registry:
-        gym.register(id="mjhot/LongHOT-v0", entry_point="mjhot.gym:make_longhot_gym", disable_env_checker=True)
+    """Gymnasium entry point: registers `mjhot.GYM_ENV_IDS`."""
+    from mjhot import GYM_ENV_IDS
+
+    for env_id, entry_point in GYM_ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry_point, disable_env_checker=True)
 
 
 register_envs()

@@ -1,4 +1,4 @@
-"""dm_control composer tasks over a generated house: Roam, Long-HOT transport, PointNav.
+"""dm_control composer tasks over a generated house: Roam, Long-HOT transport, ObjectNav, PointNav.
 
 The names load lazily, so the rules (`mjhot.tasks.rules`) come without the simulator.
 """
@@ -9,6 +9,9 @@ _LAZY = {
     "LongHOT": "mjhot.tasks.longhot",
     "LongHOTConfig": "mjhot.tasks.longhot",
     "RewardWeights": "mjhot.tasks.longhot",
+    "ObjectNav": "mjhot.tasks.objectnav",
+    "ObjectNavConfig": "mjhot.tasks.objectnav",
+    "make_objectnav_env": "mjhot.tasks.objectnav",
     "PointNav": "mjhot.tasks.pointnav",
     "PointNavConfig": "mjhot.tasks.pointnav",
     "make_pointnav_env": "mjhot.tasks.pointnav",

@@ -15,23 +15,12 @@ import numpy as np
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from mjhot.episodes.distractors import SHAPES
 from mjhot.episodes.episode import Episode
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
 from mjhot.metrics import EpisodeMetrics, episode_metrics
-from mjhot.props import (
-    CONTAINER_SHAPE,
-    GOAL_SHAPE,
-    TARGET_SHAPE,
-    Prop,
-    container,
-    distractor_prop,
-    goal_marker,
-    target_object,
-)
 from mjhot.robot import DiffDriveRobot, Move
 from mjhot.tasks.base import HouseTask
 from mjhot.tasks.rules import (
@@ -43,7 +32,7 @@ from mjhot.tasks.rules import (
     Where,
     check_reach_rule,
 )
-from mjhot.tasks.sight import prop_points, sees_any
+from mjhot.tasks.scene import PropScene, check_scene, object_shape, sees_object
 
 # The robot's moves (0 FORWARD, 1 TURN_LEFT, 2 TURN_RIGHT), then the task's own two actions.
 PICKUP, DROP = len(Move), len(Move) + 1
@@ -92,18 +81,6 @@ class LongHOTConfig:
             raise ValueError(f"oracle_map_cells must be an integer in 8..256, got {self.oracle_map_cells!r}")
 
 
-def _check_points(house: House, ep: Episode) -> None:
-    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
-    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
-    for what, pt in named:
-        if not bool(house.is_reachable(np.asarray(pt))):
-            raise ValueError(
-                f"episode {ep.episode_id}: {what} ({pt[0]:.3f}, {pt[1]:.3f}) is not in the reachable free space of "
-                f"house {ep.house_size}/{ep.house_seed} (an obstacle or a cut-off pocket); regenerate the dataset "
-                "with `mjhot generate`"
-            )
-
-
 def _where_code(w: Where) -> float:
     return {Where.FLOOR: 0.0, Where.HELD: 1.0, Where.DELIVERED: 2.0}[w]
 
@@ -126,33 +103,15 @@ class LongHOT(HouseTask):
         self.config = config or LongHOTConfig()
         self._k = ks.pop()
         super().__init__(house, robot, episodes=episodes, check_episode=self._fits, visuals=self.config.visuals)
-        self._targets: list[Prop] = [target_object(i) for i in range(self._k)]
-        self._container = container()
-        self._goal = goal_marker()
-        # Distractor slots: per shape, as many as the most any episode of this task has.
-        self._distractor_slots: dict[str, list[Prop]] = {
-            shape: [
-                distractor_prop(i, shape)
-                for i in range(max(sum(d.shape == shape for d in self._distractors_of(e)) for e in episodes))
-            ]
-            for shape in SHAPES
-        }
-        slots = [p for props in self._distractor_slots.values() for p in props]
-        for prop in [*self._targets, self._container, self._goal, *slots]:
-            prop.attach_to(self._arena)
+        self._scene = PropScene(self._arena, self._k, self._episodes, distractors=self.config.distractors)
         self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
     def _fits(self, house: House, episode: Episode) -> None:
-        if (episode.house_seed, episode.house_size) != (house.seed, house.size_class):
-            raise ValueError(
-                f"episode {episode.episode_id} is for house {episode.house_size}/{episode.house_seed}, not "
-                f"{house.size_class}/{house.seed}"
-            )
+        check_scene(house, episode)
         if episode.k != self._k:
             raise ValueError(f"episode {episode.episode_id} has K={episode.k}, this task was built for K={self._k}")
-        _check_points(house, episode)
 
     # -- structure ----------------------------------------------------------------------------------
     @property
@@ -181,19 +140,19 @@ class LongHOT(HouseTask):
         return self._geodesics
 
     @property
-    def _object_props(self) -> list[Prop]:
-        """The targets, the container and the goal: the object order of closeness vectors (K + 2)."""
-        return [*self._targets, self._container, self._goal]
+    def scene(self) -> PropScene:
+        """The props (`mjhot.tasks.scene`): targets, container, goal marker, distractor slots."""
+        return self._scene
 
     def prop_geom_ids(self, physics) -> np.ndarray:
         """(K + 2,) geom ids of the targets, the container and the goal in ``physics`` (a segmentation
         render's ids map to object indices through this)."""
-        return np.array([int(physics.bind(p.geom).element_id) for p in self._object_props], dtype=np.int32)
+        return self._scene.geom_ids(physics)
 
     def prop_positions(self, physics) -> np.ndarray:
         """(K + 2, 3) where the targets, the container and the goal are drawn now (a held prop waits below
         the floor, delivered ones stand in a ring around the goal)."""
-        return np.array([p.position(physics) for p in self._object_props], dtype=np.float64)
+        return self._scene.positions(physics)
 
     def rules(self) -> dict:
         return {"pick_radius": self.config.pick_radius, "capacity": self.config.capacity, "reach": self.config.reach}
@@ -236,30 +195,13 @@ class LongHOT(HouseTask):
         self._reset_episode_state(episode)
         self._start_episode(physics, random_state, episode.start)
         self._sync_props(physics)
-        self._goal.move_to(physics, *episode.goal)
-        self._goal.set_light(physics, self.light_at(*episode.goal))
-        self._place_distractors(physics, episode)
-
-    def _distractors_of(self, episode: Episode) -> tuple:
-        return episode.distractors if self.config.distractors else ()
-
-    def _place_distractors(self, physics, episode: Episode) -> None:
-        used = {shape: 0 for shape in SHAPES}
-        for d in self._distractors_of(episode):
-            prop = self._distractor_slots[d.shape][used[d.shape]]
-            used[d.shape] += 1
-            prop.resize(physics, d.radius, d.height)
-            prop.paint(d.rgb)
-            prop.move_to(physics, *d.xy)
-            # Under flat visuals distractors glow like the targets, so the colour is all that tells them apart.
-            prop.set_light(physics, self.light_at(*d.xy))
-        for shape, props in self._distractor_slots.items():
-            for prop in props[used[shape] :]:
-                prop.hide(physics)
+        self._scene.goal.move_to(physics, *episode.goal)
+        self._scene.goal.set_light(physics, self.light_at(*episode.goal))
+        self._scene.place_distractors(physics, episode, self.light_at)
 
     # -- props ----------------------------------------------------------------------------------------
     def _sync_props(self, physics) -> None:
-        props = [*self._targets, self._container]
+        props = [*self._scene.targets, self._scene.container]
         gx, gy = self._state.goal
         delivered = 0
         for it, prop in zip(self._state.items, props, strict=True):
@@ -300,12 +242,10 @@ class LongHOT(HouseTask):
         of this episode, from the robot's camera height."""
         assert self._physics is not None, "a sight test runs only inside a step"
         if index is None:
-            shape = GOAL_SHAPE
+            shape = object_shape(self._k + 1, self._k)
         else:
-            shape = CONTAINER_SHAPE if self._state.items[index].is_container else TARGET_SHAPE
-        eye = np.array([robot_xy[0], robot_xy[1], self._robot.camera_config.mount_height])
-        physics = self._physics
-        return sees_any(physics.model.ptr, physics.data.ptr, eye, prop_points(robot_xy, xy, *shape))
+            shape = object_shape(self._k if self._state.items[index].is_container else 0, self._k)
+        return sees_object(self._physics, self._robot.camera_config.mount_height, robot_xy, xy, shape)
 
     # -- stepping -----------------------------------------------------------------------------------
     def before_substep(self, physics, action, random_state) -> None:

@@ -489,7 +489,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mjhot train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("module", choices=sorted(SPECS), help="which learned module")
+    p.add_argument(
+        "module",
+        choices=[*sorted(SPECS), "objectnav"],
+        help="which learned module (objectnav: the PPO object-navigation policy, see mjhot train objectnav -h)",
+    )
     p.add_argument(
         "--data",
         nargs="+",
@@ -512,6 +516,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["objectnav"]:  # the object-navigation policy: RL, not frames (policies.learned.objectnav)
+        from policies.learned import objectnav
+
+        return objectnav.main(argv[1:])
     args = build_parser().parse_args(argv)
     settings = TrainSettings(
         args.module,

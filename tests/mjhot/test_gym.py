@@ -4,7 +4,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import mjhot  # noqa: F401 - registers mjhot/LongHOT-v0
+import mjhot  # noqa: F401 - registers mjhot/LongHOT-v0 and mjhot/ObjectNav-v0
+from mjhot.episodes.dataset import load_dataset
 
 
 @pytest.fixture(scope="module")
@@ -15,9 +16,24 @@ def env():
 
 
 def test_gymnasium_and_sb3_checkers_pass(env):
-    with pytest.warns(UserWarning):  # both checkers warn about float depth images; neither fails
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check_env(env.unwrapped, warn=True)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+
+
+def test_camera_frames_are_sb3_images(env):
+    """Channel-first uint8 RGB and depth (depth over 0..DEPTH_IMAGE_RANGE_M m), which SB3 sends to CNNs."""
+    from stable_baselines3.common.preprocessing import is_image_space
+
+    from mjhot.gym import DEPTH_IMAGE_RANGE_M, depth_image
+
+    rgb, depth = env.observation_space["robot/rgb"], env.observation_space["robot/depth"]
+    assert rgb.shape == (3, 256, 256) and depth.shape == (1, 256, 256)
+    assert rgb.dtype == depth.dtype == np.uint8 and is_image_space(rgb) and is_image_space(depth)
+    obs, _ = env.reset(seed=1)
+    frame = env.unwrapped._last.observation
+    assert np.array_equal(obs["robot/rgb"], np.moveaxis(frame["robot/rgb"], -1, 0))
+    assert np.array_equal(obs["robot/depth"], depth_image(frame["robot/depth"]))
+    assert depth_image(np.array([[0.0, DEPTH_IMAGE_RANGE_M / 2, 99.0]]))[0].tolist() == [[0, 128, 255]]
 
 
 def test_spaces_steps_and_truncation(env):
@@ -37,3 +53,30 @@ def test_seeded_resets_repeat(env):
     a, _ = env.reset(seed=11)
     b, _ = env.reset(seed=11)
     assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_objectnav_env_trains_with_sb3_ppo_as_it_is():
+    """`PPO("MultiInputPolicy", gymnasium.make("mjhot/ObjectNav-v0", ...))`: CNNs on the images, a small
+    policy at 64 x 64, and a few updates run."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.torch_layers import NatureCNN
+
+    from mjhot.house import generate_house
+    from mjhot.tasks.objectnav import sample_objectnav_episodes
+
+    scenes = load_dataset("val_mini").episodes[:2]
+    house = generate_house(scenes[0].house_seed, scenes[0].house_size)
+    episodes = sample_objectnav_episodes(house, scenes, 3, seed=0)
+    e = gym.make("mjhot/ObjectNav-v0", episodes=episodes, camera={"width": 64, "height": 64}, max_steps=20)
+    try:
+        assert e.action_space == gym.spaces.Discrete(3)
+        assert set(e.observation_space) == {"robot/rgb", "robot/depth", "objectgoal"}
+        sb3_check_env(e.unwrapped, warn=True)
+        model = PPO("MultiInputPolicy", e, n_steps=16, batch_size=8, n_epochs=1, device="cpu", seed=0)
+        extractors = model.policy.features_extractor.extractors
+        assert isinstance(extractors["robot/rgb"], NatureCNN) and isinstance(extractors["robot/depth"], NatureCNN)
+        assert sum(p.numel() for p in model.policy.parameters()) < 2_000_000
+        model.learn(32)
+        assert model.num_timesteps == 32
+    finally:
+        e.close()

@@ -56,7 +56,7 @@ def test_distractors_stand_in_the_world_and_cannot_be_picked():
     env = make_longhot_env(episodes=[ep])
     env.reset()
     physics = env.task.physics if hasattr(env.task, "physics") else env.physics
-    for d, (shape, slots) in zip(ds, [(d.shape, env.task._distractor_slots[d.shape]) for d in ds], strict=True):
+    for d, (shape, slots) in zip(ds, [(d.shape, env.task.scene.distractor_slots[d.shape]) for d in ds], strict=True):
         assert any(np.allclose(physics.bind(p._frame).mocap_pos[:2], d.xy) for p in slots), (shape, d)
     env.task.robot.place(physics, *ds[0].xy, 0.0)
     env.step(3)  # PICKUP beside a distractor only: nothing to take
@@ -65,7 +65,7 @@ def test_distractors_stand_in_the_world_and_cannot_be_picked():
     # The same episode without its distractors: no slot stands in the world.
     env = make_longhot_env(episodes=[ep], config=LongHOTConfig(distractors=False))
     env.reset()
-    assert not any(env.task._distractor_slots.values())
+    assert not any(env.task.scene.distractor_slots.values())
     env.close()
 
 

@@ -97,7 +97,7 @@ def test_segmentation_names_the_props_in_view_culled_or_not():
         physics.forward()
         cam = task.robot.camera
         before = cam.render(physics).rgb.copy()
-        task._targets[0].move_to(physics, x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw))
+        task.scene.targets[0].move_to(physics, x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw))
         physics.forward()
         seg = cam.segment(physics)
         h, w = seg.shape

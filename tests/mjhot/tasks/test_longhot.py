@@ -95,7 +95,7 @@ def test_pickup_and_delivery_through_the_environment(episodes):
     ts = env.step(PICKUP)
     assert ts.observation["hand_state"][0] == 1.0 and task.last_info["picked"] == 0
     assert task.last_info["reward_terms"]["pick"] == 1.0
-    hidden_z = physics.bind(task._targets[0]._frame).mocap_pos[2]
+    hidden_z = physics.bind(task.scene.targets[0]._frame).mocap_pos[2]
     assert hidden_z < -1.0  # the carried object left the floor
     task.robot.place(physics, *ep.goal, 0.0)
     ts = env.step(DROP)

@@ -1,0 +1,366 @@
+"""`mjhot train objectnav`: HTP's object-navigation policy (paper section 4.1, eq. (2)) trained with
+stable-baselines3 PPO on `mjhot.tasks.objectnav`.
+
+Episodes: ``--per-house`` starts 1-5 m from one object of each scene of a Long-HOT dataset's houses (train
+split for training, val split for the periodic evaluation), sampled once in the main process from
+``--seed``. Environments: ``--workers`` `SubprocVecEnv` workers started with ``spawn`` (a forked renderer
+deadlocks), one torch thread each. Observations are SB3 images (`mjhot.gym`): RGB and depth as channel-first
+uint8 at ``--resolution``, and the one-hot object; `MultiInputPolicy` gives each image a NatureCNN.
+
+The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``checkpoint.zip`` (written every
+``--checkpoint-every`` steps, on ``--max-minutes`` and at the end), TensorBoard logs (``tb/``) and
+``val.jsonl`` (success, SPL and steps on the val episodes after every ``--eval-every`` steps, and at the
+end). Rerunning the command resumes from the checkpoint (a larger ``--steps`` continues); other settings are
+refused unless ``--fresh``.
+
+The CPU default (`CPU_DEFAULTS`) is sized for one working session on 2 cores; the paper's scale (about 40M
+steps over 24 simulators, mini-batches of 4 rollouts and 2 epochs per update, MultiON's other
+hyper-parameters) is `GPU_SETTINGS`, for a GPU machine with many CPU cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+CHECKPOINT = "checkpoint.zip"
+MIN_RESOLUTION = 36
+KEYS = ("robot/rgb", "robot/depth", "objectgoal")
+
+
+@dataclass(frozen=True)
+class ObjectNavTrainSettings:
+    steps: int = 150_000  # environment steps in all
+    train: str = "train_mini"  # the Long-HOT dataset whose scenes the train episodes use
+    val: str = "val_mini"
+    per_house: int = 20  # train episodes per house
+    val_per_house: int = 2
+    houses: int = 0  # only the first N houses of each dataset (0: all), for quick runs
+    resolution: int = 64  # camera width = height (px)
+    max_steps: int = 200  # per episode (ObjectNavConfig); starts are 1-5 m away
+    workers: int = 2
+    n_steps: int = 128  # rollout length per worker
+    batch: int = 64
+    epochs: int = 2  # the paper: 2 epochs per PPO update
+    lr: float = 2.5e-4
+    gamma: float = 0.99
+    ent_coef: float = 0.01
+    seed: int = 0
+    device: str = "cpu"
+    checkpoint_every: int = 10_000
+    eval_every: int = 25_000
+
+    # What may differ between a run and its resumption (the budget and the schedule of side work).
+    RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
+
+    def __post_init__(self) -> None:
+        if self.resolution < MIN_RESOLUTION:
+            raise ValueError(
+                f"resolution {self.resolution} px is below {MIN_RESOLUTION}, the smallest image SB3's NatureCNN "
+                "(kernels 8/4/3, strides 4/2/1) takes; use --resolution 64"
+            )
+        for name in ("steps", "per_house", "val_per_house", "max_steps", "workers", "n_steps", "batch", "epochs"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+
+    def same_run(self, other: dict) -> bool:
+        mine = {k: v for k, v in asdict(self).items() if k not in self.RESUMABLE}
+        theirs = {k: v for k, v in other.items() if k not in self.RESUMABLE}
+        return mine == theirs
+
+
+CPU_DEFAULTS = ObjectNavTrainSettings()
+# The paper's scale (section 4.1: ~40M steps, 24 simulators, 2 epochs, mini-batch 4 rollouts) on a GPU box.
+GPU_SETTINGS = replace(
+    CPU_DEFAULTS,
+    steps=40_000_000,
+    workers=24,
+    n_steps=128,
+    batch=24 * 128 // 4,
+    resolution=128,
+    per_house=200,
+    device="cuda",
+    checkpoint_every=500_000,
+    eval_every=1_000_000,
+)
+
+
+def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0) -> list:
+    from mjhot.episodes.dataset import load_dataset
+    from mjhot.tasks.objectnav import objectnav_episodes
+
+    ds = load_dataset(dataset)
+    if ds.split == "test":
+        raise ValueError(f"{dataset} is a test-split dataset: train and validate on train / val houses only")
+    if houses:
+        keep = list(dict.fromkeys(_house(e) for e in ds.episodes))[:houses]
+        ds = replace(ds, episodes=[e for e in ds.episodes if _house(e) in keep])
+    return objectnav_episodes(ds, per_house=per_house, seed=seed)
+
+
+def _house(ep) -> tuple[str, int]:
+    return (ep.house_size, ep.house_seed)
+
+
+def _config(settings: ObjectNavTrainSettings):
+    from mjhot.tasks.objectnav import ObjectNavConfig
+
+    return ObjectNavConfig(max_steps=settings.max_steps)
+
+
+def _camera(settings: ObjectNavTrainSettings):
+    from mjhot.robot import CameraConfig
+
+    return CameraConfig(width=settings.resolution, height=settings.resolution)
+
+
+def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int):
+    """One SB3-ready ObjectNav env over ``episodes`` (`mjhot.gym.DmEnvToGym`, images on), run in their order:
+    a new house costs an MJCF compile (seconds), so the episodes of a house run one after another."""
+    from mjhot.gym import DmEnvToGym, _objectnav_info
+    from mjhot.tasks.objectnav import make_objectnav_env
+
+    env = make_objectnav_env(
+        episodes, config=_config(settings), camera=_camera(settings), seed=seed, order="sequential"
+    )
+    return DmEnvToGym(env, keys=KEYS, info_fn=_objectnav_info, images=True)
+
+
+class _EnvFactory:
+    """A picklable env constructor for `SubprocVecEnv` workers: one torch thread, headless EGL."""
+
+    def __init__(self, episodes: list, settings: ObjectNavTrainSettings, seed: int) -> None:
+        self.episodes, self.settings, self.seed = episodes, settings, seed
+
+    def __call__(self):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import torch
+
+        torch.set_num_threads(1)
+        return make_env(self.episodes, self.settings, self.seed)
+
+
+def vec_env(episodes: list, settings: ObjectNavTrainSettings):
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    # Each worker plays its own houses (round robin), each house's episodes shuffled, one house at a time.
+    houses = list(dict.fromkeys(_house(e) for e in episodes))
+    shards = []
+    for i in range(settings.workers):
+        mine = set(houses[i :: settings.workers]) or set(houses)
+        rng = np.random.default_rng([settings.seed, i])
+        shard = []
+        for key in [h for h in houses if h in mine]:
+            group = [e for e in episodes if _house(e) == key]
+            shard += [group[j] for j in rng.permutation(len(group))]
+        shards.append(shard)
+    factories = [_EnvFactory(shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
+    if settings.workers == 1:
+        return VecMonitor(DummyVecEnv(factories))
+    return VecMonitor(SubprocVecEnv(factories, start_method="spawn"))
+
+
+def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings) -> dict:
+    """Success, SPL and steps of the deterministic policy on each of ``episodes`` once."""
+    from mjhot.env import HouseSwitchingEnvironment
+
+    env = make_env(episodes, settings, seed=settings.seed)
+    inner = env.dm_env
+    rows = []
+    try:
+        for ep in episodes:  # grouped by house, so a house is built once
+            (inner if isinstance(inner, HouseSwitchingEnvironment) else inner.task).set_next_episode(ep)
+            obs, _ = env.reset()
+            done = False
+            while not done:
+                action, _ = model.predict(obs, deterministic=True)
+                obs, _, terminated, truncated, _ = env.step(action)
+                done = terminated or truncated
+            rows.append(inner.task.episode_metrics())
+    finally:
+        env.close()
+    return {
+        "episodes": len(rows),
+        "success": float(np.mean([r.success for r in rows])),
+        "spl": float(np.mean([r.spl for r in rows])),
+        "mean_steps": float(np.mean([r.steps for r in rows])),
+    }
+
+
+def record_val(model, episodes: list, settings: ObjectNavTrainSettings, out: Path, logger=None) -> dict:
+    """Evaluate on the val episodes, append the row to ``out/val.jsonl`` (and to TensorBoard via ``logger``)."""
+    figures = evaluate_policy(model, episodes, settings)
+    if logger is not None:
+        for k in ("success", "spl", "mean_steps"):
+            logger.record(f"val/{k}", figures[k])
+    row = {"steps": int(model.num_timesteps), **figures}
+    with open(out / "val.jsonl", "a") as f:
+        f.write(json.dumps(row) + "\n")
+    return row
+
+
+def _callback(settings: ObjectNavTrainSettings, out: Path, val_episodes: list, deadline: float, progress: bool):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    class Side(BaseCallback):
+        """Progress bar, periodic checkpoints and val figures, and the time budget."""
+
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(
+                total=settings.steps,
+                initial=self.model.num_timesteps,
+                desc="train objectnav",
+                unit="step",
+                disable=not progress,
+            )
+            self.last_ckpt = self.last_eval = self.model.num_timesteps
+            self.stopped_early = False
+
+        def _on_step(self) -> bool:
+            t = self.model.num_timesteps
+            self.bar.update(t - self.bar.n)
+            if t - self.last_ckpt >= settings.checkpoint_every:
+                self.model.save(out / CHECKPOINT)
+                self.last_ckpt = t
+            if t - self.last_eval >= settings.eval_every:
+                record_val(self.model, val_episodes, settings, out, self.logger)
+                self.last_eval = t
+            if time.monotonic() > deadline:
+                self.stopped_early = True
+                return False
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return Side()
+
+
+def train(
+    settings: ObjectNavTrainSettings,
+    out: str | Path,
+    fresh: bool = False,
+    max_minutes: float = 85.0,
+    progress: bool = True,
+) -> dict:
+    """Train (or resume) into ``out``; returns a summary (see the module docstring)."""
+    import torch
+    from stable_baselines3 import PPO
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings_path, ckpt = out / "settings.json", out / CHECKPOINT
+    if fresh:
+        for p in (ckpt, out / "val.jsonl"):
+            p.unlink(missing_ok=True)
+    elif settings_path.exists() and ckpt.exists():
+        old = json.loads(settings_path.read_text())
+        if not settings.same_run(old):
+            diff = {k: (old.get(k), v) for k, v in asdict(settings).items() if old.get(k) != v}
+            raise ValueError(
+                f"{out} holds an objectnav run with other settings {diff} (old, new); use another --out or --fresh"
+            )
+    settings_path.write_text(json.dumps(asdict(settings), indent=2))
+    if settings.device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError("--device cuda: torch sees no CUDA device here; use --device cpu")
+    t0 = time.monotonic()
+    train_eps = _episodes(settings.train, settings.per_house, settings.seed, settings.houses)
+    val_eps = _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses)
+    env = vec_env(train_eps, settings)
+    try:
+        if ckpt.exists() and not fresh:
+            model = PPO.load(ckpt, env=env, device=settings.device)
+        else:
+            model = PPO(
+                "MultiInputPolicy",
+                env,
+                n_steps=settings.n_steps,
+                batch_size=settings.batch,
+                n_epochs=settings.epochs,
+                learning_rate=settings.lr,
+                gamma=settings.gamma,
+                ent_coef=settings.ent_coef,
+                seed=settings.seed,
+                device=settings.device,
+                tensorboard_log=str(out / "tb"),
+                verbose=0,
+            )
+        start = int(model.num_timesteps)
+        side = _callback(settings, out, val_eps, t0 + 60 * max_minutes, progress)
+        if start < settings.steps:
+            model.learn(
+                settings.steps - start, callback=side, reset_num_timesteps=False, tb_log_name="ppo", progress_bar=False
+            )
+        model.save(ckpt)
+        finished = int(model.num_timesteps) >= settings.steps
+        last = _last_val(out)
+        if finished and (last is None or last["steps"] != int(model.num_timesteps)):
+            record_val(model, val_eps, settings, out)
+    finally:
+        env.close()
+    return {
+        "module": "objectnav",
+        "finished": finished,
+        "steps": int(model.num_timesteps),
+        "steps_this_run": int(model.num_timesteps) - start,
+        "minutes_this_run": round((time.monotonic() - t0) / 60, 2),
+        "train_episodes": len(train_eps),
+        "val_episodes": len(val_eps),
+        "val": _last_val(out),
+        "checkpoint": str(ckpt),
+    }
+
+
+def _last_val(out: Path) -> dict | None:
+    path = out / "val.jsonl"
+    if not path.exists():
+        return None
+    lines = [line for line in path.read_text().splitlines() if line.strip()]
+    return json.loads(lines[-1]) if lines else None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mjhot train objectnav", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    d = CPU_DEFAULTS
+    p.add_argument("--steps", type=int, default=d.steps, help="environment steps in all (a rerun resumes)")
+    p.add_argument("--train", default=d.train, help="Long-HOT dataset (train split) whose scenes to use")
+    p.add_argument("--val", default=d.val, help="Long-HOT dataset (val split) for the periodic evaluation")
+    p.add_argument("--per-house", type=int, default=d.per_house)
+    p.add_argument("--val-per-house", type=int, default=d.val_per_house)
+    p.add_argument("--houses", type=int, default=d.houses, help="only the first N houses of each dataset (0: all)")
+    p.add_argument("--resolution", type=int, default=d.resolution, help="camera width = height, px")
+    p.add_argument("--max-steps", type=int, default=d.max_steps, help="episode step limit")
+    p.add_argument("--workers", type=int, default=d.workers)
+    p.add_argument("--n-steps", type=int, default=d.n_steps, help="rollout length per worker")
+    p.add_argument("--batch", type=int, default=d.batch)
+    p.add_argument("--epochs", type=int, default=d.epochs)
+    p.add_argument("--lr", type=float, default=d.lr)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--device", default=d.device, help="cpu or cuda")
+    p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
+    p.add_argument("--eval-every", type=int, default=d.eval_every)
+    p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
+    p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
+    p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    fields = {k: v for k, v in vars(args).items() if k in ObjectNavTrainSettings.__dataclass_fields__}
+    settings = ObjectNavTrainSettings(**fields)
+    summary = train(settings, args.out, fresh=args.fresh, max_minutes=args.max_minutes)
+    print(json.dumps(summary, indent=2))
+    if not summary["finished"]:
+        print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)
+    return 0
