@@ -191,10 +191,10 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
 
 def check_episode_points(ep: Episode) -> None:
     """Regenerate the episode's house and check every point is in its reachable free space."""
-    from mjhot.tasks.longhot import _check_points
+    from mjhot.tasks.scene import check_scene
 
     try:
-        _check_points(generate_house(ep.house_seed, ep.house_size), ep)
+        check_scene(generate_house(ep.house_seed, ep.house_size), ep)
     except ValueError as e:
         raise DatasetError(str(e)) from None
 
