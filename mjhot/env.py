@@ -166,6 +166,15 @@ def make_longhot_env(
         robot = DiffDriveRobot(camera=camera, sensors=sensors)
         return LongHOT(house, eps, robot, config)
 
+    return make_episodes_env(list(episodes), make_task, seed=seed, order=order)
+
+
+def make_episodes_env(episodes: list, make_task, seed: int = 0, order: str = "sequential") -> dm_env.Environment:
+    """An environment over ``episodes`` (anything with ``house_size`` and ``house_seed``), with
+    ``make_task(house, episodes_of_that_house)`` building the task: one house, the composer Environment
+    itself; several, a `HouseSwitchingEnvironment`."""
+    if not episodes:
+        raise ValueError("no episodes: an environment needs at least one")
     houses = {(e.house_size, e.house_seed) for e in episodes}
     if len(houses) == 1:
         first = episodes[0]

@@ -41,7 +41,7 @@ from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot import DiffDriveRobot, Move
-from mjhot.tasks.base import HouseTask
+from mjhot.tasks.reach import ReachTask
 from mjhot.tasks.rules import LINE_OF_SIGHT, PICK_RADIUS, check_reach_rule
 from mjhot.tasks.scene import PropScene, check_scene, object_shape, sees_object
 
@@ -220,7 +220,7 @@ def sample_objectnav_episodes(
     return out
 
 
-class ObjectNav(HouseTask):
+class ObjectNav(ReachTask):
     """Reach one object of a Long-HOT scene; see the module docstring."""
 
     def __init__(
@@ -278,10 +278,7 @@ class ObjectNav(HouseTask):
 
     # -- episodes -----------------------------------------------------------------------------------
     def _reset_episode_state(self, episode: ObjectNavEpisode) -> None:
-        self._success = False
-        self._collided = False
-        self._distance = float(episode.geodesic_distance)
-        self._delta = 0.0
+        self._reset_reach(episode.geodesic_distance)
         self.last_info: dict = {}
 
     def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
@@ -289,18 +286,12 @@ class ObjectNav(HouseTask):
         self._reset_episode_state(episode)
         self._start_episode(physics, random_state, episode.start)
         self._scene.place(physics, episode.scene, self.light_at)
-        self._distance = self.geodesic_to_object(self._last_xy)
+        self._distance = self.geodesic_to_goal(self._last_xy)
 
     # -- stepping -------------------------------------------------------------------------------------
-    def before_substep(self, physics, action, random_state) -> None:
-        self._collided = bool(self._robot.execute(physics, action).collided)
-
     def after_step(self, physics, random_state) -> None:
-        xy = self._record_step(physics, self._collided)
-        d = self.geodesic_to_object(xy)
-        self._delta = self._distance - d if math.isfinite(d) and math.isfinite(self._distance) else 0.0
-        self._distance = d
-        self._success = self.reached(physics, xy)
+        self._advance(physics)
+        d = self._distance
         move = self._robot.last_move
         self.last_info = {
             "step": self._steps,
@@ -311,7 +302,7 @@ class ObjectNav(HouseTask):
             "reward_terms": self.reward_terms(),
         }
 
-    def geodesic_to_object(self, xy: tuple[float, float]) -> float:
+    def geodesic_to_goal(self, xy: tuple[float, float]) -> float:
         return self._geodesics.field(self._episode.target_xy).at_nearest(xy)
 
     def reached(self, physics, xy: tuple[float, float]) -> bool:
@@ -324,38 +315,14 @@ class ObjectNav(HouseTask):
         shape = object_shape(self._episode.target, self._k)
         return sees_object(physics, self._robot.camera_config.mount_height, xy, goal, shape)
 
-    def reward_terms(self) -> dict[str, float]:
-        """The last step's reward, term by term (see `ObjectNavReward`)."""
-        w = self.config.reward
-        terms = {"progress": w.progress * self._delta, "slack": w.slack}
-        if self._collided and w.collision:
-            terms["collision"] = w.collision
-        if self._success:
-            terms["success"] = w.success
-        return terms
-
-    def get_reward(self, physics) -> float:
-        return 0.0 if self._steps == 0 else float(sum(self.reward_terms().values()))
-
-    def should_terminate_episode(self, physics) -> bool:
-        return self._success or self._steps >= self.config.max_steps
-
-    def get_discount(self, physics) -> float:
-        return 0.0 if self._success else 1.0
-
     # -- results --------------------------------------------------------------------------------------
-    @property
-    def success(self) -> bool:
-        return self._success
-
     def episode_metrics(self) -> ObjectNavMetrics:
         g = float(self._episode.geodesic_distance)
-        spl = float(self._success) * (g / max(self._path_length, g) if g > 0 else 1.0)
         return ObjectNavMetrics(
             episode_id=self._episode.episode_id,
             target=int(self._episode.target),
             success=self._success,
-            spl=spl,
+            spl=self._spl(g),
             steps=self._steps,
             collisions=self._collisions,
             path_length=self._path_length,
@@ -393,8 +360,7 @@ def make_objectnav_env(
     order: str = "random",
 ):
     """ObjectNav over ``episodes`` (one house: a composer Environment; several: a `HouseSwitchingEnvironment`)."""
-    from mjhot.env import HouseSwitchingEnvironment, make_environment
-    from mjhot.house import generate_house
+    from mjhot.env import make_episodes_env
     from mjhot.robot.noise import sensor_noise
 
     if not episodes:
@@ -404,8 +370,4 @@ def make_objectnav_env(
     def make_task(house: House, eps: list) -> ObjectNav:
         return ObjectNav(house, eps, DiffDriveRobot(camera=camera, sensors=sensors), config)
 
-    houses = {(e.house_size, e.house_seed) for e in episodes}
-    if len(houses) == 1:
-        first = episodes[0]
-        return make_environment(make_task(generate_house(first.house_seed, first.house_size), list(episodes)), seed)
-    return HouseSwitchingEnvironment(list(episodes), make_task, seed=seed, order=order)
+    return make_episodes_env(list(episodes), make_task, seed=seed, order=order)

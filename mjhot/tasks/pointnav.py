@@ -47,7 +47,7 @@ from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot import CameraConfig, DiffDriveRobot, Move, SensorNoise
-from mjhot.tasks.base import HouseTask
+from mjhot.tasks.reach import ReachTask
 
 NUM_ACTIONS = len(Move)
 SUCCESS_DISTANCE = 0.5
@@ -207,7 +207,7 @@ def sample_pointnav_episodes(
     return out
 
 
-class PointNav(HouseTask):
+class PointNav(ReachTask):
     """Reach a goal coordinate within ``config.success_distance``; see the module docstring."""
 
     episode_order = "cycle"
@@ -253,10 +253,7 @@ class PointNav(HouseTask):
 
     # -- episodes -----------------------------------------------------------------------------------
     def _reset_episode_state(self, episode: PointNavEpisode) -> None:
-        self._success = False
-        self._collided = False
-        self._distance = float(episode.geodesic_distance)
-        self._delta = 0.0
+        self._reset_reach(episode.geodesic_distance)
         self.last_info: dict = {}
 
     def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
@@ -266,16 +263,9 @@ class PointNav(HouseTask):
         self._distance = self.geodesic_to_goal(self._last_xy)
 
     # -- stepping -------------------------------------------------------------------------------------
-    def before_substep(self, physics, action, random_state) -> None:
-        result = self._robot.execute(physics, action)
-        self._collided = bool(result.collided)
-
     def after_step(self, physics, random_state) -> None:
-        x, y = self._record_step(physics, self._collided)
-        d = self.geodesic_to_goal(self._last_xy)
-        self._delta = self._distance - d if math.isfinite(d) and math.isfinite(self._distance) else 0.0
-        self._distance = d
-        self._success = self.is_success(self._last_xy)
+        x, y = self._advance(physics)
+        d = self._distance
         move = self._robot.last_move
         self.last_info = {
             "step": self._steps,
@@ -294,40 +284,17 @@ class PointNav(HouseTask):
         gx, gy = self._episode.goal
         return math.hypot(xy[0] - gx, xy[1] - gy) <= self.config.success_distance
 
-    def reward_terms(self) -> dict[str, float]:
-        """The last step's reward, term by term (see `PointNavReward`)."""
-        w = self.config.reward
-        terms = {"progress": w.progress * self._delta, "slack": w.slack}
-        if self._collided and w.collision:
-            terms["collision"] = w.collision
-        if self._success:
-            terms["success"] = w.success
-        return terms
-
-    def get_reward(self, physics) -> float:
-        if self._steps == 0:
-            return 0.0
-        return float(sum(self.reward_terms().values()))
-
-    def should_terminate_episode(self, physics) -> bool:
-        return self._success or self._steps >= self.config.max_steps
-
-    def get_discount(self, physics) -> float:
-        return 0.0 if self._success else 1.0
+    def reached(self, physics, xy: tuple[float, float]) -> bool:
+        return self.is_success(xy)
 
     # -- results --------------------------------------------------------------------------------------
-    @property
-    def success(self) -> bool:
-        return self._success
-
     def episode_metrics(self) -> PointNavMetrics:
         """The episode's metrics so far (final once it has terminated)."""
         g = float(self._episode.geodesic_distance)
-        spl = float(self._success) * (g / max(self._path_length, g) if g > 0 else 1.0)
         return PointNavMetrics(
             episode_id=self._episode.episode_id,
             success=self._success,
-            spl=spl,
+            spl=self._spl(g),
             steps=self._steps,
             collisions=self._collisions,
             path_length=self._path_length,

@@ -68,7 +68,7 @@ def test_observations_and_progress_reward(house, scenes):
         # The scene's props stand where the scene puts them.
         drawn = task.scene.positions(env.physics)[task.episode.target, :2]
         assert np.allclose(drawn, task.episode.target_xy, atol=1e-6)
-        before = task.geodesic_to_object(task.trajectory[-1])
+        before = task.geodesic_to_goal(task.trajectory[-1])
         steps = 0
         while not ts.last():
             ts = env.step(0 if steps % 4 else 1)
