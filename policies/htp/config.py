@@ -19,7 +19,7 @@ from policies.htp.controller import PlannerController
 from policies.htp.encoders import AutoEncoderEncoder, ColourHistogramEncoder, ThumbnailEncoder
 from policies.htp.exploration import CNNScorer, NearestFrontierScorer, RandomScorer
 from policies.htp.memory import GraphMemory, ViewMemory
-from policies.htp.objectnav import ServoObjectNav
+from policies.htp.objectnav import PPOObjectNav, ServoObjectNav
 from policies.htp.perception import closeness_of, distance_of
 
 ModuleSpec = str | Mapping[str, Any]
@@ -36,7 +36,7 @@ SCORERS: dict[str, Callable[..., Any]] = {
     "cnn": CNNScorer,
     "random": RandomScorer,
 }
-OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav}
+OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav, "ppo": PPOObjectNav}
 MEMORY: dict[str, Callable[..., Any]] = {"graph": GraphMemory, "view": ViewMemory}
 PLANNERS: dict[str, Callable[..., Any]] = {
     "astar": lambda **kw: PlannerController("astar", **kw),

@@ -152,3 +152,55 @@ class RandomizedObjectNav(Module):
         if action is not None and self.rng.random() < self.p:
             return int(self.rng.choice([FORWARD, TURN_LEFT, TURN_RIGHT]))
         return action
+
+
+def _subsample(image: np.ndarray, size: int) -> np.ndarray:
+    """The pixels of an (H, W, ...) frame nearest the pixel centres of a ``size`` x ``size`` camera with the
+    same field of view: what that camera's own (point-sampled) render shows, near enough."""
+    h, w = image.shape[:2]
+    rows = ((np.arange(size) + 0.5) * h / size).astype(np.int64)
+    cols = ((np.arange(size) + 0.5) * w / size).astype(np.int64)
+    return image[rows][:, cols]
+
+
+class PPOObjectNav(Module):
+    """The paper's object navigation: the PPO policy `mjhot train objectnav` trains (checkpoint
+    ``objectnav``, `policies.learned.store`), fed the frame as its training env feeds it (`mjhot.gym`:
+    RGB and depth channel-first, depth as uint8 over 0..10 m, at the policy's resolution) and the target's
+    one-hot. It never gives up: pick-drop's step budget t_p ends a failed approach. Actions are sampled
+    from the policy with this module's generator (``deterministic``: the most probable action)."""
+
+    name = "ppo"
+
+    def __init__(self, path: str | None = None, deterministic: bool = False, seed: int = 0) -> None:
+        super().__init__(seed)
+        import torch
+
+        from policies.learned import store
+
+        torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
+        self.net, self.card = store.load("objectnav", path)
+        self.deterministic = bool(deterministic)
+
+    def reset(self) -> None:
+        pass
+
+    def observation(self, ctx: StepContext, target: int) -> dict[str, np.ndarray]:
+        from mjhot.gym import depth_image
+
+        r = self.net.resolution
+        if ctx.k + 2 != self.net.objects:
+            raise ValueError(
+                f"the object-nav policy was trained for K = {self.net.objects - 2} targets, this episode has "
+                f"K = {ctx.k}: train one for it with `mjhot train objectnav` on such a dataset"
+            )
+        goal = np.zeros(self.net.objects, np.float32)
+        goal[target] = 1.0
+        rgb = np.ascontiguousarray(np.moveaxis(_subsample(ctx.rgb, r), -1, 0))
+        return {"robot/rgb": rgb, "robot/depth": depth_image(_subsample(ctx.depth, r)), "objectgoal": goal}
+
+    def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
+        p = self.net.probabilities(self.observation(ctx, target))
+        if self.deterministic:
+            return int(np.argmax(p))
+        return int(self.rng.choice(len(p), p=p / p.sum()))

@@ -28,21 +28,33 @@ def _curve_series(name: str, curve: list[dict]) -> dict[str, list[float]]:
     return series
 
 
-def plot_curves(series: dict[str, list[float]], path: Path, size: tuple[int, int] = (640, 360)) -> None:
-    """Each series on its own min-max scale against the epoch (a legend gives each one's range)."""
+def plot_curves(
+    series: dict[str, list[float]],
+    path: Path,
+    size: tuple[int, int] = (640, 360),
+    xs: dict[str, list[float]] | None = None,
+    x_label: str | None = None,
+) -> None:
+    """Each series on its own min-max scale (a legend gives each one's range) against the epoch, or against
+    its own ``xs`` (e.g. training steps; all on one shared axis from 0, labelled ``x_label``)."""
     w, h = size
     img = np.full((h, w, 3), 255, np.uint8)
     left, right, top, bottom = 50, 20, 20, 40
     cv2.rectangle(img, (left, top), (w - right, h - bottom), (0, 0, 0), 1)
     colours = [(200, 60, 30), (30, 120, 220), (40, 160, 60), (150, 50, 150)]
     n = max(len(v) for v in series.values())
+    x_max = max(max(x) for x in xs.values()) if xs else 0.0
     for i, (label, values) in enumerate(series.items()):
         v = np.asarray(values, dtype=np.float64)
         lo, hi = float(v.min()), float(v.max())
         span = hi - lo if hi > lo else 1.0
-        xs = left + (np.arange(len(v)) / max(n - 1, 1)) * (w - left - right)
+        if xs:
+            frac = np.asarray(xs[label], dtype=np.float64) / max(x_max, 1e-9)
+        else:
+            frac = np.arange(len(v)) / max(n - 1, 1)
+        px = left + frac * (w - left - right)
         ys = h - bottom - (v - lo) / span * (h - top - bottom)
-        pts = np.stack([xs, ys], axis=1).round().astype(np.int32)
+        pts = np.stack([px, ys], axis=1).round().astype(np.int32)
         c = colours[i % len(colours)]
         cv2.polylines(img, [pts], False, c, 2, cv2.LINE_AA)
         for p in pts:
@@ -57,9 +69,8 @@ def plot_curves(series: dict[str, list[float]], path: Path, size: tuple[int, int
             1,
             cv2.LINE_AA,
         )
-    cv2.putText(
-        img, f"epoch 1 .. {n}", (w // 2 - 40, h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA
-    )
+    label = x_label if xs else f"epoch 1 .. {n}"
+    cv2.putText(img, label, (w // 2 - 60, h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
     path.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(path), img[..., ::-1])
 
@@ -171,3 +182,69 @@ def write_card(name: str, card: dict, checkpoint: Path, path: Path) -> None:
         ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
+
+
+def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
+    """The card of the PPO object-navigation policy (`policies.learned.objectnav.export`)."""
+    path = Path(path)
+    curve_png = path.with_name("objectnav_curve.png")
+    train, val = card["train_curve"], card["val_curve"]
+    series, xs = {}, {}
+    if train:
+        series["train success (last 100 episodes)"] = [r["success"] for r in train]
+        series["train return"] = [r["return"] for r in train]
+        xs["train success (last 100 episodes)"] = xs["train return"] = [r["steps"] for r in train]
+    series["val success"] = [r["success"] for r in val]
+    series["val SPL"] = [r["spl"] for r in val]
+    xs["val success"] = xs["val SPL"] = [r["steps"] for r in val]
+    plot_curves(series, curve_png, xs=xs, x_label=f"env steps 0 .. {card['steps']:,}")
+    s, code, last = card["settings"], card.get("code", {}), card["val"]
+    runs = card.get("runs", [])
+    houses = f" (its first {s['houses']} houses)" if s["houses"] else ""
+    lines = [
+        '# The object-navigation policy (`object_nav="ppo"`)',
+        "",
+        "Written by `mjhot train objectnav --export` from the checkpoint's own card; do not edit by hand.",
+        "",
+        f"- Command: `{card.get('command', '?')}`",
+        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
+        f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1)",
+        f"- Training: SB3 PPO, {card['steps']:,} env steps, {s['workers']} workers x {s['n_steps']} steps a rollout, "
+        f"mini-batch {s['batch']}, {s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy "
+        f"{s['ent_coef']}; {card['minutes']} minutes over {len(runs)} invocation(s) on "
+        f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
+        f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
+        f"{houses}; "
+        f"{s['resolution']} x {s['resolution']} px RGB-D; episodes end on success or after {s['max_steps']} steps",
+        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, the deterministic policy, once each",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
+        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        "",
+        "## Quality on val",
+        "",
+        "| env steps | val episodes | success | SPL | mean steps |",
+        "|---|---|---|---|---|",
+        f"| {last['steps']:,} | {last['episodes']} | {last['success']:.3f} | {last['spl']:.3f} "
+        f"| {last['mean_steps']:.1f} |",
+        "",
+        "## Learning curve",
+        "",
+        f"![learning curve]({curve_png.name})",
+        "",
+        "| env steps | val success | val SPL |",
+        "|---|---|---|",
+        *[f"| {r['steps']:,} | {r['success']:.3f} | {r['spl']:.3f} |" for r in val],
+    ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    record = {k: card[k] for k in ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "settings")}
+    record.update(
+        machine=card.get("machine", {}).get("machine"),
+        when=card.get("machine", {}).get("when"),
+        commit=code.get("commit"),
+        dirty=code.get("dirty"),
+        code_id=code.get("code_id"),
+        checkpoint_bytes=checkpoint.stat().st_size,
+    )
+    path.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")

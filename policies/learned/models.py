@@ -15,6 +15,7 @@ each trainer's CPU default fits its time budget (`policies.learned.train`).
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -130,3 +131,39 @@ class AutoEncoder(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.decode(self.encode(x))
+
+
+class ObjectNavActor(nn.Module):
+    """The object-navigation policy `mjhot train objectnav` trains, as shipped: SB3's
+    `MultiInputActorCriticPolicy` (a NatureCNN per image, the one-hot through a flatten, shared MLP heads)
+    over the observation space of the training env (`mjhot.gym`: ``robot/rgb`` (3, R, R) uint8,
+    ``robot/depth`` (1, R, R) uint8 over 0..10 m, ``objectgoal`` one-hot over the K + 2 objects), rebuilt
+    from these plain arguments so a checkpoint needs no pickled spaces."""
+
+    def __init__(self, resolution: int = 64, objects: int = 6, actions: int = 3) -> None:
+        super().__init__()
+        from gymnasium import spaces
+        from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+
+        self.resolution, self.objects, self.actions = int(resolution), int(objects), int(actions)
+        r = self.resolution
+        self.observation_space = spaces.Dict(
+            {
+                "objectgoal": spaces.Box(0.0, 1.0, (self.objects,), np.float32),
+                "robot/depth": spaces.Box(0, 255, (1, r, r), np.uint8),
+                "robot/rgb": spaces.Box(0, 255, (3, r, r), np.uint8),
+            }
+        )
+        self.policy = MultiInputActorCriticPolicy(
+            self.observation_space, spaces.Discrete(self.actions), lr_schedule=lambda _: 0.0
+        )
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Action logits, (B, actions), from a batch of observations as tensors (images still uint8)."""
+        return self.policy.get_distribution(obs).distribution.logits
+
+    def probabilities(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """The action probabilities for one observation as the env gives it (numpy arrays, no batch axis)."""
+        with torch.no_grad():
+            tensors, _ = self.policy.obs_to_tensor(obs)
+            return self.policy.get_distribution(tensors).distribution.probs[0].numpy()

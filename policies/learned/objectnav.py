@@ -37,7 +37,7 @@ KEYS = ("robot/rgb", "robot/depth", "objectgoal")
 
 @dataclass(frozen=True)
 class ObjectNavTrainSettings:
-    steps: int = 150_000  # environment steps in all
+    steps: int = 250_000  # environment steps in all
     train: str = "train_mini"  # the Long-HOT dataset whose scenes the train episodes use
     val: str = "val_mini"
     per_house: int = 20  # train episodes per house
@@ -45,7 +45,7 @@ class ObjectNavTrainSettings:
     houses: int = 0  # only the first N houses of each dataset (0: all), for quick runs
     resolution: int = 64  # camera width = height (px)
     max_steps: int = 200  # per episode (ObjectNavConfig); starts are 1-5 m away
-    workers: int = 2
+    workers: int = 4  # more envs than the 2 cores: the policy batch grows, the cores stay busy
     n_steps: int = 128  # rollout length per worker
     batch: int = 64
     epochs: int = 2  # the paper: 2 epochs per PPO update
@@ -55,7 +55,7 @@ class ObjectNavTrainSettings:
     seed: int = 0
     device: str = "cpu"
     checkpoint_every: int = 10_000
-    eval_every: int = 25_000
+    eval_every: int = 50_000
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -162,9 +162,8 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
             shard += [group[j] for j in rng.permutation(len(group))]
         shards.append(shard)
     factories = [_EnvFactory(shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
-    if settings.workers == 1:
-        return VecMonitor(DummyVecEnv(factories))
-    return VecMonitor(SubprocVecEnv(factories, start_method="spawn"))
+    venv = DummyVecEnv(factories) if settings.workers == 1 else SubprocVecEnv(factories, start_method="spawn")
+    return VecMonitor(venv, info_keywords=("success",))
 
 
 def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings) -> dict:
@@ -238,6 +237,21 @@ def _callback(settings: ObjectNavTrainSettings, out: Path, val_episodes: list, d
                 return False
             return True
 
+        def _on_rollout_end(self) -> None:
+            # The training curve: the episodes that ended in the last 100 (SB3's window), once per rollout.
+            infos = list(self.model.ep_info_buffer)
+            if not infos:
+                return
+            row = {
+                "steps": int(self.model.num_timesteps),
+                "return": round(float(np.mean([e["r"] for e in infos])), 4),
+                "length": round(float(np.mean([e["l"] for e in infos])), 2),
+                "success": round(float(np.mean([e.get("success", 0.0) for e in infos])), 4),
+                "episodes": len(infos),
+            }
+            with open(out / "train.jsonl", "a") as f:
+                f.write(json.dumps(row) + "\n")
+
         def _on_training_end(self) -> None:
             self.bar.close()
 
@@ -259,7 +273,7 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     settings_path, ckpt = out / "settings.json", out / CHECKPOINT
     if fresh:
-        for p in (ckpt, out / "val.jsonl"):
+        for p in (ckpt, out / "val.jsonl", out / "train.jsonl", out / "runs.jsonl"):
             p.unlink(missing_ok=True)
     elif settings_path.exists() and ckpt.exists():
         old = json.loads(settings_path.read_text())
@@ -306,12 +320,18 @@ def train(
             record_val(model, val_eps, settings, out)
     finally:
         env.close()
+    minutes = round((time.monotonic() - t0) / 60, 2)
+    with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
+        f.write(
+            json.dumps({"from": start, "to": int(model.num_timesteps), "minutes": minutes, "device": settings.device})
+            + "\n"
+        )
     return {
         "module": "objectnav",
         "finished": finished,
         "steps": int(model.num_timesteps),
         "steps_this_run": int(model.num_timesteps) - start,
-        "minutes_this_run": round((time.monotonic() - t0) / 60, 2),
+        "minutes_this_run": minutes,
         "train_episodes": len(train_eps),
         "val_episodes": len(val_eps),
         "val": _last_val(out),
@@ -325,6 +345,82 @@ def _last_val(out: Path) -> dict | None:
         return None
     lines = [line for line in path.read_text().splitlines() if line.strip()]
     return json.loads(lines[-1]) if lines else None
+
+
+def _jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
+    """Ship the finished run in ``out``: the policy alone (`ObjectNavActor`, float16, no optimiser state) into
+    the package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it)."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from mjhot.bench.common import code_version, machine_info
+    from policies.learned import store
+    from policies.learned.models import ObjectNavActor
+
+    out = Path(out)
+    ckpt, settings_path = out / CHECKPOINT, out / "settings.json"
+    if not ckpt.exists() or not settings_path.exists():
+        raise FileNotFoundError(f"{out} holds no objectnav run (checkpoint.zip, settings.json): train it first")
+    settings = json.loads(settings_path.read_text())
+    model = PPO.load(ckpt, device="cpu")
+    if int(model.num_timesteps) < int(settings["steps"]):
+        raise ValueError(
+            f"{out} has trained {model.num_timesteps:,} of its {settings['steps']:,} steps: run the command again "
+            "to finish before --export"
+        )
+    space = model.observation_space
+    kwargs = {
+        "resolution": int(space["robot/rgb"].shape[-1]),
+        "objects": int(space["objectgoal"].shape[0]),
+        "actions": int(model.action_space.n),
+    }
+    actor = ObjectNavActor(**kwargs)
+    if actor.observation_space != space:
+        raise ValueError(f"the run's observation space {space} is not the one ObjectNavActor rebuilds")
+    actor.policy.load_state_dict(model.policy.state_dict())
+    actor.eval()
+    val, curve = _jsonl(out / "val.jsonl"), _jsonl(out / "train.jsonl")
+    if not val:
+        raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
+    r = kwargs["resolution"]
+    probe = {
+        "robot/rgb": np.zeros((3, r, r), np.uint8),
+        "robot/depth": np.zeros((1, r, r), np.uint8),
+        "objectgoal": np.eye(kwargs["objects"], dtype=np.float32)[0],
+    }
+    torch.set_num_threads(1)
+    times = []
+    for _ in range(30):
+        t0 = time.perf_counter()
+        actor.probabilities(probe)
+        times.append(time.perf_counter() - t0)
+    card = {
+        "command": command,
+        "settings": settings,
+        "steps": int(model.num_timesteps),
+        "parameters": int(sum(p.numel() for p in actor.parameters())),
+        "cpu_inference_ms": round(float(np.median(times[5:])) * 1e3, 3),
+        "val": val[-1],
+        "val_curve": val,
+        "train_curve": curve,
+        "minutes": round(sum(r["minutes"] for r in _jsonl(out / "runs.jsonl")), 1),
+        "runs": _jsonl(out / "runs.jsonl"),
+        "code": code_version(),
+        "machine": machine_info(),
+    }
+    dest = store.checkpoint_path("objectnav") if dest is None else Path(dest)
+    store.save(dest, store.pack("objectnav", actor, kwargs, card))
+    if card_path is not None:
+        from policies.learned.cards import write_objectnav_card
+
+        write_objectnav_card(card, dest, Path(card_path))
+    return dest
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -352,6 +448,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    p.add_argument("--export", action="store_true", help="ship the finished policy in the package, with its card")
+    p.add_argument("--card", default="docs/models/objectnav.md", help="card path for --export")
     return p
 
 
@@ -360,6 +458,12 @@ def main(argv: list[str] | None = None) -> int:
     fields = {k: v for k, v in vars(args).items() if k in ObjectNavTrainSettings.__dataclass_fields__}
     settings = ObjectNavTrainSettings(**fields)
     summary = train(settings, args.out, fresh=args.fresh, max_minutes=args.max_minutes)
+    if args.export and summary["finished"]:
+        import shlex
+
+        command = shlex.join(["mjhot", "train", "objectnav", *(sys.argv[1:] if argv is None else argv)])
+        summary["exported"] = str(export(args.out, command, Path(args.card)))
+        summary["card"] = args.card
     print(json.dumps(summary, indent=2))
     if not summary["finished"]:
         print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)

@@ -14,7 +14,7 @@ from typing import Any
 import torch
 from torch import nn
 
-from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN
+from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, ObjectNavActor
 
 FORMAT = 1
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
@@ -22,6 +22,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "closeness": ClosenessCNN,
     "exploration": ExplorationCNN,
     "autoencoder": AutoEncoder,
+    "objectnav": ObjectNavActor,
 }
 
 

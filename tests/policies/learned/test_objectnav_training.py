@@ -1,12 +1,15 @@
 """`mjhot train objectnav`: a few PPO updates run, val figures are written, a rerun with a larger budget
-resumes from the checkpoint, other settings are refused, and the checkpoint reloads to the same actions."""
+resumes from the checkpoint, other settings are refused, the weights move, and the exported policy reloads to
+the same actions."""
 
 import json
 
 import numpy as np
 import pytest
+import torch
 
 from policies.learned import objectnav as on
+from policies.learned import store
 
 TINY = dict(
     steps=64,
@@ -29,6 +32,7 @@ def test_train_resume_and_reload(tmp_path):
     from stable_baselines3 import PPO
 
     first = on.train(on.ObjectNavTrainSettings(**TINY), tmp_path, progress=False)
+    at_64 = {k: v.clone() for k, v in PPO.load(tmp_path / on.CHECKPOINT, device="cpu").policy.state_dict().items()}
     assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == first["val_episodes"]
     assert 0.0 <= first["val"]["success"] <= 1.0
     more = on.train(on.ObjectNavTrainSettings(**{**TINY, "steps": 96}), tmp_path, progress=False)
@@ -41,14 +45,33 @@ def test_train_resume_and_reload(tmp_path):
 
     model = PPO.load(tmp_path / on.CHECKPOINT, device="cpu")
     assert model.num_timesteps == 96
-    again = PPO.load(tmp_path / on.CHECKPOINT, device="cpu")
+    # The updates moved the weights: the checkpoint at 96 steps is not the one at 64.
+    assert any(not torch.equal(a, b) for a, b in zip(at_64.values(), model.policy.state_dict().values(), strict=True))
+    assert (tmp_path / "train.jsonl").read_text().strip()  # the training curve, once per rollout
+
+    # Exported, the policy alone reloads to the trained model's action probabilities (float16 weights).
+    dest = on.export(tmp_path, "mjhot train objectnav (test)", tmp_path / "card" / "objectnav.md", tmp_path / "o.pt")
+    net, card = store.load("objectnav", dest)
+    assert card["steps"] == 96 and card["val"]["steps"] == 96
+    assert (tmp_path / "card" / "objectnav_curve.png").stat().st_size > 1000
     episodes = on._episodes("val_mini", 1, 0, houses=1)
     env = on.make_env(episodes, on.ObjectNavTrainSettings(**TINY), seed=0)
     try:
         obs, _ = env.reset()
-        assert np.array_equal(model.predict(obs, deterministic=True)[0], again.predict(obs, deterministic=True)[0])
+        for _ in range(5):
+            with torch.no_grad():
+                tensors, _ = model.policy.obs_to_tensor(obs)
+                ref = model.policy.get_distribution(tensors).distribution.probs[0].numpy()
+            got = net.probabilities(obs)
+            assert np.allclose(got, ref, atol=5e-3) and np.argmax(got) == model.predict(obs, deterministic=True)[0]
+            obs, *_ = env.step(int(np.argmax(got)))
     finally:
         env.close()
+
+
+def test_export_refuses_an_unfinished_run(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no objectnav run"):
+        on.export(tmp_path, "x", None)
 
 
 def test_bad_settings_are_named():

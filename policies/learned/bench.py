@@ -1,0 +1,192 @@
+"""`mjhot bench objectnav`: the training throughput of `mjhot train objectnav`, beside raw MuJoCo.
+
+Three parts, at the training resolution and on one house of the train dataset:
+
+- ``env``: the ObjectNav environment's moves against bare MuJoCo doing the same physics substeps and one
+  render of the same camera (`mjhot.bench.world.steps_against_raw`, per move kind), the bare cost split into
+  physics and render, and the Gymnasium adapter's observation packing (channel-first RGB, depth to uint8).
+- ``ppo``: SB3 PPO learning with the CPU default's hyper-parameters for a few rollouts with 1 and 2
+  `SubprocVecEnv` workers (1: in-process `DummyVecEnv`) and 4: samples/s in all, env steps/s while
+  collecting rollouts (policy forward passes included), the time of the policy updates, and the ratio of the
+  rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
+  the rollouts took.
+- ``split``: where a sample's time goes with 1 worker: physics, render, the rest of the environment step
+  (composer, observables, task), observation packing, policy forward passes and policy update.
+
+The machine is noisy: medians, and ratios of interleaved timings; run it alone.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+
+def _one_house(settings, per_house: int) -> list:
+    from policies.learned.objectnav import _episodes
+
+    return _episodes(settings.train, per_house, settings.seed, houses=1)
+
+
+def bench_env(settings, steps: int, seed: int) -> dict:
+    """The env side: moves against bare MuJoCo, the bare split, and observation packing."""
+    import mujoco
+
+    from mjhot.bench.world import _make_env_gl_current, steps_against_raw
+    from policies.learned.objectnav import make_env
+
+    env = make_env(_one_house(settings, 20), settings, seed)
+    dm = env.dm_env
+    dm.reset()
+    try:
+        out, data, raw = steps_against_raw(dm, settings.resolution, steps, seed)
+    except BaseException:
+        env.close()
+        raise
+    try:
+        model = raw.model
+        physics = dm.physics
+        phys_s: dict[str, list[float]] = {"forward": [], "turn": []}
+        render_s: list[float] = []
+        mujoco.mj_forward(model, data)
+        for _ in range(40):
+            for kind in phys_s:
+                t0 = time.perf_counter()
+                mujoco.mj_step(model, data, out[kind]["substeps_median"])
+                phys_s[kind].append(time.perf_counter() - t0)
+            raw.activate()
+            t0 = time.perf_counter()
+            raw.render(data)
+            render_s.append(time.perf_counter() - t0)
+            _make_env_gl_current(physics)
+        ts = dm.step(0)
+        pack_s = []
+        for _ in range(200):
+            t0 = time.perf_counter()
+            env._obs(ts)
+            pack_s.append(time.perf_counter() - t0)
+    finally:
+        env.close()
+        raw.close()
+    out["raw_physics_ms"] = {k: _med(v) for k, v in phys_s.items()}
+    out["raw_render_ms"] = _med(render_s)
+    out["obs_packing_ms"] = _med(pack_s)
+    return out
+
+
+def bench_ppo(settings, workers: int, rollouts: int) -> dict:
+    """PPO with ``workers`` envs for ``rollouts`` rollouts (after one untimed warm-up rollout)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from policies.learned.objectnav import vec_env
+
+    s = replace(settings, workers=workers)
+    episodes = _one_house(s, 20 * workers)
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.marks: list[tuple[str, float]] = []
+            self.forward = 0
+            self.moves = 0
+
+        def _on_rollout_start(self) -> None:
+            self.marks.append(("start", time.perf_counter()))
+
+        def _on_rollout_end(self) -> None:
+            self.marks.append(("end", time.perf_counter()))
+
+        def _on_step(self) -> bool:
+            a = np.asarray(self.locals["actions"]).reshape(-1)
+            self.forward += int((a == 0).sum())
+            self.moves += int(a.size)
+            return True
+
+    env = vec_env(episodes, s)
+    try:
+        model = PPO(
+            "MultiInputPolicy",
+            env,
+            n_steps=s.n_steps,
+            batch_size=s.batch,
+            n_epochs=s.epochs,
+            learning_rate=s.lr,
+            gamma=s.gamma,
+            ent_coef=s.ent_coef,
+            seed=s.seed,
+            device="cpu",
+            verbose=0,
+        )
+        per_rollout = s.n_steps * workers
+        model.learn(per_rollout)  # warm-up: worker start-up, first house build, first update
+        clock = Clock()
+        t0 = time.perf_counter()
+        model.learn(per_rollout * rollouts, callback=clock, reset_num_timesteps=False)
+        total = time.perf_counter() - t0
+    finally:
+        env.close()
+    starts = [t for k, t in clock.marks if k == "start"]
+    ends = [t for k, t in clock.marks if k == "end"]
+    collect = sum(e - b for b, e in zip(starts, ends, strict=False))
+    samples = per_rollout * rollouts
+    return {
+        "workers": workers,
+        "samples": samples,
+        "samples_per_s": round(samples / total, 1),
+        "rollout_env_steps_per_s": round(samples / collect, 1),
+        "rollout_s": round(collect, 2),
+        "update_s": round(total - collect, 2),
+        "forward_share": round(clock.forward / max(clock.moves, 1), 3),
+    }
+
+
+def _med(samples: list[float]) -> float:
+    return round(float(np.median(samples)) * 1e3, 3)
+
+
+def run_benchmark(steps: int = 300, rollouts: int = 3, seed: int = 0, workers: tuple[int, ...] = (1, 2, 4)) -> dict:
+    from policies.learned.objectnav import CPU_DEFAULTS
+
+    settings = CPU_DEFAULTS
+    env = bench_env(settings, steps, seed)
+    ppo = [bench_ppo(settings, w, rollouts) for w in workers]
+    cores = os.cpu_count() or 1
+    raw_ms = {k: env[k]["raw_mujoco_ms"] for k in ("forward", "turn")}
+    env_ms = {k: env[k]["env_step_ms"] for k in ("forward", "turn")}
+    for row in ppo:
+        f = row["forward_share"]
+        floor_ms = f * raw_ms["forward"] + (1 - f) * raw_ms["turn"]
+        # Bare MuJoCo on every core the workers can use (more workers than cores share them).
+        row["raw_floor_steps_per_s"] = round(min(row["workers"], cores) * 1e3 / floor_ms, 1)
+        row["rollout_over_raw_floor"] = round(row["rollout_env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)
+    one = ppo[0]
+    f = one["forward_share"]
+    mix = {k: f * v["forward"] + (1 - f) * v["turn"] for k, v in {"raw": raw_ms, "env": env_ms}.items()}
+    physics = f * env["raw_physics_ms"]["forward"] + (1 - f) * env["raw_physics_ms"]["turn"]
+    per_sample_ms = 1e3 / one["samples_per_s"]
+    collect_ms = 1e3 / one["rollout_env_steps_per_s"]
+    split = {
+        "physics_ms": round(physics, 3),
+        "render_ms": env["raw_render_ms"],
+        "env_overhead_ms": round(mix["env"] - mix["raw"], 3),
+        "obs_packing_ms": env["obs_packing_ms"],
+        "policy_forward_and_vecenv_ms": round(collect_ms - mix["env"] - env["obs_packing_ms"], 3),
+        "policy_update_ms": round(per_sample_ms - collect_ms, 3),
+        "per_sample_ms": round(per_sample_ms, 3),
+        "note": (
+            "1 worker, in-process; per PPO sample at the rollouts' FORWARD share; physics and render are the "
+            "bare MuJoCo costs, env_overhead what the environment step adds to them"
+        ),
+    }
+    return {
+        "resolution": settings.resolution,
+        "settings": {"n_steps": settings.n_steps, "batch": settings.batch, "epochs": settings.epochs},
+        "env": env,
+        "ppo": ppo,
+        "split": split,
+        "target": "rollout_over_raw_floor >= 0.8 with 2 workers",
+    }
