@@ -270,11 +270,22 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder"):
+    for name in ("closeness", "exploration", "autoencoder", "objectnav"):
         d = found.get(name)
         if d is None:
             continue
         v = d["val"]
+        if name == "objectnav":
+            s = d["settings"]
+            lines.append(
+                f"| [{name}](docs/models/{name}.md) | success {d['val_sampled']['success']:.3f}, SPL "
+                f"{d['val_sampled']['spl']:.3f} sampling its actions (most probable action: {v['success']:.3f}, "
+                f"{v['spl']:.3f}) on {v['episodes']} val starts 1-5 m away | {s['per_house']} starts in each house "
+                f"of {s['train']} | "
+                f"{d['steps']:,} env steps (PPO), {d['minutes']} min | "
+                f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
+            )
+            continue
         if name == "closeness":
             c, m = v.get("cnn_calibrated", v["cnn"]), v["colour_module"]
             quality = (
@@ -294,6 +305,44 @@ def models_block(_: dict) -> str:
         )
     lines.append("")
     lines += [f"- {name}: {_made(d)}" for name, d in found.items()]
+    return "\n".join(lines)
+
+
+def objectnav_bench_block(data: dict) -> str:
+    """`mjhot bench objectnav`: the training env against bare MuJoCo, PPO samples/s by workers, the split."""
+    env, split = data["env"], data["split"]
+    lines = [
+        f"Measured by {_made(data, 'mjhot bench objectnav')} at {data['resolution']} x {data['resolution']} px, "
+        f"PPO rollouts of {data['settings']['n_steps']} steps a worker, mini-batch {data['settings']['batch']}, "
+        f"{data['settings']['epochs']} epochs.",
+        "",
+        "| move | env step (ms) | bare MuJoCo, same substeps + 1 render (ms) | ratio (median, 95% CI) |",
+        "|---|---|---|---|",
+    ]
+    for kind in ("forward", "turn"):
+        r = env[kind]
+        lo, hi = r["ratio_ci95"]
+        lines.append(
+            f"| {kind.upper()} | {r['env_step_ms']:.2f} | {r['raw_mujoco_ms']:.2f} | {r['ratio']:.2f} "
+            f"({lo:.2f}-{hi:.2f}) |"
+        )
+    lines += [
+        "",
+        "| workers | PPO samples/s | env steps/s collecting rollouts | bare-MuJoCo floor (steps/s) | rollout / floor |",
+        "|---|---|---|---|---|",
+    ]
+    for r in data["ppo"]:
+        lines.append(
+            f"| {r['workers']} | {r['samples_per_s']:.1f} | {r['rollout_env_steps_per_s']:.1f} | "
+            f"{r['raw_floor_steps_per_s']:.1f} | {r['rollout_over_raw_floor']:.2f} |"
+        )
+    lines += [
+        "",
+        f"Per PPO sample with 1 worker ({split['per_sample_ms']:.1f} ms): physics {split['physics_ms']:.1f}, render "
+        f"{split['render_ms']:.1f}, the rest of the env step {split['env_overhead_ms']:.1f}, observation packing "
+        f"{split['obs_packing_ms']:.2f}, policy forward pass and vec-env {split['policy_forward_and_vecenv_ms']:.1f}, "
+        f"policy update {split['policy_update_ms']:.1f} ms.",
+    ]
     return "\n".join(lines)
 
 
@@ -450,6 +499,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "htp": (_glob("docs/results/htp_*.json"), _many(htp_block)),
     "ablations": (_ablation_sources, _many(ablations_block)),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
+    "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
     "media": (_file("docs/media/media.json"), _one(media_block, "docs/media/media.json")),
     "failures": (_file("docs/media/failures.json"), _one(failures_block, "docs/media/failures.json")),
@@ -468,7 +518,8 @@ def _git(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
 
 
-LEARNED_NAMES = ('"cnn"', '"autoencoder"', "htp-cnn")  # what names the learned modules in a result's settings
+# What names the learned modules in a result's settings.
+LEARNED_NAMES = ('"cnn"', '"autoencoder"', '"ppo"', "htp-cnn", "htp-nearest-paper", "nearest_paper")
 
 
 def _uses_models(d: dict) -> bool:

@@ -167,6 +167,13 @@ PRESETS: dict[str, dict[str, Any]] = {
         "scorer": "cnn",
         "memory": {"name": "graph", "retry_after": 300},
     },
+    # The paper's HTP-NearestFrontier (issue 12): nearest-frontier exploration with the learned closeness F_O
+    # and the PPO object navigation (checkpoint objectnav); the memory as HTP-CNN's (F_O's phantoms).
+    "nearest_paper": {
+        "closeness": "cnn",
+        "object_nav": "ppo",
+        "memory": {"name": "graph", "retry_after": 300},
+    },
     "no_graph": {"memory": "view"},
     "random_closeness": {"closeness": "random"},
     "random_exploration": {"scorer": "random"},

@@ -12,6 +12,10 @@ estimated position. Out of view, it goes to where it last saw the target (at fir
 then turns on the spot to look for it (``search_turns``, default a full circle), then gives up (returns
 None).
 
+``PPOObjectNav`` (``object_nav="ppo"``) is the paper's: the PPO policy `mjhot train objectnav` trains on the
+ObjectNav task, shipped as the ``objectnav`` checkpoint; it reads the camera frame subsampled to its own
+resolution, as its training env renders it.
+
 ``RandomizedObjectNav`` wraps another policy and replaces its action by a random move with probability
 ``p`` (appendix A.1's "random object navigation (50%)" ablation).
 """
@@ -172,14 +176,14 @@ class PPOObjectNav(Module):
 
     name = "ppo"
 
-    def __init__(self, path: str | None = None, deterministic: bool = False, seed: int = 0) -> None:
+    def __init__(self, checkpoint: str | None = None, deterministic: bool = False, seed: int = 0) -> None:
         super().__init__(seed)
         import torch
 
         from policies.learned import store
 
         torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
-        self.net, self.card = store.load("objectnav", path)
+        self.net, self.card = store.load("objectnav", checkpoint)
         self.deterministic = bool(deterministic)
 
     def reset(self) -> None:

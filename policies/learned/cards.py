@@ -3,6 +3,7 @@ written from the card `mjhot train --export` stores in the checkpoint (nothing t
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -217,16 +218,23 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
         f"{houses}; "
         f"{s['resolution']} x {s['resolution']} px RGB-D; episodes end on success or after {s['max_steps']} steps",
-        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, the deterministic policy, once each",
+        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, once each: during training with the "
+        "most probable action, and the shipped weights once more sampling their actions (seeded)",
         f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
         f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
         "",
         "## Quality on val",
         "",
-        "| env steps | val episodes | success | SPL | mean steps |",
-        "|---|---|---|---|---|",
-        f"| {last['steps']:,} | {last['episodes']} | {last['success']:.3f} | {last['spl']:.3f} "
-        f"| {last['mean_steps']:.1f} |",
+        "| policy | env steps | val episodes | success | SPL | mean steps |",
+        "|---|---|---|---|---|---|",
+        *[
+            f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['spl']:.3f} "
+            f"| {r['mean_steps']:.1f} |"
+            for who, r in (
+                ("most probable action (SB3 deterministic; the curve below)", last),
+                ("sampled actions, float16 weights (HTP's default)", card["val_sampled"]),
+            )
+        ],
         "",
         "## Learning curve",
         "",
@@ -238,8 +246,11 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
-    record = {k: card[k] for k in ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "settings")}
+    keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "settings")
+    record = {k: card[k] for k in keys}
     record.update(
+        module="objectnav",
+        checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
         machine=card.get("machine", {}).get("machine"),
         when=card.get("machine", {}).get("when"),
         commit=code.get("commit"),

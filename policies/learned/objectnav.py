@@ -166,9 +166,23 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     return VecMonitor(venv, info_keywords=("success",))
 
 
-def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings) -> dict:
-    """Success, SPL and steps of the deterministic policy on each of ``episodes`` once."""
+def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = None) -> dict:
+    """Success, SPL and steps on each of ``episodes`` once: of ``model`` (SB3 PPO) acting deterministically,
+    or, with ``sample_seed``, of ``model`` as an `ObjectNavActor` (what ships) sampling its actions from a
+    generator seeded with it, as HTP's `PPOObjectNav` does by default."""
     from mjhot.env import HouseSwitchingEnvironment
+
+    if sample_seed is None:
+
+        def act(obs: dict) -> int:
+            return int(model.predict(obs, deterministic=True)[0])
+
+    else:
+        rng = np.random.default_rng(sample_seed)
+
+        def act(obs: dict) -> int:
+            p = model.probabilities(obs)
+            return int(rng.choice(len(p), p=p / p.sum()))
 
     env = make_env(episodes, settings, seed=settings.seed)
     inner = env.dm_env
@@ -179,8 +193,7 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings) -> 
             obs, _ = env.reset()
             done = False
             while not done:
-                action, _ = model.predict(obs, deterministic=True)
-                obs, _, terminated, truncated, _ = env.step(action)
+                obs, _, terminated, truncated, _ = env.step(act(obs))
                 done = terminated or truncated
             rows.append(inner.task.episode_metrics())
     finally:
@@ -388,6 +401,15 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     val, curve = _jsonl(out / "val.jsonl"), _jsonl(out / "train.jsonl")
     if not val:
         raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
+    # The shipped weights as HTP runs them (sampled actions), on the same val episodes as the curve's rows.
+    run = ObjectNavTrainSettings(**settings)
+    val_eps = _episodes(run.val, run.val_per_house, run.seed + 1, run.houses)
+    shipped = ObjectNavActor(**kwargs)
+    shipped.load_state_dict(
+        {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
+    )
+    shipped.eval()
+    sampled = {"steps": int(model.num_timesteps), **evaluate_policy(shipped, val_eps, run, sample_seed=run.seed)}
     r = kwargs["resolution"]
     probe = {
         "robot/rgb": np.zeros((3, r, r), np.uint8),
@@ -407,6 +429,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "parameters": int(sum(p.numel() for p in actor.parameters())),
         "cpu_inference_ms": round(float(np.median(times[5:])) * 1e3, 3),
         "val": val[-1],
+        "val_sampled": sampled,
         "val_curve": val,
         "train_curve": curve,
         "minutes": round(sum(r["minutes"] for r in _jsonl(out / "runs.jsonl")), 1),

@@ -1,6 +1,12 @@
+"""The `mjhot` command line: one real process (a clean environment, files written), and the error messages
+of bad arguments, checked in-process (a process start is seconds of imports)."""
+
 import json
 import subprocess
 import sys
+from types import SimpleNamespace
+
+from mjhot.cli import main
 
 
 def _mjhot(*args: str) -> subprocess.CompletedProcess:
@@ -12,6 +18,16 @@ def _mjhot(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+def _main(capsys, *args: str) -> SimpleNamespace:
+    """`mjhot ARGS` in this process: the exit status and what it printed."""
+    try:
+        code = main(list(args))
+    except SystemExit as e:  # argparse's usage errors
+        code = e.code
+    printed = capsys.readouterr()
+    return SimpleNamespace(returncode=code, stdout=printed.out, stderr=printed.err)
+
+
 def test_house_command_prints_a_summary_and_saves_files(tmp_path):
     out = _mjhot("house", "--seed", "3", "--size", "small", "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr
@@ -21,19 +37,21 @@ def test_house_command_prints_a_summary_and_saves_files(tmp_path):
     assert (tmp_path / "house_small_3_map.png").stat().st_size > 1000
 
 
-def test_bad_arguments_name_the_accepted_values():
-    out = _mjhot("house", "--size", "huge")
+def test_bad_arguments_name_the_accepted_values(capsys):
+    out = _main(capsys, "house", "--size", "huge")
     assert out.returncode == 2 and "invalid choice: 'huge'" in out.stderr and "large" in out.stderr
-    out = _mjhot("render", "--seed", "x")
+    out = _main(capsys, "render", "--seed", "x")
     assert out.returncode == 2 and "seed must be a non-negative integer" in out.stderr
-    out = _mjhot("render", "--width", "0")
+    out = _main(capsys, "render", "--width", "0")
     assert out.returncode == 2 and "positive integer" in out.stderr
 
 
-def test_evaluate_agent_configuration_errors_are_named(tmp_path):
-    out = _mjhot("evaluate", "--agent", "htp", "--config", str(tmp_path / "missing.json"), "--out", str(tmp_path))
+def test_evaluate_agent_configuration_errors_are_named(tmp_path, capsys):
+    out = _main(
+        capsys, "evaluate", "--agent", "htp", "--config", str(tmp_path / "missing.json"), "--out", str(tmp_path)
+    )
     assert out.returncode != 0 and "missing.json: no such file" in out.stderr
-    out = _mjhot("evaluate", "--agent", "htp", "--config", "gcn_frontier", "--out", str(tmp_path))
+    out = _main(capsys, "evaluate", "--agent", "htp", "--config", "gcn_frontier", "--out", str(tmp_path))
     assert out.returncode != 0 and "unknown HTP preset 'gcn_frontier'" in out.stderr and "no_graph" in out.stderr
-    out = _mjhot("evaluate", "--agent", "oracle", "--agent-kwargs", '{"speed": 2}', "--out", str(tmp_path))
+    out = _main(capsys, "evaluate", "--agent", "oracle", "--agent-kwargs", '{"speed": 2}', "--out", str(tmp_path))
     assert out.returncode != 0 and "unknown navigation options ['speed']" in out.stderr

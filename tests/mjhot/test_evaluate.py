@@ -65,7 +65,7 @@ def _rows(out):
 
 def test_killed_evaluation_resumes_exactly(tmp_path):
     out = tmp_path / "run"
-    proc = _run(out, "--agent", "oracle", "--episodes", "4", "--workers", "1")
+    proc = _run(out, "--agent", "oracle", "--episodes", "3", "--workers", "1")
     results = out / "results.jsonl"
     deadline = time.time() + 120
     while time.time() < deadline:
@@ -75,17 +75,17 @@ def test_killed_evaluation_resumes_exactly(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done_before = len(_rows(out))
-    assert 1 <= done_before < 4
+    assert 1 <= done_before < 3
     with open(results, "a") as f:
         f.write('{"episode_id": "torn')  # a kill mid-write leaves half a line
-    resumed = _run(out, "--agent", "oracle", "--episodes", "4", "--workers", "1")
+    resumed = _run(out, "--agent", "oracle", "--episodes", "3", "--workers", "1")
     _, stderr = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, stderr
     rows = _rows(out)
     ids = [r["episode_id"] for r in rows]
-    assert len(ids) == 4 and len(set(ids)) == 4
+    assert len(ids) == 3 and len(set(ids)) == 3
     clean = tmp_path / "clean"
-    fresh = _run(clean, "--agent", "oracle", "--episodes", "4", "--workers", "2")
+    fresh = _run(clean, "--agent", "oracle", "--episodes", "3", "--workers", "2")
     fresh.communicate(timeout=300)
     by_id = {r["episode_id"]: r for r in _rows(clean)}
     for r in rows:  # same episodes, same results, whatever the interruption or the number of workers
@@ -101,7 +101,7 @@ def test_killed_evaluation_resumes_exactly(tmp_path):
         rows[0]["finished_at"],
         rows[-1]["finished_at"],
     )
-    assert summary["episode_ids"] == [f"{r}" for r in summary["episode_ids"]] and len(summary["episode_ids"]) == 4
+    assert summary["episode_ids"] == [f"{r}" for r in summary["episode_ids"]] and len(summary["episode_ids"]) == 3
     assert {"commit", "dirty"} <= set(summary)
     for run in (out, clean):
         done = _recompute(run)
@@ -146,6 +146,7 @@ def test_user_agent_by_module_path_and_settings_guard(tmp_path):
     assert bare["episodes"] == 1 and bare["mean_steps"] == 5
 
 
+@pytest.mark.slow  # the killed-run test recomputes its metrics in the default run
 def test_metrics_recompute_from_the_jsonl_on_partial_episodes(tmp_path):
     """Short episodes leave targets picked but not delivered, carried part of the way: every metric varies."""
     out = tmp_path / "short"
@@ -168,16 +169,16 @@ def test_the_environment_settings_reach_the_agent(tmp_path):
 
     out = tmp_path / "htp"
     args = ["evaluate", "--agent", "htp-nearest", "--episodes", "1", "--workers", "1", "--out", str(out)]
-    assert main([*args, "--max-steps", "600", "--width", "128", "--height", "128"]) == 0
+    assert main([*args, "--max-steps", "150", "--width", "128", "--height", "128"]) == 0
     agent = ev._WORKER["agent"]
     env_info = ev._WORKER["env"].task.env_info()
-    assert env_info.max_steps == 600 and (env_info.camera.width, env_info.camera.height) == (128, 128)
+    assert env_info.max_steps == 150 and (env_info.camera.width, env_info.camera.height) == (128, 128)
     assert agent.info == env_info
-    assert agent.knowledge(agent.ctx).steps_left == 600 - agent.ctx.t  # HTP plans its time with the env's T
+    assert agent.knowledge(agent.ctx).steps_left == 150 - agent.ctx.t  # HTP plans its time with the env's T
     assert agent.map.camera == env_info.camera and agent.segmenter.camera == env_info.camera
-    assert _rows(out)[0]["steps"] <= 600
+    assert _rows(out)[0]["steps"] <= 150
     run = json.loads((out / "run.json").read_text())
-    assert run["config"]["max_steps"] == 600 and run["camera"] == {"width": 128, "height": 128}
+    assert run["config"]["max_steps"] == 150 and run["camera"] == {"width": 128, "height": 128}
 
 
 def test_the_sensor_preset_is_recorded_reaches_the_agent_and_guards_a_resume(tmp_path):

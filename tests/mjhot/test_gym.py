@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,7 +12,11 @@ from mjhot.episodes.dataset import load_dataset
 
 @pytest.fixture(scope="module")
 def env():
-    e = gym.make("mjhot/LongHOT-v0", dataset="train_mini", max_steps=30)
+    # One house of train_mini: the checkers reset many times, and another house at a reset is a new build.
+    ds = load_dataset("train_mini")
+    first = (ds.episodes[0].house_size, ds.episodes[0].house_seed)
+    one_house = replace(ds, episodes=[e for e in ds.episodes if (e.house_size, e.house_seed) == first])
+    e = gym.make("mjhot/LongHOT-v0", dataset=one_house, max_steps=30)
     yield e
     e.close()
 

@@ -23,6 +23,7 @@ def large_house():
     return generate_house(0, "large")
 
 
+@pytest.mark.slow  # test_ompl_planner.py compares OMPL with A* on random queries in the default run
 def test_ompl_matches_astar_on_a_large_house(large_house) -> None:
     assert max(large_house.footprint) > 40.0
     pairs = house_queries(large_house, 20, seed=0)
@@ -74,6 +75,7 @@ def test_known_detour_in_large_house_2() -> None:
     assert row["ompl_length"] <= 1.15 * row["astar_length"]
 
 
+@pytest.mark.slow  # tests/planners/test_bench.py runs the planners benchmark in the default run
 def test_benchmark_dict_shape() -> None:
     out = run_benchmark(houses=1, queries=3, seed=0, map_poses=2)
     assert out["astar"]["query_ms"]["n"] == 3 and out["ompl"]["query_ms"]["n"] == 3

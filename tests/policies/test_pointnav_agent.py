@@ -54,6 +54,7 @@ def test_ground_truth_mode_needs_the_privileged_house(house) -> None:
         env.close()
 
 
+@pytest.mark.slow  # HTP maps without privileged observations in tests/policies/htp/test_agent.py
 def test_mapping_mode_succeeds_without_privileged_observations(house) -> None:
     eps = sample_pointnav_episodes(house, 4, seed=6)
     env = make_pointnav_env(house, eps)  # privileged observations off: the agent cannot see the house

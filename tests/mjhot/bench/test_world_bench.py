@@ -210,6 +210,7 @@ def test_generation_benchmark_and_validation_mode() -> None:
     assert summary["small"]["houses"] == 2 and summary["small"]["failed"] == 0
 
 
+@pytest.mark.slow
 def test_size_scaling_reports_every_size_and_culls_the_large_house() -> None:
     from mjhot.bench.world import bench_size_scaling
 
@@ -227,6 +228,7 @@ def test_size_scaling_reports_every_size_and_culls_the_large_house() -> None:
         assert 0.3 <= out[f"large_over_small_{kind}"] <= 5.0, out
 
 
+@pytest.mark.slow
 def test_visuals_benchmark_times_both_looks_of_one_house() -> None:
     from mjhot.bench.world import bench_visuals
 

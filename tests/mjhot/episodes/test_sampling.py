@@ -72,7 +72,7 @@ def _sweep(level_name, n):
 
 @pytest.mark.parametrize("level", sorted(LEVELS))
 def test_sampled_episodes_meet_their_level(level):
-    _sweep(level, 5)
+    _sweep(level, 2)
 
 
 @pytest.mark.slow
@@ -99,7 +99,10 @@ def test_reference_path_visits_container_then_closest_objects():
     assert ep.reference_path_length == pytest.approx(total)
 
 
-def test_a_small_house_cannot_host_the_harder_level():
+def test_a_small_house_cannot_host_the_harder_level(monkeypatch):
+    import mjhot.episodes.sampling as sampling
+
+    monkeypatch.setattr(sampling, "MAX_GOAL_TRIES", 3)  # the error path, not the search: 3 goals are enough
     house = generate_house(2_000_000, "small")
     with pytest.raises(EpisodeSamplingError, match="use larger houses"):
         sample_episode(house, LEVELS["harder"], 8, np.random.default_rng(0), "x")

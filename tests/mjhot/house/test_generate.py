@@ -15,14 +15,21 @@ import pytest
 from mjhot.house import generate_house
 from mjhot.house.validate import check_house, sweep_verdict
 
-SEEDS = 200
+SEEDS = 200  # per size in the slow sweep; the default run checks the first few of each size (~10 s a size)
+QUICK = {"small": 40, "medium": 20, "large": 8}
 
 
-@pytest.mark.parametrize("size", ["small", "medium", "large"])
-def test_houses_compile_connect_and_match_rays(size):
+@pytest.mark.parametrize(
+    "size, seeds",
+    [
+        *[(size, n) for size, n in QUICK.items()],
+        *[pytest.param(size, SEEDS, marks=pytest.mark.slow) for size in QUICK],
+    ],
+)
+def test_houses_compile_connect_and_match_rays(size, seeds):
     """The validator's own verdict (one set of thresholds for this sweep and the 10,000-house one)."""
-    verdict = sweep_verdict([check_house(generate_house(seed, size), rays=200, seed=seed) for seed in range(SEEDS)])
-    assert verdict["houses"] == SEEDS
+    verdict = sweep_verdict([check_house(generate_house(seed, size), rays=200, seed=seed) for seed in range(seeds)])
+    assert verdict["houses"] == seeds
     assert verdict["passed"], {k: verdict[k] for k in ("failed", "failures", "ray_mismatch_rate")}
 
 

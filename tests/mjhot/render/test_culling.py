@@ -32,7 +32,7 @@ def _poses(house, rng, n_random: int, n_doors: int):
     return out
 
 
-@pytest.mark.parametrize("size,seed", [("large", 3), ("medium", 5)])
+@pytest.mark.parametrize("size,seed", [pytest.param("large", 3, marks=pytest.mark.slow), ("medium", 5)])
 def test_the_culled_frame_equals_the_full_one(size, seed):
     env = make_roam_env(seed, size, camera=CameraConfig(width=96, height=96))
     env.reset()

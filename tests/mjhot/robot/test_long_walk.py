@@ -1,8 +1,10 @@
-"""10,000 random moves in a large house: real contacts keep the robot out of every obstacle cell."""
+"""Random moves in a large house (2,000 by default, 10,000 in the slow run): real contacts keep the robot out
+of every obstacle cell."""
 
 import math
 
 import numpy as np
+import pytest
 
 from mjhot.env import make_environment
 from mjhot.house import generate_house
@@ -12,7 +14,8 @@ from mjhot.tasks.roam import Roam
 PENETRATION_TOLERANCE = 0.005  # contact softness: MuJoCo lets solids interpenetrate by ~1 mm
 
 
-def test_ten_thousand_random_moves_never_enter_an_obstacle():
+@pytest.mark.parametrize("moves", [2_000, pytest.param(10_000, marks=pytest.mark.slow)])
+def test_random_moves_never_enter_an_obstacle(moves):
     house = generate_house(7, "large")
     task = Roam(house, max_steps=10**6)
     for name in ("rgb", "depth"):  # no rendering: this test is about physics
@@ -27,7 +30,7 @@ def test_ten_thousand_random_moves_never_enter_an_obstacle():
     rng = np.random.default_rng(7)
     worst = math.inf
     collisions = 0
-    for step in range(10_000):
+    for step in range(moves):
         ts = env.step(int(rng.integers(3)))
         x, y, yaw = task.robot.true_pose(env.physics)
         assert np.isfinite(env.physics.data.qpos).all() and np.isfinite(env.physics.data.qvel).all(), step
@@ -40,5 +43,5 @@ def test_ten_thousand_random_moves_never_enter_an_obstacle():
         collisions += int(task.robot.last_move.collided)
         z = env.physics.data.qpos[2]
         assert -0.01 < z < 0.02, (step, z)  # on the floor: no climbing, no flipping
-    assert collisions > 100  # the walk did press against walls and furniture
+    assert collisions > moves // 100  # the walk did press against walls and furniture
     env.close()

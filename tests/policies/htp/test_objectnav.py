@@ -8,6 +8,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from mjhot.robot import CameraConfig
 from policies.htp.graph import TopoGraph
@@ -51,3 +52,48 @@ def test_turns_in_one_direction_go_on_until_the_target_is_centred() -> None:
     nav = ServoObjectNav()
     assert nav.act(_ctx(0, 20.0), K) == TURN_LEFT
     assert nav.act(_ctx(1, -60.0), K) == TURN_RIGHT
+
+
+def _untrained_ppo(tmp_path, objects: int = K + 2) -> str:
+    import torch
+
+    from policies.learned import store
+    from policies.learned.models import ObjectNavActor
+
+    torch.manual_seed(0)
+    kwargs = {"resolution": 40, "objects": objects, "actions": 3}
+    path = tmp_path / f"objectnav_{objects}.pt"
+    store.save(path, store.pack("objectnav", ObjectNavActor(**kwargs), kwargs, {}))
+    return str(path)
+
+
+def test_the_ppo_policy_sees_the_frame_as_its_training_env_gives_it(tmp_path) -> None:
+    from mjhot.gym import depth_image
+    from policies.htp.objectnav import PPOObjectNav
+
+    nav = PPOObjectNav(_untrained_ppo(tmp_path), deterministic=True)
+    rng = np.random.default_rng(0)
+    ctx = dataclasses.replace(
+        _ctx(0, 0.0),
+        rgb=rng.integers(0, 255, (256, 256, 3), dtype=np.uint8),
+        depth=rng.uniform(0.1, 12.0, (256, 256)).astype(np.float32),
+    )
+    obs = nav.observation(ctx, K + 1)
+    assert obs["robot/rgb"].shape == (3, 40, 40) and obs["robot/depth"].shape == (1, 40, 40)
+    assert nav.net.observation_space.contains(obs)
+    rows = ((np.arange(40) + 0.5) * 256 / 40).astype(int)  # the pixel under each small pixel's centre
+    assert np.array_equal(obs["robot/rgb"][:, 3, 7], ctx.rgb[rows[3], rows[7]])
+    assert np.array_equal(obs["robot/depth"], depth_image(ctx.depth[rows][:, rows]))
+    assert obs["objectgoal"].tolist() == [0, 0, 0, 0, 0, 1]  # the goal: index K + 1
+    assert nav.act(ctx, K + 1) == int(np.argmax(nav.net.probabilities(obs)))
+    sampled = PPOObjectNav(_untrained_ppo(tmp_path), seed=3)
+    again = PPOObjectNav(_untrained_ppo(tmp_path), seed=3)
+    assert [sampled.act(ctx, 0) for _ in range(20)] == [again.act(ctx, 0) for _ in range(20)]  # seeded
+
+
+def test_a_ppo_policy_for_another_k_is_refused(tmp_path) -> None:
+    from policies.htp.objectnav import PPOObjectNav
+
+    nav = PPOObjectNav(_untrained_ppo(tmp_path, objects=4))
+    with pytest.raises(ValueError, match="trained for K = 2 targets"):
+        nav.act(_ctx(0, 0.0), 0)

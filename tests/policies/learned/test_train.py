@@ -7,7 +7,8 @@ from policies.learned.infer import FrameModel
 from policies.learned.train import TrainSettings, train
 
 
-@pytest.mark.parametrize("module", ["closeness", "exploration", "autoencoder"])
+# The auto-encoder (the slowest) trains and reloads in the export test of the default run too.
+@pytest.mark.parametrize("module", ["closeness", "exploration", pytest.param("autoencoder", marks=pytest.mark.slow)])
 def test_training_lowers_the_loss_and_the_checkpoint_reloads(frames_dir, tmp_path, module) -> None:
     settings = TrainSettings(module, (str(frames_dir),), (str(frames_dir),), epochs=6, batch=8, lr=3e-3)
     summary = train(settings, tmp_path / "run", progress=False)

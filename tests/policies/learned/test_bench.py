@@ -1,0 +1,21 @@
+"""`mjhot bench objectnav` runs end to end on a tiny budget and reports its figures with the sizes a correct
+benchmark gives (speed targets are measured by the command, not asserted here)."""
+
+import json
+
+import pytest
+
+
+@pytest.mark.slow
+def test_objectnav_benchmark_small() -> None:
+    from policies.learned.bench import run_benchmark
+
+    out = run_benchmark(steps=20, rollouts=1, workers=(1,))
+    json.dumps(out)
+    for kind in ("forward", "turn"):
+        row = out["env"][kind]
+        assert 0.5 <= row["ratio"] <= 3.0 and row["raw_substeps_median"] == row["substeps_median"], row
+    (ppo,) = out["ppo"]
+    assert ppo["workers"] == 1 and ppo["samples"] == 128 and 0 < ppo["rollout_over_raw_floor"] <= 1.5, ppo
+    split = out["split"]
+    assert split["per_sample_ms"] > split["physics_ms"] > 0 and split["render_ms"] > 0, split
