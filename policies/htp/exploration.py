@@ -170,6 +170,63 @@ class CNNScorer(Module):
         return out
 
 
+class GCNScorer(Module):
+    """HTP-GCN's scorer: Q-values of every node-direction from the graph as a whole
+    (`policies.learned.gcn.GCNQNet`, checkpoint ``gcn``; node features F_A's latents, so the encoder must be
+    the auto-encoder), -inf where no frontier is. ``epsilon``: the probability per step of uniform random
+    scores instead (the Q-learning trainer's exploration; 0 when evaluating). The node-direction chosen last
+    keeps a ``commit`` bonus, as the other scorers' do. ``net`` gives the network itself (the trainer's)."""
+
+    name = "gcn"
+
+    def __init__(
+        self,
+        checkpoint: str | None = None,
+        net=None,
+        epsilon: float = 0.0,
+        commit: float = 0.05,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(seed)
+        if net is None:
+            import torch
+
+            from policies.learned import store
+
+            torch.set_num_threads(1)
+            net, self.card = store.load("gcn", checkpoint)
+        self.net = net
+        if not 0.0 <= epsilon <= 1.0:
+            raise ValueError(f"epsilon must be a probability, got {epsilon}")
+        self.epsilon = float(epsilon)
+        self.commit = float(commit)
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_choice: tuple[int, int] | None = None
+        self.explored = False  # whether the last scores were epsilon's random ones
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        g = ctx.graph
+        out = np.full((g.num_nodes, g.d), -np.inf)
+        if not g.frontier_mask.any():
+            return out
+        if g.feature_dim != self.net.feature_dim or g.d != self.net.directions:
+            raise ValueError(
+                f"the GCN scorer was trained on {self.net.directions} node-directions of {self.net.feature_dim}-d "
+                f"features; this graph has {g.d} of {g.feature_dim}-d: use encoder='autoencoder' and the "
+                "directions it was trained with"
+            )
+        self.explored = bool(self.epsilon) and bool(self.rng.random() < self.epsilon)
+        q = self.rng.random(out.shape) if self.explored else self.net.q_values(g, ctx.t, ctx.max_steps)
+        out[g.frontier_mask] = q[g.frontier_mask]
+        if self.last_choice is not None and self.last_choice[0] < g.num_nodes and np.isfinite(out[self.last_choice]):
+            out[self.last_choice] += self.commit
+        i, j = np.unravel_index(int(np.argmax(out)), out.shape)
+        self.last_choice = (int(i), int(j))
+        return out
+
+
 class RandomScorer(Module):
     """Uniform random scores for the node-directions with a frontier, drawn afresh every ``redraw_every``
     steps (default 1: every step, as the ablation replaces a predictor that is re-run every step, the GCN

@@ -40,13 +40,13 @@ import numpy as np
 
 from policies.learned.frames import (
     EXPLORE_SECTORS_DEG,
-    MIN_VISIBLE_PX,
     SCHEMA_VERSION,
     downsample_mask,
     exploration_label,
     frame_input,
     read_meta,
     sector_of,
+    true_view,
     write_shard,
 )
 
@@ -94,7 +94,7 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
     from mjhot.walk import RandomWalk
     from planners.egomap import EgoMap
     from policies.htp.config import HTPConfig
-    from policies.htp.perception import CLOSENESS_RANGE_M, ColourSegmenter, closeness_of
+    from policies.htp.perception import ColourSegmenter, closeness_of
 
     t0 = time.perf_counter()
     ds = load_dataset(settings.dataset)
@@ -118,31 +118,26 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
             k, info.camera, cfg.hue_tol, cfg.sat_tol, cfg.value_frac, cfg.min_pixels, cfg.max_depth
         )
         ego = EgoMap(info.camera, size_m=cfg.map_size_m, max_depth=cfg.max_depth)
-        camera = task.robot.camera
         found = np.zeros(k + 2, dtype=bool)
         rows: dict[str, list] = {}
         ts = env.reset()
         physics = env.physics  # the reset may have built a new one
-        ids = task.prop_geom_ids(physics)
         ego.reset(tuple(np.asarray(ts.observation["robot/pose"], dtype=np.float64)[:2]))
         steps = min(budget * settings.every, info.max_steps)
         for t in range(steps + 1):
             obs = ts.observation
             rgb, depth = np.asarray(obs["robot/rgb"]), np.asarray(obs["robot/depth"])
             odom = np.asarray(obs["robot/pose"], dtype=np.float64)
-            seg = camera.segment(physics)
-            mask = np.full(seg.shape, -1, dtype=np.int8)
-            for i, g in enumerate(ids):
-                mask[seg == g] = i
-            ego.integrate(depth, odom, ignore=mask >= 0)  # props are not obstacles (HTP leaves them out too)
-            visible = np.bincount(mask[mask >= 0].ravel(), minlength=k + 2)
-            pose = np.asarray(task.robot.true_pose(physics), dtype=np.float64)
-            where = task.prop_positions(physics)
-            shown = where[:, 2] > -1.0  # held props wait below the floor
-            dist = np.hypot(where[:, 0] - pose[0], where[:, 1] - pose[1])
-            closeness = np.where(
-                shown & (visible >= MIN_VISIBLE_PX) & (dist < CLOSENESS_RANGE_M), 1.0 - dist / CLOSENESS_RANGE_M, 0.0
+            view = true_view(task, physics, k)
+            mask, visible, pose, where, dist, closeness = (
+                view.mask,
+                view.visible_px,
+                view.pose,
+                view.where,
+                view.distance,
+                view.closeness,
             )
+            ego.integrate(depth, odom, ignore=mask >= 0)  # props are not obstacles (HTP leaves them out too)
             if t % settings.every == 0 and len(rows.get("step", [])) < budget:
                 explore, has_frontier = _exploration_labels(task, ego, odom, where, ~found)
                 dets = colour.detect(rgb, depth, odom)

@@ -197,3 +197,35 @@ def load_frames(folders: str | Path | Iterable[str | Path], keys: Sequence[str] 
                 parts[k].append(arrays[k])
             metas.append(meta)
     return FrameSet({k: np.concatenate(v) for k, v in parts.items()}, metas)
+
+
+@dataclass
+class TrueView:
+    """What the simulator says the current frame shows of the K + 2 objects (the labels' ground truth)."""
+
+    mask: np.ndarray  # (H, W) int8 object index of each pixel, -1 none
+    visible_px: np.ndarray  # (K + 2,) pixels of each object
+    distance: np.ndarray  # (K + 2,) m from the base centre to each object's centre
+    closeness: np.ndarray  # (K + 2,) max(1 - d / 5, 0) of each object shown, 0 for the others
+    pose: np.ndarray  # true (x, y, yaw)
+    where: np.ndarray  # (K + 2, 3) where each object is drawn
+
+
+def true_view(task, physics, k: int) -> TrueView:
+    """The segmentation render of the robot's camera in a Long-HOT ``task``: which objects it shows (at least
+    `MIN_VISIBLE_PX` pixels, not held) and their closeness labels (section 4.1: max(1 - d / 5, 0) within 5 m)."""
+    from policies.htp.perception import CLOSENESS_RANGE_M
+
+    seg = task.robot.camera.segment(physics)
+    mask = np.full(seg.shape, -1, dtype=np.int8)
+    for i, g in enumerate(task.prop_geom_ids(physics)):
+        mask[seg == g] = i
+    visible = np.bincount(mask[mask >= 0].ravel(), minlength=k + 2)
+    pose = np.asarray(task.robot.true_pose(physics), dtype=np.float64)
+    where = task.prop_positions(physics)
+    shown = where[:, 2] > -1.0  # held props wait below the floor
+    dist = np.hypot(where[:, 0] - pose[0], where[:, 1] - pose[1])
+    closeness = np.where(
+        shown & (visible >= MIN_VISIBLE_PX) & (dist < CLOSENESS_RANGE_M), 1.0 - dist / CLOSENESS_RANGE_M, 0.0
+    )
+    return TrueView(mask, visible, dist, closeness, pose, where)

@@ -14,6 +14,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from policies.learned.gcn import GCNQNet
 from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, ObjectNavActor
 
 FORMAT = 1
@@ -23,6 +24,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "exploration": ExplorationCNN,
     "autoencoder": AutoEncoder,
     "objectnav": ObjectNavActor,
+    "gcn": GCNQNet,
 }
 
 

@@ -491,8 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "module",
-        choices=[*sorted(SPECS), "objectnav"],
-        help="which learned module (objectnav: the PPO object-navigation policy, see mjhot train objectnav -h)",
+        choices=[*sorted(SPECS), "objectnav", "gcn"],
+        help="which learned module (objectnav: the PPO object-navigation policy, see mjhot train objectnav -h; "
+        "gcn: the GCN exploration scorer, see mjhot train gcn -h)",
     )
     p.add_argument(
         "--data",
@@ -520,6 +521,10 @@ def main(argv: list[str] | None = None) -> int:
         from policies.learned import objectnav
 
         return objectnav.main(argv[1:])
+    if argv[:1] == ["gcn"]:  # the GCN exploration scorer: Q-learning in HTP (policies.learned.gcn_train)
+        from policies.learned import gcn_train
+
+        return gcn_train.main(argv[1:])
     args = build_parser().parse_args(argv)
     settings = TrainSettings(
         args.module,

@@ -1,0 +1,61 @@
+"""The GCN exploration scorer's network and its input (paper section 4.1, "Weighted frontier exploration",
+the GCN variant): three graph-convolution layers (torch_geometric's `GCNConv`, symmetric normalisation
+with self loops) and a fully connected head over HTP's topological graph, one Q-value per node-direction.
+
+Node features (`graph_input`), per node: the D node-direction features of F_A (D x F, the auto-encoder's
+latents; zeros where no frame was seen from there), the time since the last visit as a fraction of the
+episode's step limit, and the frontier mask (D: which node-directions have a frontier). Edges: the graph's
+edges (consecutive nodes the robot moved between), both ways. The Q-values of node-directions without a
+frontier are meaningless; the scorer masks them.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import torch
+from torch import nn
+
+
+def input_dim(feature_dim: int, directions: int) -> int:
+    return directions * feature_dim + 1 + directions
+
+
+def graph_input(graph, t: int, max_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x (N, `input_dim`) float32, edge_index (2, E) int64 with both directions, frontier mask (N, D))
+    of a `policies.htp.graph.TopoGraph` at step ``t``."""
+    n, d = graph.num_nodes, graph.d
+    age = (t - graph.last_visit.astype(np.float32)) / float(max(max_steps, 1))
+    mask = graph.frontier_mask.copy()
+    x = np.concatenate(
+        [graph.features.reshape(n, -1).astype(np.float32), age.reshape(n, 1), mask.astype(np.float32)], axis=1
+    )
+    pairs = np.asarray(sorted(graph.edges), dtype=np.int64).reshape(-1, 2)
+    edge_index = np.concatenate([pairs, pairs[:, ::-1]]).T.copy() if len(pairs) else np.zeros((2, 0), np.int64)
+    assert x.shape == (n, input_dim(graph.feature_dim, d))
+    return x, edge_index, mask
+
+
+class GCNQNet(nn.Module):
+    """Q-values (N, D) of the node-directions of a graph from `graph_input`'s x and edge_index."""
+
+    def __init__(self, feature_dim: int = 32, directions: int = 12, hidden: int = 128) -> None:
+        super().__init__()
+        from torch_geometric.nn import GCNConv
+
+        self.feature_dim, self.directions, self.hidden = int(feature_dim), int(directions), int(hidden)
+        dims = [input_dim(self.feature_dim, self.directions), self.hidden, self.hidden, self.hidden]
+        self.convs = nn.ModuleList(GCNConv(a, b) for a, b in itertools.pairwise(dims))
+        self.head = nn.Sequential(nn.Linear(self.hidden, self.hidden), nn.ReLU(), nn.Linear(self.hidden, directions))
+
+    def forward(self, x: torch.Tensor, edge_index: torch.Tensor) -> torch.Tensor:
+        for conv in self.convs:
+            x = torch.relu(conv(x, edge_index))
+        return self.head(x)
+
+    def q_values(self, graph, t: int, max_steps: int) -> np.ndarray:
+        """(N, D) Q-values of ``graph`` at step ``t`` (numpy in, numpy out, no gradient)."""
+        x, edge_index, _ = graph_input(graph, t, max_steps)
+        with torch.no_grad():
+            return self(torch.from_numpy(x), torch.from_numpy(edge_index)).numpy()

@@ -1,0 +1,353 @@
+"""`mjhot train gcn`: the GCN exploration scorer (`policies.learned.gcn`) trained by Q-learning on the
+object-finding reward of the paper's section 4.1, eq. (1).
+
+The actor is HTP with F_A's node features (``encoder="autoencoder"``, the shipped checkpoint), the colour
+closeness and servo object navigation, and the GCN as its scorer, epsilon-greedy (epsilon decays linearly
+from ``epsilon_start`` to ``epsilon_end`` over ``epsilon_steps`` env steps). It plays Long-HOT episodes of a
+train-split dataset, each cut after ``episode_steps`` steps (finding the objects is the first part of an
+episode). Every ``decide_every`` steps in which HTP explores and a frontier exists, the graph, its frontier
+mask and the node-direction the scorer chose are a decision; between two decisions the reward sums:
+
+- ``found_bonus`` for each of the K + 2 objects (targets, container, goal) seen for the first time in view and
+  within 5 m (the simulator's segmentation render, `policies.learned.frames.true_view`: the closeness
+  labels' ground truth),
+- ``success_bonus`` once all K + 2 are found (the episode ends there),
+- ``slack`` every step.
+
+Q-learning: a replay buffer of ``buffer`` decisions (graph, action, reward, discount, next graph), one
+update of a mini-batch of ``batch`` graphs (torch_geometric batching) per decision after ``warmup``
+decisions, Huber loss on r + gamma^k max_{a' with a frontier} Q_target(s', a'), a target network copied
+every ``target_every`` updates, Adam.
+
+The run folder (default ``runs/train/gcn``) holds ``settings.json``, ``checkpoint.pt`` (networks, optimiser,
+counters; not the replay buffer, which a resumed run fills again), ``train.jsonl`` (per episode: steps,
+objects found, return, loss, epsilon), TensorBoard logs, and ``model.pt`` at the end. A rerun resumes; a larger
+``--steps`` continues; other settings are refused unless ``--fresh``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class GCNTrainSettings:
+    steps: int = 40_000  # env steps in all
+    dataset: str = "train_mini"
+    episode_steps: int = 500
+    decide_every: int = 5
+    gamma: float = 0.9  # per decision (decide_every steps)
+    lr: float = 5e-4
+    batch: int = 32
+    buffer: int = 10_000
+    warmup: int = 100
+    target_every: int = 200
+    epsilon_start: float = 1.0
+    epsilon_end: float = 0.1
+    epsilon_steps: int = 15_000
+    found_bonus: float = 1.0
+    success_bonus: float = 3.0
+    slack: float = -0.01
+    hidden: int = 128
+    seed: int = 0
+    device: str = "cpu"
+
+    RESUMABLE = ("steps", "device")
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "episode_steps", "decide_every", "batch", "buffer", "target_every", "hidden"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
+
+    def epsilon(self, step: int) -> float:
+        frac = min(1.0, step / max(self.epsilon_steps, 1))
+        return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
+
+
+@dataclass
+class Decision:
+    x: np.ndarray
+    edge_index: np.ndarray
+    mask: np.ndarray  # (N, D) frontier mask
+    action: int  # flat index i * D + j
+
+
+class Replay:
+    """A bounded buffer of transitions (decision, reward, discount to the next, next decision or None)."""
+
+    def __init__(self, size: int, seed: int) -> None:
+        self.items: deque = deque(maxlen=size)
+        self.rng = np.random.default_rng(seed)
+
+    def add(self, s: Decision, reward: float, discount: float, nxt: Decision | None) -> None:
+        self.items.append((s, float(reward), float(discount), nxt))
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def sample(self, n: int) -> list:
+        return [self.items[i] for i in self.rng.integers(len(self.items), size=n)]
+
+
+def _batch(decisions: list[Decision], device: str):
+    import torch
+    from torch_geometric.data import Batch, Data
+
+    data = [
+        Data(x=torch.from_numpy(d.x), edge_index=torch.from_numpy(d.edge_index), mask=torch.from_numpy(d.mask))
+        for d in decisions
+    ]
+    return Batch.from_data_list(data).to(device)
+
+
+def td_loss(online, target, transitions: list, device: str = "cpu"):
+    """Huber loss of Q(s, a) against r + discount * max over frontier node-directions of Q_target(s')."""
+    import torch
+    from torch.nn import functional as F
+    from torch_geometric.utils import scatter
+
+    states = _batch([t[0] for t in transitions], device)
+    q = online(states.x, states.edge_index)  # (sum N, D)
+    d = q.shape[1]
+    offsets = states.ptr[:-1] * d
+    actions = torch.tensor([t[0].action for t in transitions], device=device) + offsets
+    q_sa = q.reshape(-1)[actions]
+    rewards = torch.tensor([t[1] for t in transitions], dtype=torch.float32, device=device)
+    discounts = torch.tensor([t[2] for t in transitions], dtype=torch.float32, device=device)
+    following = [t[3] for t in transitions]
+    best = torch.zeros(len(transitions), device=device)
+    live = [i for i, n in enumerate(following) if n is not None and n.mask.any()]
+    if live:
+        nxt = _batch([following[i] for i in live], device)
+        with torch.no_grad():
+            qn = target(nxt.x, nxt.edge_index).masked_fill(~nxt.mask, -torch.inf)
+            per_node = qn.max(dim=1).values
+            best[live] = scatter(per_node, nxt.batch, dim=0, dim_size=len(live), reduce="max")
+    targets = rewards + discounts * best
+    return F.smooth_l1_loss(q_sa, targets)
+
+
+def _found(task, physics, k: int) -> np.ndarray:
+    from policies.learned.frames import true_view
+
+    return true_view(task, physics, k).closeness > 0
+
+
+def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_minutes: float = 85.0, progress=True):
+    """Train (or resume) into ``out``; returns a summary (see the module docstring)."""
+    import torch
+    from torch.utils.tensorboard import SummaryWriter
+    from tqdm import tqdm
+
+    from mjhot.agents import env_info, episode_seed
+    from mjhot.env import make_longhot_env
+    from mjhot.episodes.dataset import load_dataset
+    from policies.htp.agent import HTPAgent
+    from policies.htp.exploration import GCNScorer
+    from policies.htp.fsm import Kind
+    from policies.learned.gcn import GCNQNet, graph_input
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings_path, ckpt_path = out / "settings.json", out / CHECKPOINT
+    if fresh:
+        for p in (ckpt_path, out / "train.jsonl", out / "model.pt"):
+            p.unlink(missing_ok=True)
+    elif settings_path.exists() and ckpt_path.exists():
+        old = json.loads(settings_path.read_text())
+        mine = {k: v for k, v in asdict(settings).items() if k not in settings.RESUMABLE}
+        if mine != {k: v for k, v in old.items() if k not in settings.RESUMABLE}:
+            raise ValueError(f"{out} holds a gcn run with other settings; use another --out or --fresh")
+    settings_path.write_text(json.dumps(asdict(settings), indent=2))
+    ds = load_dataset(settings.dataset)
+    if ds.split == "test":
+        raise ValueError(f"{settings.dataset} is a test-split dataset: train on train houses only")
+    torch.manual_seed(settings.seed)
+    torch.set_num_threads(1)
+    agent = HTPAgent({"encoder": "autoencoder"}, seed=settings.seed)
+    feature_dim = int(agent.encoder.dim)
+    online = GCNQNet(feature_dim, agent.config.directions, settings.hidden).to(settings.device)
+    target = GCNQNet(feature_dim, agent.config.directions, settings.hidden).to(settings.device)
+    optim = torch.optim.Adam(online.parameters(), lr=settings.lr)
+    state = {"steps": 0, "updates": 0, "episodes": 0}
+    if ckpt_path.exists() and not fresh:
+        saved = torch.load(ckpt_path, map_location=settings.device, weights_only=True)
+        online.load_state_dict(saved["online"])
+        target.load_state_dict(saved["target"])
+        optim.load_state_dict(saved["optim"])
+        state = saved["state"]
+    else:
+        target.load_state_dict(online.state_dict())
+    scorer = GCNScorer(net=online, epsilon=settings.epsilon(state["steps"]), seed=settings.seed)
+    agent.scorer = scorer
+    replay = Replay(settings.buffer, settings.seed + state["episodes"])
+    writer = SummaryWriter(str(out / "tb"))
+    deadline = time.monotonic() + 60 * max_minutes
+    start_steps = state["steps"]
+    order = np.random.default_rng(settings.seed).permutation(len(ds.episodes))
+    bar = tqdm(total=settings.steps, initial=state["steps"], desc="train gcn", unit="step", disable=not progress)
+    env = None
+    try:
+        while state["steps"] < settings.steps and time.monotonic() < deadline:
+            ep = ds.episodes[int(order[state["episodes"] % len(order)])]
+            if env is not None:
+                env.close()
+            env = make_longhot_env(episodes=[ep])
+            agent.configure(env_info(env))
+            agent.seed((episode_seed(ep.episode_id) ^ settings.seed) & 0x7FFFFFFF)
+            agent.scorer = scorer
+            scorer.net = online
+            ts = env.reset()
+            agent.reset()
+            k = ep.k
+            found = np.zeros(k + 2, dtype=bool)
+            pending: tuple[Decision, float, float] | None = None  # the last decision, its reward and discount
+            ep_return, ep_loss, losses = 0.0, 0.0, 0
+            online.eval()
+            for t in range(settings.episode_steps):
+                scorer.epsilon = settings.epsilon(state["steps"])
+                action = agent(ts)
+                g = agent.graph
+                decide = (
+                    t % settings.decide_every == 0
+                    and agent.subtask is not None
+                    and agent.subtask.kind is Kind.EXPLORE
+                    and g is not None
+                    and scorer.last_choice is not None
+                    and g.frontier_mask.any()
+                )
+                if decide:
+                    x, edge_index, mask = graph_input(g, agent.ctx.t, agent.max_steps)
+                    i, j = scorer.last_choice
+                    now = Decision(x, edge_index, mask, int(i) * g.d + int(j))
+                    if pending is not None:
+                        replay.add(pending[0], pending[1], pending[2], now)
+                    pending = (now, 0.0, 1.0)
+                    if len(replay) >= max(settings.warmup, settings.batch):
+                        online.train()
+                        loss = td_loss(online, target, replay.sample(settings.batch), settings.device)
+                        optim.zero_grad()
+                        loss.backward()
+                        optim.step()
+                        online.eval()
+                        state["updates"] += 1
+                        ep_loss += loss.item()
+                        losses += 1
+                        if state["updates"] % settings.target_every == 0:
+                            target.load_state_dict(online.state_dict())
+                ts = env.step(action)
+                state["steps"] += 1
+                bar.update(1)
+                new = _found(env.task, env.physics, k) & ~found
+                found |= new
+                reward = settings.slack + settings.found_bonus * int(new.sum())
+                done = bool(found.all())
+                if done:
+                    reward += settings.success_bonus
+                ep_return += reward
+                if pending is not None:
+                    s, r, disc = pending
+                    pending = (s, r + disc * reward, disc * settings.gamma ** (1.0 / settings.decide_every))
+                if done or ts.last() or state["steps"] >= settings.steps:
+                    break
+            if pending is not None:  # the episode's last decision: terminal on success, else cut (bootstrap 0)
+                replay.add(pending[0], pending[1], 0.0, None)
+            state["episodes"] += 1
+            row = {
+                "steps": state["steps"],
+                "episode": ep.episode_id,
+                "episode_steps": t + 1,
+                "found": int(found.sum()),
+                "objects": k + 2,
+                "return": round(ep_return, 4),
+                "loss": round(ep_loss / losses, 5) if losses else None,
+                "epsilon": round(scorer.epsilon, 4),
+                "updates": state["updates"],
+            }
+            with open(out / "train.jsonl", "a") as f:
+                f.write(json.dumps(row) + "\n")
+            writer.add_scalar("train/found", row["found"], state["steps"])
+            writer.add_scalar("train/return", row["return"], state["steps"])
+            if row["loss"] is not None:
+                writer.add_scalar("train/loss", row["loss"], state["steps"])
+            _save(ckpt_path, online, target, optim, state)
+    finally:
+        bar.close()
+        writer.close()
+        if env is not None:
+            env.close()
+    finished = state["steps"] >= settings.steps
+    if finished:
+        _export_model(out / "model.pt", online, feature_dim, agent.config.directions, settings, state)
+    return {
+        "module": "gcn",
+        "finished": finished,
+        "steps": state["steps"],
+        "steps_this_run": state["steps"] - start_steps,
+        "updates": state["updates"],
+        "episodes": state["episodes"],
+        "checkpoint": str(ckpt_path),
+    }
+
+
+def _save(path: Path, online, target, optim, state: dict) -> None:
+    import torch
+
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(
+        {"online": online.state_dict(), "target": target.state_dict(), "optim": optim.state_dict(), "state": state},
+        tmp,
+    )
+    tmp.replace(path)
+
+
+def _export_model(path: Path, online, feature_dim: int, directions: int, settings, state: dict) -> None:
+    from mjhot.bench.common import code_version, machine_info
+    from policies.learned import store
+
+    kwargs = {"feature_dim": feature_dim, "directions": directions, "hidden": settings.hidden}
+    card = {
+        "settings": asdict(settings),
+        "steps": state["steps"],
+        "updates": state["updates"],
+        "episodes": state["episodes"],
+        "parameters": int(sum(p.numel() for p in online.parameters())),
+        "code": code_version(),
+        "machine": machine_info(),
+    }
+    store.save(path, store.pack("gcn", online.cpu(), kwargs, card))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="mjhot train gcn", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    d = GCNTrainSettings()
+    for name, value in asdict(d).items():
+        p.add_argument(f"--{name.replace('_', '-')}", type=type(value), default=value)
+    p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
+    p.add_argument("--out", default="runs/train/gcn", help="run folder; a rerun resumes")
+    p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    fields = {k: v for k, v in vars(args).items() if k in GCNTrainSettings.__dataclass_fields__}
+    summary = train(GCNTrainSettings(**fields), args.out, fresh=args.fresh, max_minutes=args.max_minutes)
+    print(json.dumps(summary, indent=2))
+    if not summary["finished"]:
+        print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)
+    return 0

@@ -1,0 +1,68 @@
+"""The GCN scorer's input and network: node features and both-way edges from HTP's graph, Q-values that
+follow the graph (relabelling the nodes relabels the Q-values; an edge changes its ends' values), and the
+scorer's masking and epsilon."""
+
+import numpy as np
+import pytest
+import torch
+
+from policies.htp.graph import TopoGraph
+from policies.learned.gcn import GCNQNet, graph_input, input_dim
+
+
+def _graph(features: int = 8) -> TopoGraph:
+    g = TopoGraph(num_objects=6, feature_dim=features)
+    for t, xy in enumerate([(0.0, 0.0), (3.0, 0.0), (6.0, 0.0), (6.0, 3.0)]):
+        g.localise((*xy, 0.0), 10 * t)
+    rng = np.random.default_rng(0)
+    g.features[:] = rng.normal(size=g.features.shape)
+    g.frontier_mask[1, 3] = g.frontier_mask[3, 0] = g.frontier_mask[3, 7] = True
+    return g
+
+
+def test_graph_input_holds_features_age_mask_and_both_way_edges() -> None:
+    g = _graph()
+    x, edge_index, mask = graph_input(g, t=40, max_steps=100)
+    assert x.shape == (4, input_dim(8, 12)) == (4, 12 * 8 + 1 + 12) and x.dtype == np.float32
+    assert np.array_equal(x[:, : 12 * 8], g.features.reshape(4, -1))
+    assert np.allclose(x[:, 12 * 8], (40 - np.array([0, 10, 20, 30])) / 100)  # time since the last visit
+    assert np.array_equal(x[:, -12:].astype(bool), g.frontier_mask) and np.array_equal(mask, g.frontier_mask)
+    pairs = set(map(tuple, edge_index.T.tolist()))
+    assert {(0, 1), (1, 0), (1, 2), (2, 1), (2, 3), (3, 2)} == pairs
+
+
+def test_q_values_follow_the_graph() -> None:
+    torch.manual_seed(0)
+    net = GCNQNet(feature_dim=8, hidden=16).eval()
+    g = _graph()
+    x, edge_index, _ = graph_input(g, 40, 100)
+    with torch.no_grad():
+        q = net(torch.from_numpy(x), torch.from_numpy(edge_index)).numpy()
+        assert q.shape == (4, 12)
+        perm = np.array([2, 0, 3, 1])  # new node i is old node perm[i]
+        inverse = np.argsort(perm)
+        q_perm = net(torch.from_numpy(x[perm]), torch.from_numpy(inverse[edge_index])).numpy()
+        assert np.allclose(q_perm, q[perm], atol=1e-5)
+        extra = np.concatenate([edge_index, [[0, 3], [3, 0]]], axis=1)  # a loop closure between nodes 0 and 3
+        q_extra = net(torch.from_numpy(x), torch.from_numpy(extra)).numpy()
+    assert not np.allclose(q_extra[0], q[0]) and not np.allclose(q_extra[3], q[3])
+    assert np.allclose(net.q_values(g, 40, 100), q, atol=1e-6)
+
+
+def test_the_scorer_masks_node_directions_without_a_frontier() -> None:
+    import dataclasses
+
+    from policies.htp.exploration import GCNScorer
+    from tests.policies.htp.contexts import make_ctx
+
+    torch.manual_seed(0)
+    g = _graph()
+    ctx = dataclasses.replace(make_ctx(g, (6.0, 3.0, 0.0), 40), max_steps=100)
+    scorer = GCNScorer(net=GCNQNet(feature_dim=8, hidden=16).eval())
+    s = scorer.scores(ctx)
+    assert np.isfinite(s[g.frontier_mask]).all() and np.isneginf(s[~g.frontier_mask]).all()
+    assert scorer.last_choice == tuple(int(v) for v in np.unravel_index(np.argmax(s), s.shape))
+    random = GCNScorer(net=scorer.net, epsilon=1.0, seed=1)
+    assert np.isfinite(random.scores(ctx)[g.frontier_mask]).all() and random.explored
+    with pytest.raises(ValueError, match="encoder='autoencoder'"):
+        GCNScorer(net=GCNQNet(feature_dim=32)).scores(ctx)

@@ -1,0 +1,56 @@
+"""`mjhot train gcn`: Q-learning in HTP for a few hundred steps runs, its loss fits a fixed target, a rerun
+with a larger budget resumes, and the exported network reloads to the same choices."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from policies.learned import gcn_train as gt
+from policies.learned.gcn import GCNQNet
+from tests.policies.learned.test_gcn import _graph
+
+TINY = dict(steps=160, episode_steps=80, decide_every=2, warmup=3, batch=2, target_every=5, epsilon_steps=80)
+
+
+def test_the_td_loss_fits_a_fixed_target() -> None:
+    torch.manual_seed(0)
+    online, target = GCNQNet(feature_dim=8, hidden=16), GCNQNet(feature_dim=8, hidden=16)
+    from policies.learned.gcn import graph_input
+
+    g = _graph()
+    x, edge_index, mask = graph_input(g, 40, 100)
+    s = gt.Decision(x, edge_index, mask, 1 * g.d + 3)
+    batch = [(s, 1.0, 0.0, None), (gt.Decision(x, edge_index, mask, 3 * g.d + 7), -0.5, 0.9, s)]
+    optim = torch.optim.Adam(online.parameters(), lr=1e-2)
+    first = float(gt.td_loss(online, target, batch))
+    for _ in range(60):
+        loss = gt.td_loss(online, target, batch)
+        optim.zero_grad()
+        loss.backward()
+        optim.step()
+    assert float(loss) < 0.05 * first
+
+
+def test_train_resume_and_reload(tmp_path) -> None:
+    first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
+    assert first["finished"] and first["steps"] == 160 and first["updates"] > 0
+    rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
+    assert rows and all(0 <= r["found"] <= r["objects"] for r in rows) and any(r["loss"] is not None for r in rows)
+    more = gt.train(gt.GCNTrainSettings(**{**TINY, "steps": 200}), tmp_path, progress=False)
+    assert more["steps"] == 200 and more["steps_this_run"] == 40  # resumed, not restarted
+    with pytest.raises(ValueError, match="other settings"):
+        gt.train(gt.GCNTrainSettings(**{**TINY, "lr": 1e-2}), tmp_path, progress=False)
+
+    from policies.htp.exploration import GCNScorer
+
+    saved = torch.load(tmp_path / gt.CHECKPOINT, weights_only=True)
+    net = GCNQNet(feature_dim=32)
+    net.load_state_dict(saved["online"])
+    shipped = GCNScorer(checkpoint=str(tmp_path / "model.pt"))
+    g = _graph(features=32)
+    g.frontier_mask[:] = True
+    q, q16 = net.eval().q_values(g, 40, 100), shipped.net.q_values(g, 40, 100)
+    assert np.allclose(q, q16, atol=0.02 * (1 + np.abs(q).max()))
+    assert np.argmax(q) == np.argmax(q16) or np.isclose(q.ravel()[np.argmax(q16)], q.max(), atol=1e-2)
