@@ -59,10 +59,12 @@ class GCNTrainSettings:
     success_bonus: float = 3.0
     slack: float = -0.01
     hidden: int = 128
+    val: str = "val_mini"
+    val_episodes: int = 6  # the first episode of each of this many val houses, once each at the end
     seed: int = 0
     device: str = "cpu"
 
-    RESUMABLE = ("steps", "device")
+    RESUMABLE = ("steps", "device", "val_episodes")
 
     def __post_init__(self) -> None:
         for name in ("steps", "episode_steps", "decide_every", "batch", "buffer", "target_every", "hidden"):
@@ -143,6 +145,56 @@ def _found(task, physics, k: int) -> np.ndarray:
     from policies.learned.frames import true_view
 
     return true_view(task, physics, k).closeness > 0
+
+
+def val_episodes(dataset: str, n: int) -> list:
+    """The first episode of each of the first ``n`` houses of a val-split dataset."""
+    from mjhot.episodes.dataset import load_dataset
+
+    ds = load_dataset(dataset)
+    if ds.split != "val":
+        raise ValueError(f"{dataset} is a {ds.split}-split dataset: the GCN's figures come from val houses")
+    firsts: dict[tuple[str, int], object] = {}
+    for ep in ds.episodes:
+        firsts.setdefault((ep.house_size, ep.house_seed), ep)
+    return list(firsts.values())[:n]
+
+
+def finding_rate(make_agent, episodes: list, episode_steps: int, seed: int = 0) -> dict:
+    """Objects (of the K + 2) an HTP agent finds per 1,000 steps over ``episodes``, each cut at
+    ``episode_steps`` or when all are found: the GCN card's figure, and NearestFrontier's beside it."""
+    from mjhot.agents import env_info, episode_seed
+    from mjhot.env import make_longhot_env
+
+    found_total, steps_total, all_found = 0, 0, 0
+    for ep in episodes:
+        env = make_longhot_env(episodes=[ep])
+        try:
+            agent = make_agent()
+            agent.configure(env_info(env))
+            agent.seed((episode_seed(ep.episode_id) ^ seed) & 0x7FFFFFFF)
+            ts = env.reset()
+            agent.reset()
+            found = np.zeros(ep.k + 2, dtype=bool)
+            taken = 0
+            for _ in range(episode_steps):
+                ts = env.step(agent(ts))
+                taken += 1
+                found |= _found(env.task, env.physics, ep.k)
+                if found.all() or ts.last():
+                    break
+        finally:
+            env.close()
+        found_total += int(found.sum())
+        steps_total += taken
+        all_found += bool(found.all())
+    return {
+        "episodes": len(episodes),
+        "steps": steps_total,
+        "found": found_total,
+        "found_per_1000_steps": round(1000 * found_total / max(steps_total, 1), 2),
+        "all_found": all_found,
+    }
 
 
 def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_minutes: float = 85.0, progress=True):
@@ -289,8 +341,10 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         if env is not None:
             env.close()
     finished = state["steps"] >= settings.steps
+    val = None
     if finished:
-        _export_model(out / "model.pt", online, feature_dim, agent.config.directions, settings, state)
+        val = _val(settings, online, out)
+        _export_model(out / "model.pt", online, feature_dim, agent.config.directions, settings, state, val)
     return {
         "module": "gcn",
         "finished": finished,
@@ -298,8 +352,37 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         "steps_this_run": state["steps"] - start_steps,
         "updates": state["updates"],
         "episodes": state["episodes"],
+        "val": val,
         "checkpoint": str(ckpt_path),
     }
+
+
+def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
+    """Objects found per 1,000 steps on val houses: the GCN (greedy) beside HTP-NearestFrontier, the same
+    episodes and budget; written to ``out/val.json``."""
+    from policies.htp.agent import HTPAgent
+    from policies.htp.exploration import GCNScorer
+
+    if settings.val_episodes <= 0:
+        return None
+    episodes = val_episodes(settings.val, settings.val_episodes)
+
+    def gcn_agent():
+        agent = HTPAgent({"encoder": "autoencoder"}, seed=settings.seed)
+        agent.scorer = GCNScorer(net=online.eval(), seed=settings.seed)
+        return agent
+
+    val = {
+        "dataset": settings.val,
+        "episode_ids": [e.episode_id for e in episodes],
+        "episode_steps": settings.episode_steps,
+        "gcn": finding_rate(gcn_agent, episodes, settings.episode_steps, settings.seed),
+        "nearest_frontier": finding_rate(
+            lambda: HTPAgent(seed=settings.seed), episodes, settings.episode_steps, settings.seed
+        ),
+    }
+    (out / "val.json").write_text(json.dumps(val, indent=2) + "\n")
+    return val
 
 
 def _save(path: Path, online, target, optim, state: dict) -> None:
@@ -313,7 +396,9 @@ def _save(path: Path, online, target, optim, state: dict) -> None:
     tmp.replace(path)
 
 
-def _export_model(path: Path, online, feature_dim: int, directions: int, settings, state: dict) -> None:
+def _export_model(
+    path: Path, online, feature_dim: int, directions: int, settings, state: dict, val: dict | None
+) -> None:
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import store
 
@@ -324,6 +409,7 @@ def _export_model(path: Path, online, feature_dim: int, directions: int, setting
         "updates": state["updates"],
         "episodes": state["episodes"],
         "parameters": int(sum(p.numel() for p in online.parameters())),
+        "val": val,
         "code": code_version(),
         "machine": machine_info(),
     }
