@@ -230,7 +230,8 @@ class HTPAgent(AgentBase):
         if positions is not None:
             positions = np.array(positions, dtype=np.float64)
             positions[gone] = np.nan
-        graph.store(ctx.loc, self.encoder.encode(rgb, depth))  # ctx.loc localised this step already
+        if getattr(self.scorer, "reads_features", False):  # only the GCN reads F_A's node features
+            graph.store(ctx.loc, self.encoder.encode(rgb, depth))  # ctx.loc localised this step already
         self.memory.store(ctx, closeness, positions)
         self._track_hand(ctx)
         clock.lap("graph")

@@ -178,6 +178,7 @@ class GCNScorer(Module):
     keeps a ``commit`` bonus, as the other scorers' do. ``net`` gives the network itself (the trainer's)."""
 
     name = "gcn"
+    reads_features = True  # the agent encodes frames (F_A) only for a scorer that reads the node features
 
     def __init__(
         self,

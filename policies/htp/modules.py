@@ -117,7 +117,9 @@ class ClosenessSource(HTPModule, Protocol):
 
 
 class ExplorationScorer(HTPModule, Protocol):
-    """F_E: an exploration score per node-direction, (N, D), -inf where no frontier has it as parent."""
+    """F_E: an exploration score per node-direction, (N, D), -inf where no frontier has it as parent. A scorer
+    that reads the graph's node features says so with a true ``reads_features`` attribute: the agent runs
+    the encoder F_A only then (it costs a network pass a step, and nothing else reads the features)."""
 
     def scores(self, ctx: StepContext) -> np.ndarray: ...
 

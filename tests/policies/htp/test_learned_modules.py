@@ -56,12 +56,33 @@ def test_htp_cnn_runs_on_learned_modules(untrained) -> None:
         for _ in range(20):
             ts = env.step(agent(ts))
         g = agent.graph
-        assert g is not None and g.features.shape[-1] == 32 and np.isfinite(g.features).all()
+        assert g is not None and g.features.shape[-1] == 32
+        assert not g.features.any()  # the CNN scorer reads no node features, so F_A is not run
         closeness = agent.ctx.closeness
         assert closeness.shape == (6,) and ((0 <= closeness) & (closeness <= 1)).all()
         scores = g.exploration
         assert scores.shape == g.frontier_mask.shape and np.isfinite(scores[g.frontier_mask]).all()
         assert np.isneginf(scores[~g.frontier_mask]).all()
+    finally:
+        env.close()
+
+
+def test_the_encoder_runs_for_a_scorer_that_reads_the_features(untrained) -> None:
+    from policies.htp.exploration import GCNScorer
+    from policies.learned.gcn import GCNQNet
+
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        agent = HTPAgent({"encoder": {"name": "autoencoder", "checkpoint": untrained["autoencoder"]}})
+        agent.scorer = GCNScorer(net=GCNQNet(feature_dim=32, hidden=16).eval())
+        agent.configure(env.task.env_info())
+        ts = env.reset()
+        for _ in range(12):
+            ts = env.step(agent(ts))
+        g = agent.graph
+        seen = np.abs(g.features).sum(axis=-1) > 0  # node-directions a frame was encoded at
+        assert seen.any() and np.isfinite(g.features).all()
     finally:
         env.close()
 
