@@ -279,8 +279,9 @@ def models_block(_: dict) -> str:
             s = d["settings"]
             lines.append(
                 f"| [{name}](docs/models/{name}.md) | success {d['val_sampled']['success']:.3f}, SPL "
-                f"{d['val_sampled']['spl']:.3f} sampling its actions (most probable action: {v['success']:.3f}, "
-                f"{v['spl']:.3f}) on {v['episodes']} val starts 1-5 m away | {s['per_house']} starts in each house "
+                f"{d['val_sampled']['spl']:.3f} sampling its actions (most probable action: "
+                f"{d['val_argmax']['success']:.3f}, {d['val_argmax']['spl']:.3f}) on {v['episodes']} val starts "
+                f"1-5 m away | {s['per_house']} starts in each house "
                 f"of {s['train']} | "
                 f"{d['steps']:,} env steps (PPO), {d['minutes']} min | "
                 f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"

@@ -218,8 +218,9 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
         f"{houses}; "
         f"{s['resolution']} x {s['resolution']} px RGB-D; episodes end on success or after {s['max_steps']} steps",
-        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, once each: during training with the "
-        "most probable action, and the shipped weights once more sampling their actions (seeded)",
+        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, once each, actions sampled from a seeded "
+        "generator (as HTP acts); at export the shipped weights twice more, sampling and taking the most probable "
+        "action",
         f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
         f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
         "",
@@ -231,8 +232,9 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
             f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['spl']:.3f} "
             f"| {r['mean_steps']:.1f} |"
             for who, r in (
-                ("most probable action (SB3 deterministic; the curve below)", last),
-                ("sampled actions, float16 weights (HTP's default)", card["val_sampled"]),
+                ("sampled actions, the run's float32 weights (the curve below)", last),
+                ("sampled actions, the shipped float16 weights (HTP's default)", card["val_sampled"]),
+                ("the most probable action, the shipped weights", card["val_argmax"]),
             )
         ],
         "",
@@ -246,7 +248,8 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     ]
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
-    keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "settings")
+    keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "val_argmax")
+    keys += ("settings",)
     record = {k: card[k] for k in keys}
     record.update(
         module="objectnav",

@@ -166,23 +166,32 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     return VecMonitor(venv, info_keywords=("success",))
 
 
-def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = None) -> dict:
-    """Success, SPL and steps on each of ``episodes`` once: of ``model`` (SB3 PPO) acting deterministically,
-    or, with ``sample_seed``, of ``model`` as an `ObjectNavActor` (what ships) sampling its actions from a
-    generator seeded with it, as HTP's `PPOObjectNav` does by default."""
+def _probabilities(model):
+    """The action probabilities of one observation under ``model``: an `ObjectNavActor` or SB3's PPO."""
+    if hasattr(model, "probabilities"):
+        return model.probabilities
+    import torch
+
+    def probabilities(obs: dict) -> np.ndarray:
+        with torch.no_grad():
+            tensors, _ = model.policy.obs_to_tensor(obs)
+            return model.policy.get_distribution(tensors).distribution.probs[0].cpu().numpy()
+
+    return probabilities
+
+
+def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
+    """Success, SPL and steps on each of ``episodes`` once of ``model`` (SB3 PPO or an `ObjectNavActor`):
+    its actions sampled from a generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by
+    default, or (``sample_seed=None``) its most probable action."""
     from mjhot.env import HouseSwitchingEnvironment
 
-    if sample_seed is None:
+    probabilities = _probabilities(model)
+    rng = None if sample_seed is None else np.random.default_rng(sample_seed)
 
-        def act(obs: dict) -> int:
-            return int(model.predict(obs, deterministic=True)[0])
-
-    else:
-        rng = np.random.default_rng(sample_seed)
-
-        def act(obs: dict) -> int:
-            p = model.probabilities(obs)
-            return int(rng.choice(len(p), p=p / p.sum()))
+    def act(obs: dict) -> int:
+        p = probabilities(obs)
+        return int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
 
     env = make_env(episodes, settings, seed=settings.seed)
     inner = env.dm_env
@@ -208,7 +217,7 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
 
 def record_val(model, episodes: list, settings: ObjectNavTrainSettings, out: Path, logger=None) -> dict:
     """Evaluate on the val episodes, append the row to ``out/val.jsonl`` (and to TensorBoard via ``logger``)."""
-    figures = evaluate_policy(model, episodes, settings)
+    figures = evaluate_policy(model, episodes, settings, sample_seed=settings.seed)
     if logger is not None:
         for k in ("success", "spl", "mean_steps"):
             logger.record(f"val/{k}", figures[k])
@@ -409,7 +418,9 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
     )
     shipped.eval()
-    sampled = {"steps": int(model.num_timesteps), **evaluate_policy(shipped, val_eps, run, sample_seed=run.seed)}
+    steps = {"steps": int(model.num_timesteps)}
+    sampled = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=run.seed)}
+    argmax = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=None)}
     r = kwargs["resolution"]
     probe = {
         "robot/rgb": np.zeros((3, r, r), np.uint8),
@@ -430,6 +441,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "cpu_inference_ms": round(float(np.median(times[5:])) * 1e3, 3),
         "val": val[-1],
         "val_sampled": sampled,
+        "val_argmax": argmax,
         "val_curve": val,
         "train_curve": curve,
         "minutes": round(sum(r["minutes"] for r in _jsonl(out / "runs.jsonl")), 1),

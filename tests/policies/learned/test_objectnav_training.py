@@ -52,7 +52,8 @@ def test_train_resume_and_reload(tmp_path):
     # Exported, the policy alone reloads to the trained model's action probabilities (float16 weights).
     dest = on.export(tmp_path, "mjhot train objectnav (test)", tmp_path / "card" / "objectnav.md", tmp_path / "o.pt")
     net, card = store.load("objectnav", dest)
-    assert card["steps"] == 96 and card["val"]["steps"] == 96 and card["val_sampled"]["episodes"] == 2
+    assert card["steps"] == 96 and card["val"]["steps"] == 96
+    assert card["val_sampled"]["episodes"] == card["val_argmax"]["episodes"] == 2
     assert (tmp_path / "card" / "objectnav_curve.png").stat().st_size > 1000
     episodes = on._episodes("val_mini", 1, 0, houses=1)
     env = on.make_env(episodes, on.ObjectNavTrainSettings(**TINY), seed=0)
