@@ -26,6 +26,9 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "objectnav": ObjectNavActor,
     "gcn": GCNQNet,
 }
+# The modules whose checkpoints ship in the package today (objectnav and gcn train, but no run of theirs has
+# reached its target yet: docs/design.md).
+SHIPPED = ("closeness", "exploration", "autoencoder")
 
 
 def rebuild_command(name: str) -> str:

@@ -61,6 +61,7 @@ def test_seeded_resets_repeat(env):
     assert all(np.array_equal(a[k], b[k]) for k in a)
 
 
+@pytest.mark.slow  # tests/policies/learned/test_objectnav_training.py trains SB3 PPO on this env by default
 def test_objectnav_env_trains_with_sb3_ppo_as_it_is():
     """`PPO("MultiInputPolicy", gymnasium.make("mjhot/ObjectNav-v0", ...))`: CNNs on the images, a small
     policy at 64 x 64, and a few updates run."""

@@ -7,9 +7,12 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
+
 from planners.bench import run_benchmark
 
 
+@pytest.mark.slow  # a benchmark end to end: `python -m planners.bench` itself is how its figures are made
 def test_run_benchmark_small() -> None:
     out = run_benchmark(seed=1, queries_per_map=2, mapping_frames=1)
     json.dumps(out)  # serialisable

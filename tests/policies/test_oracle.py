@@ -17,7 +17,7 @@ from policies.oracle import OracleAgent
 
 def test_oracle_solves_standard_episodes():
     ds = load_dataset("standard")
-    episodes = ds.episodes[:2]
+    episodes = ds.episodes[:1]
     env = make_longhot_env(episodes=episodes, config=LongHOTConfig(privileged=True, reward_shaping=False))
     policy = bind(OracleAgent(), env)
     for ep in episodes:

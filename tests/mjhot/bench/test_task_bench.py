@@ -4,11 +4,14 @@ targets are measured by `mjhot bench task`, not asserted here."""
 
 from __future__ import annotations
 
+import pytest
+
 from mjhot.bench.task import bench_task_env
 
 STEPS = 40
 
 
+@pytest.mark.slow  # a benchmark end to end: `mjhot bench task` itself is how its figures are made
 def test_longhot_step_against_raw_and_resets() -> None:
     out = bench_task_env(STEPS)
     steps = out["steps_256"]

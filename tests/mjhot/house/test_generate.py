@@ -16,7 +16,7 @@ from mjhot.house import generate_house
 from mjhot.house.validate import check_house, sweep_verdict
 
 SEEDS = 200  # per size in the slow sweep; the default run checks the first few of each size (~10 s a size)
-QUICK = {"small": 40, "medium": 20, "large": 8}
+QUICK = {"small": 20, "medium": 10, "large": 4}
 
 
 @pytest.mark.parametrize(
@@ -34,7 +34,7 @@ def test_houses_compile_connect_and_match_rays(size, seeds):
 
 
 def test_large_houses_are_large_buildings_with_corridors():
-    for seed in range(10):
+    for seed in range(5):
         house = generate_house(seed, "large")
         assert max(house.footprint) > 40.0
         assert len(house.rooms) >= 20

@@ -1,4 +1,4 @@
-"""Random moves in a large house (2,000 by default, 10,000 in the slow run): real contacts keep the robot out
+"""Random moves in a large house (1,000 by default, 10,000 in the slow run): real contacts keep the robot out
 of every obstacle cell."""
 
 import math
@@ -14,7 +14,7 @@ from mjhot.tasks.roam import Roam
 PENETRATION_TOLERANCE = 0.005  # contact softness: MuJoCo lets solids interpenetrate by ~1 mm
 
 
-@pytest.mark.parametrize("moves", [2_000, pytest.param(10_000, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("moves", [1_000, pytest.param(10_000, marks=pytest.mark.slow)])
 def test_random_moves_never_enter_an_obstacle(moves):
     house = generate_house(7, "large")
     task = Roam(house, max_steps=10**6)

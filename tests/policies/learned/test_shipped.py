@@ -11,7 +11,7 @@ from policies.learned import store
 DOCS = Path(__file__).resolve().parents[3] / "docs" / "models"
 
 
-@pytest.mark.parametrize("name", sorted(store.MODEL_CLASSES))
+@pytest.mark.parametrize("name", store.SHIPPED)
 def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     model, card = store.load(name)
     assert not model.training
@@ -23,5 +23,6 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
 
 
 def test_shipped_checkpoints_are_small() -> None:
-    total = sum(store.checkpoint_path(n).stat().st_size for n in store.MODEL_CLASSES)
+    assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED)
+    total = sum(store.checkpoint_path(n).stat().st_size for n in store.SHIPPED)
     assert total < 20e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 20 MB)"
