@@ -37,7 +37,7 @@ KEYS = ("robot/rgb", "robot/depth", "objectgoal")
 
 @dataclass(frozen=True)
 class ObjectNavTrainSettings:
-    steps: int = 250_000  # environment steps in all
+    steps: int = 200_000  # environment steps in all
     train: str = "train_mini"  # the Long-HOT dataset whose scenes the train episodes use
     val: str = "val_mini"
     per_house: int = 20  # train episodes per house
@@ -51,7 +51,9 @@ class ObjectNavTrainSettings:
     epochs: int = 2  # the paper: 2 epochs per PPO update
     lr: float = 2.5e-4
     gamma: float = 0.99
-    ent_coef: float = 0.01
+    # 0.01 (SB3's and MultiON's) drifted to turning on the spot within 100k steps here: the TURN moves cost
+    # only the slack while a FORWARD that does not lead to the object also loses progress or bumps.
+    ent_coef: float = 0.03
     seed: int = 0
     device: str = "cpu"
     checkpoint_every: int = 10_000
@@ -476,6 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", type=int, default=d.batch)
     p.add_argument("--epochs", type=int, default=d.epochs)
     p.add_argument("--lr", type=float, default=d.lr)
+    p.add_argument("--ent-coef", type=float, default=d.ent_coef, help="PPO's entropy bonus")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--device", default=d.device, help="cpu or cuda")
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)

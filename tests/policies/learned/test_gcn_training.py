@@ -12,7 +12,7 @@ from policies.learned.gcn import GCNQNet
 from tests.policies.learned.test_gcn import _graph
 
 TINY = dict(
-    steps=90, episode_steps=45, decide_every=2, warmup=3, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
+    steps=90, episode_steps=45, decide_every=1, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
 )
 
 
