@@ -12,7 +12,7 @@ from policies.learned.gcn import GCNQNet
 from tests.policies.learned.test_gcn import _graph
 
 TINY = dict(
-    steps=90, episode_steps=45, decide_every=1, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
+    steps=150, episode_steps=75, decide_every=2, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
 )
 
 
@@ -37,11 +37,11 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
 
 def test_train_resume_and_reload(tmp_path) -> None:
     first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
-    assert first["finished"] and first["steps"] == 90 and first["updates"] > 0 and first["val"] is None
+    assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
     rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
     assert rows and all(0 <= r["found"] <= r["objects"] for r in rows) and any(r["loss"] is not None for r in rows)
-    more = gt.train(gt.GCNTrainSettings(**{**TINY, "steps": 120, "val_episodes": 1}), tmp_path, progress=False)
-    assert more["steps"] == 120 and more["steps_this_run"] == 30  # resumed, not restarted
+    more = gt.train(gt.GCNTrainSettings(**{**TINY, "steps": 180, "val_episodes": 1}), tmp_path, progress=False)
+    assert more["steps"] == 180 and more["steps_this_run"] == 30  # resumed, not restarted
     for who in ("gcn", "nearest_frontier"):  # the card's figure, on the same val episode for both
         assert more["val"][who]["episodes"] == 1 and 0 <= more["val"][who]["found"] <= 6
     with pytest.raises(ValueError, match="other settings"):
@@ -53,7 +53,7 @@ def test_train_resume_and_reload(tmp_path) -> None:
     net = GCNQNet(feature_dim=32)
     net.load_state_dict(saved["online"])
     shipped = GCNScorer(checkpoint=str(tmp_path / "model.pt"))
-    assert shipped.card["steps"] == 120 and shipped.card["val"]["dataset"] == "val_mini"
+    assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
     g = _graph(features=32)
     g.frontier_mask[:] = True
     q, q16 = net.eval().q_values(g, 40, 100), shipped.net.q_values(g, 40, 100)
