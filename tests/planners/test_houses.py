@@ -99,6 +99,7 @@ def test_benchmark_dict_shape() -> None:
     assert out["frontiers"]["clusters"] > 0 and 0.0 < out["frontiers"]["explored_fraction_of_reachable"] <= 1.0
 
 
+@pytest.mark.slow  # a fresh process that plans with OMPL: tests/planners/test_ompl_planner.py plans in-process
 def test_no_nanobind_leak_when_a_process_plans_and_exits() -> None:
     # Planners held in module globals until interpreter exit: the case that used to print nanobind leak warnings.
     script = textwrap.dedent(

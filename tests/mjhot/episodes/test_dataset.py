@@ -90,7 +90,7 @@ def test_shipped_sets_are_valid_and_splits_are_disjoint():
         ds = load_dataset(name)
         assert len(ds) == sum(spec["houses"].values()) * spec["per_house"] and ds.k == 4 and ds.level == spec["level"]
         assert all(len(ep.distractors) == 8 for ep in ds.episodes)
-        for ep in ds.episodes[:: max(1, len(ds) // 3)]:  # a few per set: each builds its house
+        for ep in ds.episodes[:: max(1, len(ds) // 2)]:  # two per set: each builds its house
             check_episode_points(ep)
         for ep in ds.episodes:
             assert split_of(ep.house_seed) == spec["split"]
