@@ -26,9 +26,8 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "objectnav": ObjectNavActor,
     "gcn": GCNQNet,
 }
-# The modules whose checkpoints ship in the package today (objectnav and gcn train, but no run of theirs has
-# reached its target yet: docs/design.md).
-SHIPPED = ("closeness", "exploration", "autoencoder")
+# The modules whose checkpoints ship in the package today (gcn trains, but no run of it has been made yet).
+SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav")
 
 
 def rebuild_command(name: str) -> str:

@@ -16,7 +16,14 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     model, card = store.load(name)
     assert not model.training
     assert card["command"].startswith(f"mjhot train {name}") and card["steps"] > 0
-    assert card["train_data"]["splits"] == ["train"] and card["val_data"]["splits"] == ["val"]
+    if name == "objectnav":  # trained by RL on ObjectNav episodes of a train set, checked on a val set
+        from mjhot.episodes.dataset import load_dataset
+
+        settings = card["settings"]
+        assert load_dataset(settings["train"]).split == "train" and load_dataset(settings["val"]).split == "val"
+        assert card["val_sampled"]["episodes"] == card["val"]["episodes"] > 0
+    else:
+        assert card["train_data"]["splits"] == ["train"] and card["val_data"]["splits"] == ["val"]
     record = json.loads((DOCS / f"{name}.json").read_text())
     assert record["val"] == card["val"] and record["steps"] == card["steps"]
     assert (DOCS / f"{name}.md").exists() and (DOCS / f"{name}_curve.png").exists()
