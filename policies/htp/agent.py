@@ -361,32 +361,35 @@ class HTPNearestFrontier(HTPAgent):
         _require_scorer(self, "htp-nearest", "nearest_frontier")
 
 
-class HTPNearestPaper(HTPAgent):
+class _PresetVariant(HTPAgent):
+    """A registered HTP variant: its ``PRESET`` unless a configuration says otherwise (a partial configuration
+    changes the preset's slots), and refused when the configuration swaps its ``SCORER``."""
+
+    NAME: str
+    PRESET: str
+    SCORER: str
+
+    def __init__(
+        self, config: HTPConfig | Mapping[str, Any] | str | Path | None = None, seed: int = 0, **overrides: Any
+    ) -> None:
+        if config is None:
+            config = self.PRESET
+        elif isinstance(config, Mapping) and "preset" not in config:
+            config = {"preset": self.PRESET, **config}
+        super().__init__(config, seed, **overrides)
+        _require_scorer(self, self.NAME, self.SCORER)
+
+
+class HTPNearestPaper(_PresetVariant):
     """The paper's HTP-NearestFrontier, the registered ``htp-nearest-paper``: the ``nearest_paper`` preset
     (nearest-frontier exploration, the learned closeness F_O and the PPO object navigation from the shipped
     checkpoints) unless a configuration says otherwise."""
 
-    def __init__(
-        self, config: HTPConfig | Mapping[str, Any] | str | Path | None = None, seed: int = 0, **overrides: Any
-    ) -> None:
-        if config is None:
-            config = "nearest_paper"
-        elif isinstance(config, Mapping) and "preset" not in config:
-            config = {"preset": "nearest_paper", **config}
-        super().__init__(config, seed, **overrides)
-        _require_scorer(self, "htp-nearest-paper", "nearest_frontier")
+    NAME, PRESET, SCORER = "htp-nearest-paper", "nearest_paper", "nearest_frontier"
 
 
-class HTPCNN(HTPAgent):
+class HTPCNN(_PresetVariant):
     """HTP-CNN, the registered ``htp-cnn``: the ``cnn`` preset (learned F_A, F_O and exploration CNN, from the
     shipped checkpoints; the servo object navigation) unless a configuration says otherwise."""
 
-    def __init__(
-        self, config: HTPConfig | Mapping[str, Any] | str | Path | None = None, seed: int = 0, **overrides: Any
-    ) -> None:
-        if config is None:
-            config = "cnn"
-        elif isinstance(config, Mapping) and "preset" not in config:
-            config = {"preset": "cnn", **config}  # a partial configuration changes the preset's slots
-        super().__init__(config, seed, **overrides)
-        _require_scorer(self, "htp-cnn", "cnn")
+    NAME, PRESET, SCORER = "htp-cnn", "cnn", "cnn"

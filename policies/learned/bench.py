@@ -79,10 +79,9 @@ def bench_env(settings, steps: int, seed: int) -> dict:
 
 def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     """PPO with ``workers`` envs for ``rollouts`` rollouts (after one untimed warm-up rollout)."""
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from policies.learned.objectnav import vec_env
+    from policies.learned.objectnav import make_ppo, vec_env
 
     s = replace(settings, workers=workers)
     episodes = _one_house(s, 20 * workers)
@@ -108,19 +107,7 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
 
     env = vec_env(episodes, s)
     try:
-        model = PPO(
-            "MultiInputPolicy",
-            env,
-            n_steps=s.n_steps,
-            batch_size=s.batch,
-            n_epochs=s.epochs,
-            learning_rate=s.lr,
-            gamma=s.gamma,
-            ent_coef=s.ent_coef,
-            seed=s.seed,
-            device="cpu",
-            verbose=0,
-        )
+        model = make_ppo(env, replace(s, device="cpu"))
         per_rollout = s.n_steps * workers
         model.learn(per_rollout)  # warm-up: worker start-up, first house build, first update
         clock = Clock()

@@ -182,6 +182,26 @@ def _probabilities(model):
     return probabilities
 
 
+def make_ppo(env, settings: ObjectNavTrainSettings, tensorboard_log: str | None = None):
+    """A fresh SB3 PPO with ``settings``' hyper-parameters on ``env`` (the trainer's and the benchmark's)."""
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=settings.n_steps,
+        batch_size=settings.batch,
+        n_epochs=settings.epochs,
+        learning_rate=settings.lr,
+        gamma=settings.gamma,
+        ent_coef=settings.ent_coef,
+        seed=settings.seed,
+        device=settings.device,
+        tensorboard_log=tensorboard_log,
+        verbose=0,
+    )
+
+
 def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
     """Success, SPL and steps on each of ``episodes`` once of ``model`` (SB3 PPO or an `ObjectNavActor`):
     its actions sampled from a generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by
@@ -317,20 +337,7 @@ def train(
         if ckpt.exists() and not fresh:
             model = PPO.load(ckpt, env=env, device=settings.device)
         else:
-            model = PPO(
-                "MultiInputPolicy",
-                env,
-                n_steps=settings.n_steps,
-                batch_size=settings.batch,
-                n_epochs=settings.epochs,
-                learning_rate=settings.lr,
-                gamma=settings.gamma,
-                ent_coef=settings.ent_coef,
-                seed=settings.seed,
-                device=settings.device,
-                tensorboard_log=str(out / "tb"),
-                verbose=0,
-            )
+            model = make_ppo(env, settings, tensorboard_log=str(out / "tb"))
         start = int(model.num_timesteps)
         side = _callback(settings, out, val_eps, t0 + 60 * max_minutes, progress)
         if start < settings.steps:
