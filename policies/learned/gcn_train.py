@@ -60,11 +60,12 @@ class GCNTrainSettings:
     slack: float = -0.01
     hidden: int = 128
     val: str = "val_mini"
-    val_episodes: int = 6  # the first episode of each of this many val houses, once each at the end
+    val_episodes: int = 6  # val houses (the first this many), once each at the end
+    val_per_house: int = 2  # their first episodes
     seed: int = 0
     device: str = "cpu"
 
-    RESUMABLE = ("steps", "device", "val_episodes")
+    RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 
     def __post_init__(self) -> None:
         for name in ("steps", "episode_steps", "decide_every", "batch", "buffer", "target_every", "hidden"):
@@ -147,17 +148,19 @@ def _found(task, physics, k: int) -> np.ndarray:
     return true_view(task, physics, k).closeness > 0
 
 
-def val_episodes(dataset: str, n: int) -> list:
-    """The first episode of each of the first ``n`` houses of a val-split dataset."""
+def val_episodes(dataset: str, n: int, per_house: int = 1) -> list:
+    """The first ``per_house`` episodes of each of the first ``n`` houses of a val-split dataset."""
     from mjhot.episodes.dataset import load_dataset
 
     ds = load_dataset(dataset)
     if ds.split != "val":
         raise ValueError(f"{dataset} is a {ds.split}-split dataset: the GCN's figures come from val houses")
-    firsts: dict[tuple[str, int], object] = {}
+    houses: dict[tuple[str, int], list] = {}
     for ep in ds.episodes:
-        firsts.setdefault((ep.house_size, ep.house_seed), ep)
-    return list(firsts.values())[:n]
+        houses.setdefault((ep.house_size, ep.house_seed), [])
+        if len(houses[(ep.house_size, ep.house_seed)]) < per_house:
+            houses[(ep.house_size, ep.house_seed)].append(ep)
+    return [ep for eps in list(houses.values())[:n] for ep in eps]
 
 
 def finding_rate(make_agent, episodes: list, episode_steps: int, seed: int = 0) -> dict:
@@ -215,7 +218,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     out.mkdir(parents=True, exist_ok=True)
     settings_path, ckpt_path = out / "settings.json", out / CHECKPOINT
     if fresh:
-        for p in (ckpt_path, out / "train.jsonl", out / "model.pt"):
+        for p in (ckpt_path, out / "train.jsonl", out / "runs.jsonl", out / "val.json", out / "model.pt"):
             p.unlink(missing_ok=True)
     elif settings_path.exists() and ckpt_path.exists():
         old = json.loads(settings_path.read_text())
@@ -246,7 +249,8 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     agent.scorer = scorer
     replay = Replay(settings.buffer, settings.seed + state["episodes"])
     writer = SummaryWriter(str(out / "tb"))
-    deadline = time.monotonic() + 60 * max_minutes
+    t0 = time.monotonic()
+    deadline = t0 + 60 * max_minutes
     start_steps = state["steps"]
     order = np.random.default_rng(settings.seed).permutation(len(ds.episodes))
     bar = tqdm(total=settings.steps, initial=state["steps"], desc="train gcn", unit="step", disable=not progress)
@@ -327,6 +331,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
                 "loss": round(ep_loss / losses, 5) if losses else None,
                 "epsilon": round(scorer.epsilon, 4),
                 "updates": state["updates"],
+                "minutes_this_run": round((time.monotonic() - t0) / 60, 2),
             }
             with open(out / "train.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
@@ -340,9 +345,15 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         writer.close()
         if env is not None:
             env.close()
+        minutes = round((time.monotonic() - t0) / 60, 2)
+        with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
+            row = {"from": start_steps, "to": state["steps"], "minutes": minutes, "device": settings.device}
+            f.write(json.dumps(row) + "\n")
     finished = state["steps"] >= settings.steps
     val = None
-    if finished:
+    if finished and state["steps"] == start_steps and (out / "model.pt").exists() and (out / "val.json").exists():
+        val = json.loads((out / "val.json").read_text())  # a rerun of a finished run: nothing new to measure
+    elif finished:
         val = _val(settings, online, out)
         _export_model(out / "model.pt", online, feature_dim, agent.config.directions, settings, state, val)
     return {
@@ -365,7 +376,7 @@ def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
 
     if settings.val_episodes <= 0:
         return None
-    episodes = val_episodes(settings.val, settings.val_episodes)
+    episodes = val_episodes(settings.val, settings.val_episodes, settings.val_per_house)
 
     def gcn_agent():
         agent = HTPAgent({"encoder": "autoencoder"}, seed=settings.seed)
