@@ -8,7 +8,7 @@ finite-state controller (`fsm`) and the pick-drop module (`pickdrop`). `render` 
 No module reads a privileged observation.
 """
 
-from policies.htp.agent import HTPCNN, HTPAgent, HTPNearestFrontier
+from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent, HTPNearestFrontier, HTPNearestPaper
 from policies.htp.config import PRESETS, HTPConfig
 from policies.htp.fsm import Kind, Knowledge, SubTask, decide
 from policies.htp.graph import TopoGraph, direction_bin
@@ -16,11 +16,13 @@ from policies.htp.modules import HTPModule, StepContext
 
 __all__ = [
     "HTPCNN",
+    "HTPGCN",
     "PRESETS",
     "HTPAgent",
     "HTPConfig",
     "HTPModule",
     "HTPNearestFrontier",
+    "HTPNearestPaper",
     "Kind",
     "Knowledge",
     "StepContext",

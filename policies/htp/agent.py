@@ -393,3 +393,11 @@ class HTPCNN(_PresetVariant):
     shipped checkpoints; the servo object navigation) unless a configuration says otherwise."""
 
     NAME, PRESET, SCORER = "htp-cnn", "cnn", "cnn"
+
+
+class HTPGCN(_PresetVariant):
+    """HTP-GCN, the registered ``htp-gcn``: the ``gcn`` preset (the GCN scorer over F_A's node features, the
+    learned closeness F_O and the PPO object navigation, from the shipped checkpoints) unless a configuration
+    says otherwise."""
+
+    NAME, PRESET, SCORER = "htp-gcn", "gcn", "gcn"

@@ -17,7 +17,7 @@ from typing import Any
 from policies.htp.closeness import CNNCloseness, ColourCloseness, RandomCloseness
 from policies.htp.controller import PlannerController
 from policies.htp.encoders import AutoEncoderEncoder, ColourHistogramEncoder, ThumbnailEncoder
-from policies.htp.exploration import CNNScorer, NearestFrontierScorer, RandomScorer
+from policies.htp.exploration import CNNScorer, GCNScorer, NearestFrontierScorer, RandomScorer
 from policies.htp.memory import GraphMemory, ViewMemory
 from policies.htp.objectnav import PPOObjectNav, ServoObjectNav
 from policies.htp.perception import closeness_of, distance_of
@@ -34,6 +34,7 @@ CLOSENESS: dict[str, Callable[..., Any]] = {"colour": ColourCloseness, "cnn": CN
 SCORERS: dict[str, Callable[..., Any]] = {
     "nearest_frontier": NearestFrontierScorer,
     "cnn": CNNScorer,
+    "gcn": GCNScorer,
     "random": RandomScorer,
 }
 OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav, "ppo": PPOObjectNav}
@@ -171,6 +172,15 @@ PRESETS: dict[str, dict[str, Any]] = {
     # and the PPO object navigation (checkpoint objectnav); the memory as HTP-CNN's (F_O's phantoms).
     "nearest_paper": {
         "closeness": "cnn",
+        "object_nav": "ppo",
+        "memory": {"name": "graph", "retry_after": 300},
+    },
+    # HTP-GCN (issue 12): the GCN scorer over F_A's node features (checkpoint gcn), with the paper
+    # composition's learned closeness F_O and PPO object navigation.
+    "gcn": {
+        "encoder": "autoencoder",
+        "closeness": "cnn",
+        "scorer": "gcn",
         "object_nav": "ppo",
         "memory": {"name": "graph", "retry_after": 300},
     },

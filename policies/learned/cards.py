@@ -215,6 +215,16 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"mini-batch {s['batch']}, {s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy "
         f"{s['ent_coef']}; {card['minutes']} minutes over {len(runs)} invocation(s) on "
         f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
+        *(
+            [
+                f"- Started from an exported policy of {card['init']['steps']:,} env steps "
+                f"(`{card['init']['command']}`, "
+                f"sha {card['init']['sha']}, val success {card['init']['val_sampled']['success']:.3f} sampling); "
+                f"the env steps here are this run's, {card['init']['steps'] + card['steps']:,} in all"
+            ]
+            if card.get("init")
+            else []
+        ),
         f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
         f"{houses}; "
         f"{s['resolution']} x {s['resolution']} px RGB-D; episodes end on success or after {s['max_steps']} steps",
@@ -253,6 +263,92 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     record = {k: card[k] for k in keys}
     record.update(
         module="objectnav",
+        checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
+        machine=card.get("machine", {}).get("machine"),
+        when=card.get("machine", {}).get("when"),
+        commit=code.get("commit"),
+        dirty=code.get("dirty"),
+        code_id=code.get("code_id"),
+        checkpoint_bytes=checkpoint.stat().st_size,
+    )
+    path.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
+
+
+def _moving_mean(values: list[float], window: int) -> list[float]:
+    v = np.asarray(values, dtype=np.float64)
+    c = np.cumsum(np.insert(v, 0, 0.0))
+    lo = np.maximum(np.arange(1, len(v) + 1) - window, 0)
+    return list((c[1:] - c[lo]) / (np.arange(1, len(v) + 1) - lo))
+
+
+def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
+    """The card of the GCN exploration scorer (`policies.learned.gcn_train.export`)."""
+    path = Path(path)
+    curve_png = path.with_name("gcn_curve.png")
+    train = card["train_curve"]
+    window = 20
+    steps = [r["steps"] for r in train]
+    series = {
+        f"train: share of the K + 2 objects found (mean of {window} episodes)": _moving_mean(
+            [r["found"] / r["objects"] for r in train], window
+        ),
+        f"train return (mean of {window} episodes)": _moving_mean([r["return"] for r in train], window),
+    }
+    with_loss = [r for r in train if r["loss"] is not None]
+    xs = {k: steps for k in series}
+    if with_loss:
+        series["TD loss (mean of 20 episodes)"] = _moving_mean([r["loss"] for r in with_loss], window)
+        xs["TD loss (mean of 20 episodes)"] = [r["steps"] for r in with_loss]
+    plot_curves(series, curve_png, xs=xs, x_label=f"env steps 0 .. {card['steps']:,}")
+    s, code, val, runs = card["settings"], card.get("code", {}), card["val"], card.get("runs", [])
+    lines = [
+        '# The GCN exploration scorer (`scorer="gcn"`, HTP-GCN)',
+        "",
+        "Written by `mjhot train gcn --export` from the checkpoint's own card; do not edit by hand.",
+        "",
+        f"- Command: `{card.get('command', '?')}`",
+        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16), {card['parameters']:,} parameters: three GCNConv "
+        f"layers of {s['hidden']} and a two-layer head, one Q-value per node-direction",
+        f"- CPU inference: {card['cpu_inference_ms']} ms per scorer call on a {card['graph_nodes']}-node graph "
+        "(one thread)",
+        f"- Training: Q-learning in HTP (F_A node features, colour closeness, servo object navigation), "
+        f"{card['steps']:,} env steps, {card['updates']:,} updates of {s['batch']} graphs, {card['episodes']} "
+        f"episodes of at most {s['episode_steps']} steps from `{s['dataset']}`; a decision every "
+        f"{s['decide_every']} exploring steps, gamma {s['gamma']} per decision, replay {s['buffer']:,}, target "
+        f"network every {s['target_every']} updates, lr {s['lr']}, epsilon {s['epsilon_start']} -> "
+        f"{s['epsilon_end']} over {s['epsilon_steps']:,} steps; reward +{s['found_bonus']} per object newly in "
+        f"view within 5 m, +{s['success_bonus']} when all K + 2 are found, {s['slack']} a step; "
+        f"{card['minutes']} minutes over {len(runs)} invocation(s) on "
+        f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
+        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        "",
+        "## Quality on val",
+        "",
+        f"Objects (of the K + 2: targets, container, goal) first seen in view within 5 m, per 1,000 steps, on "
+        f"{val['gcn']['episodes']} episodes of `{val['dataset']}` (the first {s['val_per_house']} of each of "
+        f"{s['val_episodes']} houses), each cut at {val['episode_steps']} steps or when all are found; the "
+        "same episodes, seeds and modules with the nearest-frontier scorer beside it:",
+        "",
+        "| scorer | episodes | steps | objects found | found per 1,000 steps | all found |",
+        "|---|---|---|---|---|---|",
+        *[
+            f"| {who} | {r['episodes']} | {r['steps']:,} | {r['found']} | {r['found_per_1000_steps']:.2f} "
+            f"| {r['all_found']} |"
+            for who, r in (("GCN (greedy)", val["gcn"]), ("nearest frontier", val["nearest_frontier"]))
+        ],
+        "",
+        "## Training curve",
+        "",
+        f"![training curve]({curve_png.name})",
+    ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    keys = ("command", "steps", "updates", "episodes", "parameters", "cpu_inference_ms", "minutes", "val")
+    record = {k: card[k] for k in (*keys, "settings")}
+    record.update(
+        module="gcn",
         checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
         machine=card.get("machine", {}).get("machine"),
         when=card.get("machine", {}).get("when"),

@@ -427,6 +427,60 @@ def _export_model(
     store.save(path, store.pack("gcn", online.cpu(), kwargs, card))
 
 
+def _jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
+    """Ship the finished run in ``out`` (its ``model.pt``, written when the run finished, with its val
+    figures) into the package (or to ``dest``), its card completed with the training curve, the minutes of
+    every invocation and the CPU inference time; the markdown card, PNG and JSON beside ``card_path``."""
+    import torch
+
+    from policies.htp.graph import TopoGraph
+    from policies.learned import store
+
+    out = Path(out)
+    model_path = out / "model.pt"
+    if not model_path.exists():
+        raise FileNotFoundError(f"{out} holds no finished gcn run (model.pt): run `mjhot train gcn` to the end first")
+    net, card = store.load("gcn", model_path)
+    if not card.get("val"):
+        raise ValueError(f"{model_path} has no val figures (the run had --val-episodes 0): rerun with val episodes")
+    # CPU inference on a graph of HTP's size in a large house (40 nodes along a corridor, every
+    # node-direction a frontier): one scorer call per exploring step.
+    g = TopoGraph(num_objects=6, feature_dim=net.feature_dim, d=net.directions)
+    for i in range(40):
+        g.localise((2.5 * i, 0.0, 0.0), 10 * i)
+    g.features[:] = np.random.default_rng(0).normal(size=g.features.shape)
+    g.frontier_mask[:] = True
+    torch.set_num_threads(1)
+    times = []
+    for _ in range(40):
+        t0 = time.perf_counter()
+        net.q_values(g, 400, 2500)
+        times.append(time.perf_counter() - t0)
+    runs = _jsonl(out / "runs.jsonl")
+    card.update(
+        command=command,
+        train_curve=_jsonl(out / "train.jsonl"),
+        runs=runs,
+        minutes=round(sum(r["minutes"] for r in runs), 1),
+        cpu_inference_ms=round(float(np.median(times[5:])) * 1e3, 3),
+        graph_nodes=g.num_nodes,
+    )
+    dest = store.checkpoint_path("gcn") if dest is None else Path(dest)
+    kwargs = {"feature_dim": net.feature_dim, "directions": net.directions, "hidden": net.hidden}
+    store.save(dest, store.pack("gcn", net, kwargs, card))
+    if card_path is not None:
+        from policies.learned.cards import write_gcn_card
+
+        write_gcn_card(card, dest, Path(card_path))
+    return dest
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mjhot train gcn", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -437,6 +491,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/gcn", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    p.add_argument("--export", action="store_true", help="ship the finished network in the package, with its card")
+    p.add_argument("--card", default="docs/models/gcn.md", help="card path for --export")
     return p
 
 
@@ -447,4 +503,7 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(summary, indent=2))
     if not summary["finished"]:
         print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)
+    elif args.export:
+        command = "mjhot train gcn " + " ".join(sys.argv[1:] if argv is None else argv)
+        print(f"exported {export(args.out, command.strip(), Path(args.card) if args.card else None)}")
     return 0

@@ -25,7 +25,7 @@ import json
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +58,9 @@ class ObjectNavTrainSettings:
     device: str = "cpu"
     checkpoint_every: int = 10_000
     eval_every: int = 50_000
+    # An exported objectnav checkpoint whose weights (policy and value) a fresh run starts from ("shipped":
+    # the package's; "": SB3's initialisation). A copy goes into the run folder (init.pt, init.json).
+    init: str = ""
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -74,8 +77,9 @@ class ObjectNavTrainSettings:
 
     def same_run(self, other: dict) -> bool:
         mine = {k: v for k, v in asdict(self).items() if k not in self.RESUMABLE}
-        theirs = {k: v for k, v in other.items() if k not in self.RESUMABLE}
-        return mine == theirs
+        defaults = {f.name: f.default for f in fields(self)}  # a run from before a setting existed had its default
+        theirs = {k: other.get(k, defaults[k]) for k in mine}
+        return mine == theirs and not set(other) - set(defaults)
 
 
 CPU_DEFAULTS = ObjectNavTrainSettings()
@@ -338,6 +342,8 @@ def train(
             model = PPO.load(ckpt, env=env, device=settings.device)
         else:
             model = make_ppo(env, settings, tensorboard_log=str(out / "tb"))
+            if settings.init:
+                warm_start(model, settings.init, out)
         start = int(model.num_timesteps)
         side = _callback(settings, out, val_eps, t0 + 60 * max_minutes, progress)
         if start < settings.steps:
@@ -368,6 +374,35 @@ def train(
         "val": _last_val(out),
         "checkpoint": str(ckpt),
     }
+
+
+def warm_start(model, init: str, out: Path) -> dict:
+    """Load an exported policy's weights into a fresh PPO ``model`` (its optimiser starts afresh); keep a
+    copy of the checkpoint and what made it in ``out`` (init.pt, init.json) for the card."""
+    import hashlib
+    import shutil
+
+    from policies.learned import store
+
+    path = store.checkpoint_path("objectnav") if init == "shipped" else Path(init)
+    actor, card = store.load("objectnav", path)
+    if actor.observation_space != model.observation_space:
+        raise ValueError(
+            f"--init {path}: its policy sees {actor.observation_space}, this run's env gives "
+            f"{model.observation_space}; train with the checkpoint's --resolution, or without --init"
+        )
+    model.policy.load_state_dict(actor.policy.state_dict())
+    if path.resolve() != (out / "init.pt").resolve():
+        shutil.copyfile(path, out / "init.pt")
+    record = {
+        "from": str(path),
+        "sha": hashlib.sha256((out / "init.pt").read_bytes()).hexdigest()[:16],
+        "steps": int(card.get("steps", 0)) + int((card.get("init") or {}).get("steps", 0)),
+        "command": card.get("command"),
+        "val_sampled": card.get("val_sampled"),
+    }
+    (out / "init.json").write_text(json.dumps(record, indent=2) + "\n")
+    return record
 
 
 def _last_val(out: Path) -> dict | None:
@@ -453,6 +488,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_argmax": argmax,
         "val_curve": val,
         "train_curve": curve,
+        "init": json.loads((out / "init.json").read_text()) if run.init else None,
         "minutes": round(sum(r["minutes"] for r in _jsonl(out / "runs.jsonl")), 1),
         "runs": _jsonl(out / "runs.jsonl"),
         "code": code_version(),
@@ -490,6 +526,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default=d.device, help="cpu or cuda")
     p.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every)
     p.add_argument("--eval-every", type=int, default=d.eval_every)
+    p.add_argument(
+        "--init", default=d.init, help="start a fresh run from an exported policy (a path, or 'shipped': the package's)"
+    )
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")

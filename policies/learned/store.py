@@ -41,14 +41,24 @@ def checkpoint_path(name: str) -> Path:
 
 
 def pack(name: str, model: nn.Module, kwargs: dict[str, Any], card: dict[str, Any]) -> dict[str, Any]:
-    """The shippable form of ``model`` (weights in float16: a quarter of the training checkpoint)."""
-    state = {k: (v.half() if v.is_floating_point() else v).cpu() for k, v in model.state_dict().items()}
+    """The shippable form of ``model`` (weights in float16: a quarter of the training checkpoint). A tensor
+    the model holds under several names (SB3's policy keeps its shared feature extractor three times) is
+    stored once, the other names as ``aliases``."""
+    state, aliases, first = {}, {}, {}
+    for k, v in model.state_dict().items():
+        key = (v.data_ptr(), v.dtype, tuple(v.shape), tuple(v.stride()))
+        if v.numel() and key in first:
+            aliases[k] = first[key]
+            continue
+        first[key] = k
+        state[k] = (v.half() if v.is_floating_point() else v).cpu()
     return {
         "format": FORMAT,
         "name": name,
         "class": type(model).__name__,
         "kwargs": kwargs,
         "state_dict": state,
+        "aliases": aliases,
         "card": card,
     }
 
@@ -79,7 +89,9 @@ def load(name: str, path: str | Path | None = None) -> tuple[nn.Module, dict[str
         raise ValueError(f"{path} holds a {packed.get('class')}, this code's {name} module is a {cls.__name__}: {fix}")
     try:
         model = cls(**packed["kwargs"])
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in packed["state_dict"].items()})
+        state = {k: v.float() if v.is_floating_point() else v for k, v in packed["state_dict"].items()}
+        state.update({k: state[src] for k, src in packed.get("aliases", {}).items()})
+        model.load_state_dict(state)
     except (RuntimeError, TypeError, KeyError) as e:
         raise ValueError(f"{path} does not fit this code's {cls.__name__} ({e}): {fix}") from None
     model.eval()

@@ -65,7 +65,9 @@ def _rows(out):
 
 def test_killed_evaluation_resumes_exactly(tmp_path):
     out = tmp_path / "run"
-    proc = _run(out, "--agent", "oracle", "--episodes", "3", "--workers", "1")
+    # Flat visuals and 300-step episodes (the oracle times out): the bookkeeping is under test, not the agent.
+    short = ("--agent", "oracle", "--episodes", "3", "--max-steps", "300", "--visuals", "flat")
+    proc = _run(out, *short, "--workers", "1")
     results = out / "results.jsonl"
     deadline = time.time() + 120
     while time.time() < deadline:
@@ -78,14 +80,14 @@ def test_killed_evaluation_resumes_exactly(tmp_path):
     assert 1 <= done_before < 3
     with open(results, "a") as f:
         f.write('{"episode_id": "torn')  # a kill mid-write leaves half a line
-    resumed = _run(out, "--agent", "oracle", "--episodes", "3", "--workers", "1")
+    resumed = _run(out, *short, "--workers", "1")
     _, stderr = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, stderr
     rows = _rows(out)
     ids = [r["episode_id"] for r in rows]
     assert len(ids) == 3 and len(set(ids)) == 3
     clean = tmp_path / "clean"
-    fresh = _run(clean, "--agent", "oracle", "--episodes", "3", "--workers", "2")
+    fresh = _run(clean, *short, "--workers", "2")
     fresh.communicate(timeout=300)
     by_id = {r["episode_id"]: r for r in _rows(clean)}
     for r in rows:  # same episodes, same results, whatever the interruption or the number of workers

@@ -61,7 +61,7 @@ def test_module_options_presets_and_json_files(tmp_path) -> None:
     agent = HTPAgent(scorer={"name": "nearest_frontier", "commit": 2.5}, t_p=17)
     assert agent.scorer.commit == 2.5 and agent.pickdrop.t_p == 17
     ablations = {"no_graph", "random_closeness", "random_exploration", "random_object_nav"}
-    assert set(PRESETS) == {"nearest_frontier", "cnn", "nearest_paper", *ablations}
+    assert set(PRESETS) == {"nearest_frontier", "cnn", "nearest_paper", "gcn", *ablations}
     path = tmp_path / "htp.json"
     path.write_text(json.dumps({"preset": "random_exploration", "l_th": 3.0}))
     agent = HTPAgent.from_config(path)
@@ -71,8 +71,8 @@ def test_module_options_presets_and_json_files(tmp_path) -> None:
 
 
 def test_bad_configuration_is_named() -> None:
-    with pytest.raises(ValueError, match="unknown scorer 'gcn'"):
-        HTPAgent(scorer="gcn")
+    with pytest.raises(ValueError, match="unknown scorer 'gnn'"):
+        HTPAgent(scorer="gnn")
     with pytest.raises(ValueError, match="unknown HTP config keys"):
         HTPAgent(lth=2.0)
     with pytest.raises(ValueError, match="unknown HTP preset"):

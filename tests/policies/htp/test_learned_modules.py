@@ -6,8 +6,9 @@ import pytest
 
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
-from policies.htp.agent import HTPCNN, HTPAgent
+from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent
 from policies.learned import store
+from policies.learned.gcn import GCNQNet
 from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN
 
 
@@ -24,6 +25,7 @@ def untrained(tmp_path_factory) -> dict:
         "exploration": (ExplorationCNN(64), {"resolution": 64}),
         "autoencoder": (AutoEncoder(), {"latent": 32, "size": 64}),
         "closeness_k2": (ClosenessCNN(2, 64), {"k": 2, "resolution": 64}),
+        "gcn": (GCNQNet(32, 12, 16), {"feature_dim": 32, "directions": 12, "hidden": 16}),
     }
     paths = {}
     for key, (model, kwargs) in made.items():
@@ -85,6 +87,26 @@ def test_the_encoder_runs_for_a_scorer_that_reads_the_features(untrained) -> Non
         assert seen.any() and np.isfinite(g.features).all()
     finally:
         env.close()
+
+
+def test_htp_gcn_is_the_paper_composition_with_the_gcn_scorer(untrained) -> None:
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    config = {**_config(untrained), "scorer": {"name": "gcn", "checkpoint": untrained["gcn"]}}
+    try:
+        agent = HTPGCN(config)
+        names = [type(m).__name__ for m in (agent.encoder, agent.closeness_source, agent.scorer, agent.object_nav)]
+        assert names == ["AutoEncoderEncoder", "CNNCloseness", "GCNScorer", "PPOObjectNav"]
+        agent.configure(env.task.env_info())
+        ts = env.reset()
+        for _ in range(12):
+            ts = env.step(agent(ts))
+        g = agent.graph
+        assert np.isfinite(g.exploration[g.frontier_mask]).all() and np.isneginf(g.exploration[~g.frontier_mask]).all()
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="htp-gcn is HTP with the gcn scorer"):
+        HTPGCN({**config, "scorer": "nearest_frontier"})
 
 
 def test_a_closeness_cnn_for_another_k_is_refused(untrained) -> None:

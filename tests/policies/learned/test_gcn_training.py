@@ -40,7 +40,8 @@ def test_train_resume_and_reload(tmp_path) -> None:
     assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
     rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
     assert rows and all(0 <= r["found"] <= r["objects"] for r in rows) and any(r["loss"] is not None for r in rows)
-    more = gt.train(gt.GCNTrainSettings(**{**TINY, "steps": 180, "val_episodes": 1}), tmp_path, progress=False)
+    longer = gt.GCNTrainSettings(**{**TINY, "steps": 180, "val_episodes": 1, "val_per_house": 1})
+    more = gt.train(longer, tmp_path, progress=False)
     assert more["steps"] == 180 and more["steps_this_run"] == 30  # resumed, not restarted
     for who in ("gcn", "nearest_frontier"):  # the card's figure, on the same val episode for both
         assert more["val"][who]["episodes"] == 1 and 0 <= more["val"][who]["found"] <= 6
@@ -52,8 +53,14 @@ def test_train_resume_and_reload(tmp_path) -> None:
     saved = torch.load(tmp_path / gt.CHECKPOINT, weights_only=True)
     net = GCNQNet(feature_dim=32)
     net.load_state_dict(saved["online"])
-    shipped = GCNScorer(checkpoint=str(tmp_path / "model.pt"))
+    dest = gt.export(tmp_path, "mjhot train gcn --steps 180", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
+    shipped = GCNScorer(checkpoint=str(dest))
     assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
+    assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0
+    card = (tmp_path / "card" / "gcn.md").read_text()
+    assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
+    assert (tmp_path / "card" / "gcn_curve.png").stat().st_size > 0
+    assert json.loads((tmp_path / "card" / "gcn.json").read_text())["checkpoint_bytes"] == dest.stat().st_size
     g = _graph(features=32)
     g.frontier_mask[:] = True
     q, q16 = net.eval().q_values(g, 40, 100), shipped.net.q_values(g, 40, 100)

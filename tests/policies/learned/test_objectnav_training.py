@@ -53,6 +53,9 @@ def test_train_resume_and_reload(tmp_path):
     dest = on.export(tmp_path, "mjhot train objectnav (test)", tmp_path / "card" / "objectnav.md", tmp_path / "o.pt")
     net, card = store.load("objectnav", dest)
     assert card["steps"] == 96 and card["val"]["steps"] == 96
+    packed = torch.load(dest, weights_only=True)  # the shared feature extractor is stored once
+    assert any(k.startswith("policy.pi_features_extractor") for k in packed["aliases"])
+    assert not set(packed["aliases"]) & set(packed["state_dict"])
     assert card["val_sampled"]["episodes"] == card["val_argmax"]["episodes"] == 2
     assert (tmp_path / "card" / "objectnav_curve.png").stat().st_size > 1000
     episodes = on._episodes("val_mini", 1, 0, houses=1)
@@ -68,6 +71,17 @@ def test_train_resume_and_reload(tmp_path):
             obs, *_ = env.step(int(np.argmax(got)))
     finally:
         env.close()
+
+    # A new run can start from the exported weights (--init): policy and value heads as shipped.
+    other = PPO.load(tmp_path / on.CHECKPOINT, device="cpu")
+    with torch.no_grad():
+        for p in other.policy.parameters():
+            p.zero_()
+    (tmp_path / "warm").mkdir()
+    record = on.warm_start(other, str(dest), tmp_path / "warm")
+    shipped = net.policy.state_dict()
+    assert all(torch.equal(v, shipped[k]) for k, v in other.policy.state_dict().items())
+    assert record["steps"] == 96 and (tmp_path / "warm" / "init.pt").read_bytes() == dest.read_bytes()
 
 
 def test_export_refuses_an_unfinished_run(tmp_path):
