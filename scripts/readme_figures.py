@@ -180,7 +180,13 @@ def task_block(data: dict) -> str:
 
 COLUMNS = TABLE_COLUMNS
 SET_ORDER = ("standard", "large_default", "large_hard", "large_harder")
-AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-cnn": 2}
+AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-nearest-paper": 2, "htp-cnn": 3, "htp-gcn": 4}
+HTP_NAMES = {
+    "htp-nearest": "HTP-NearestFrontier",
+    "htp-nearest-paper": "HTP-NearestFrontier (paper)",
+    "htp-cnn": "HTP-CNN",
+    "htp-gcn": "HTP-GCN",
+}
 # The appendix A.1 ablations that need no learning, in the order of the paper's appendix Fig. 1.
 ABLATIONS = {
     "no_graph": "HTP w/o graph",
@@ -241,8 +247,7 @@ def results_block(_: dict) -> str:
 
 
 def htp_block(_: dict) -> str:
-    names = {"htp-nearest": "HTP-NearestFrontier", "htp-cnn": "HTP-CNN"}
-    return _table([(names.get(n, n), d) for n, d in _by_set(_summaries("htp_"))])
+    return _table([(HTP_NAMES.get(n, n), d) for n, d in _by_set(_summaries("htp_"))])
 
 
 def ablations_block(_: dict) -> str:
@@ -270,11 +275,21 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder", "objectnav"):
+    for name in ("closeness", "exploration", "autoencoder", "objectnav", "gcn"):
         d = found.get(name)
         if d is None:
             continue
         v = d["val"]
+        if name == "gcn":
+            s, g, nf = d["settings"], v["gcn"], v["nearest_frontier"]
+            lines.append(
+                f"| [{name}](docs/models/{name}.md) | {g['found_per_1000_steps']:.2f} objects found per 1,000 steps "
+                f"(nearest frontier {nf['found_per_1000_steps']:.2f}), all K + 2 found in {g['all_found']} of "
+                f"{g['episodes']} val episodes ({nf['all_found']}) within {v['episode_steps']} steps | "
+                f"{d['episodes']} episodes of {s['dataset']} | {d['steps']:,} env steps (Q-learning), "
+                f"{d['minutes']} min | {d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
+            )
+            continue
         if name == "objectnav":
             s = d["settings"]
             lines.append(
@@ -520,7 +535,7 @@ def _git(*args: str) -> subprocess.CompletedProcess:
 
 
 # What names the learned modules in a result's settings.
-LEARNED_NAMES = ('"cnn"', '"autoencoder"', '"ppo"', "htp-cnn", "htp-nearest-paper", "nearest_paper")
+LEARNED_NAMES = ('"cnn"', '"autoencoder"', '"ppo"', '"gcn"', "htp-cnn", "htp-gcn", "htp-nearest-paper", "nearest_paper")
 
 
 def _uses_models(d: dict) -> bool:
