@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HTP-NearestFrontier (no ground truth inside the agent) and HTP-CNN on the shipped test sets under the benchmark's look,
+# HTP-NearestFrontier (no ground truth inside the agent) and the paper's variants on the shipped test sets under the benchmark's look,
 # the same episodes under flat visuals, and on the val episodes (its thresholds were fitted on train and val:
 # scripts/calibrate_htp.py); then the appendix A.1 ablations that need no learning, in the order of the
 # paper's appendix Fig. 1; then videos of two typical failures (scripts/failure_videos.py). HTP_STRIDE: every
@@ -17,11 +17,15 @@ for set in standard large_default large_hard large_harder; do
   mjhot evaluate --agent htp-nearest --dataset "$set" --stride "$S" --workers "$W" --out "runs/htp_$set"
   cp "runs/htp_$set/summary.json" "docs/results/htp_$set.json"
 done
-# HTP-CNN (the shipped learned perception, policies/learned) on the same episodes; HTP_CNN=0 skips it.
-if [ "${HTP_CNN:-1}" != 0 ]; then
-  for set in standard large_default large_hard large_harder; do
-    mjhot evaluate --agent htp-cnn --dataset "$set" --stride "$S" --workers "$W" --out "runs/htp_cnn_$set"
-    cp "runs/htp_cnn_$set/summary.json" "docs/results/htp_cnn_$set.json"
+# The paper's three variants (the shipped learned closeness and PPO object navigation, policies/learned; they
+# differ in the frontier scorer) on the same episodes; HTP_PAPER=0 skips them.
+if [ "${HTP_PAPER:-1}" != 0 ]; then
+  for agent in htp-nearest-paper htp-cnn htp-gcn; do
+    name="htp_${agent#htp-}"; name="${name//-/_}"
+    for set in standard large_default large_hard large_harder; do
+      mjhot evaluate --agent "$agent" --dataset "$set" --stride "$S" --workers "$W" --out "runs/${name}_$set"
+      cp "runs/${name}_$set/summary.json" "docs/results/${name}_$set.json"
+    done
   done
 fi
 for set in standard large_default large_hard large_harder; do
@@ -31,10 +35,7 @@ for set in standard large_default large_hard large_harder; do
 done
 mjhot evaluate --agent htp-nearest --dataset val_mini --workers "$W" --out runs/htp_val_mini
 cp runs/htp_val_mini/summary.json docs/results/htp_val_mini.json
-if [ "${HTP_CNN:-1}" != 0 ]; then
-  mjhot evaluate --agent htp-cnn --dataset val_mini --workers "$W" --out runs/htp_cnn_val_mini
-  cp runs/htp_cnn_val_mini/summary.json docs/results/htp_cnn_val_mini.json
-fi
+
 python scripts/failure_videos.py runs/htp_standard --n 2 --media docs/media
 if [ "${ABLATIONS:-1}" != 0 ]; then
   for preset in no_graph random_closeness random_exploration random_object_nav; do

@@ -389,8 +389,9 @@ class HTPNearestPaper(_PresetVariant):
 
 
 class HTPCNN(_PresetVariant):
-    """HTP-CNN, the registered ``htp-cnn``: the ``cnn`` preset (learned F_A, F_O and exploration CNN, from the
-    shipped checkpoints; the servo object navigation) unless a configuration says otherwise."""
+    """HTP-CNN, the registered ``htp-cnn``: the ``cnn`` preset (the exploration CNN's scores, the learned
+    closeness F_O and the PPO object navigation, from the shipped checkpoints) unless a configuration says
+    otherwise."""
 
     NAME, PRESET, SCORER = "htp-cnn", "cnn", "cnn"
 

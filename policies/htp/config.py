@@ -160,12 +160,14 @@ def build(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: st
 
 PRESETS: dict[str, dict[str, Any]] = {
     "nearest_frontier": {},
-    # HTP-CNN (issue 11): learned F_A, F_O and exploration CNN; object navigation stays the servo. A failed
-    # pick/drop ignores that object's views from that node for 300 steps (GraphMemory: the CNN's phantoms).
+    # HTP-CNN: the exploration CNN's scores with the paper composition's learned closeness F_O and PPO object
+    # navigation (the three paper variants differ in their scorer only). A failed pick/drop ignores that
+    # object's views from that node for 300 steps (GraphMemory: F_O's phantoms).
     "cnn": {
         "encoder": "autoencoder",
         "closeness": "cnn",
         "scorer": "cnn",
+        "object_nav": "ppo",
         "memory": {"name": "graph", "retry_after": 300},
     },
     # The paper's HTP-NearestFrontier (issue 12): nearest-frontier exploration with the learned closeness F_O

@@ -22,15 +22,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-CHECKPOINT = "checkpoint.zip"
+from policies.learned.sb3_run import CHECKPOINT, EnvFactory, append_val, jsonl, last_val, open_run
+
 MIN_RESOLUTION = 36
 KEYS = ("robot/rgb", "robot/depth", "objectgoal")
 
@@ -76,10 +76,9 @@ class ObjectNavTrainSettings:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
 
     def same_run(self, other: dict) -> bool:
-        mine = {k: v for k, v in asdict(self).items() if k not in self.RESUMABLE}
-        defaults = {f.name: f.default for f in fields(self)}  # a run from before a setting existed had its default
-        theirs = {k: other.get(k, defaults[k]) for k in mine}
-        return mine == theirs and not set(other) - set(defaults)
+        from policies.learned.sb3_run import same_run
+
+        return same_run(self, other, self.RESUMABLE)
 
 
 CPU_DEFAULTS = ObjectNavTrainSettings()
@@ -139,22 +138,8 @@ def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int):
     return DmEnvToGym(env, keys=KEYS, info_fn=_objectnav_info, images=True)
 
 
-class _EnvFactory:
-    """A picklable env constructor for `SubprocVecEnv` workers: one torch thread, headless EGL."""
-
-    def __init__(self, episodes: list, settings: ObjectNavTrainSettings, seed: int) -> None:
-        self.episodes, self.settings, self.seed = episodes, settings, seed
-
-    def __call__(self):
-        os.environ.setdefault("MUJOCO_GL", "egl")
-        import torch
-
-        torch.set_num_threads(1)
-        return make_env(self.episodes, self.settings, self.seed)
-
-
 def vec_env(episodes: list, settings: ObjectNavTrainSettings):
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+    from policies.learned import sb3_run
 
     # Each worker plays its own houses (round robin), each house's episodes shuffled, one house at a time.
     houses = list(dict.fromkeys(_house(e) for e in episodes))
@@ -167,9 +152,8 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
             group = [e for e in episodes if _house(e) == key]
             shard += [group[j] for j in rng.permutation(len(group))]
         shards.append(shard)
-    factories = [_EnvFactory(shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
-    venv = DummyVecEnv(factories) if settings.workers == 1 else SubprocVecEnv(factories, start_method="spawn")
-    return VecMonitor(venv, info_keywords=("success",))
+    factories = [EnvFactory(make_env, shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
+    return sb3_run.vec_env(factories)
 
 
 def _probabilities(model):
@@ -243,67 +227,7 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
 
 def record_val(model, episodes: list, settings: ObjectNavTrainSettings, out: Path, logger=None) -> dict:
     """Evaluate on the val episodes, append the row to ``out/val.jsonl`` (and to TensorBoard via ``logger``)."""
-    figures = evaluate_policy(model, episodes, settings, sample_seed=settings.seed)
-    if logger is not None:
-        for k in ("success", "spl", "mean_steps"):
-            logger.record(f"val/{k}", figures[k])
-    row = {"steps": int(model.num_timesteps), **figures}
-    with open(out / "val.jsonl", "a") as f:
-        f.write(json.dumps(row) + "\n")
-    return row
-
-
-def _callback(settings: ObjectNavTrainSettings, out: Path, val_episodes: list, deadline: float, progress: bool):
-    from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm import tqdm
-
-    class Side(BaseCallback):
-        """Progress bar, periodic checkpoints and val figures, and the time budget."""
-
-        def _on_training_start(self) -> None:
-            self.bar = tqdm(
-                total=settings.steps,
-                initial=self.model.num_timesteps,
-                desc="train objectnav",
-                unit="step",
-                disable=not progress,
-            )
-            self.last_ckpt = self.last_eval = self.model.num_timesteps
-            self.stopped_early = False
-
-        def _on_step(self) -> bool:
-            t = self.model.num_timesteps
-            self.bar.update(t - self.bar.n)
-            if t - self.last_ckpt >= settings.checkpoint_every:
-                self.model.save(out / CHECKPOINT)
-                self.last_ckpt = t
-            if t - self.last_eval >= settings.eval_every:
-                record_val(self.model, val_episodes, settings, out, self.logger)
-                self.last_eval = t
-            if time.monotonic() > deadline:
-                self.stopped_early = True
-                return False
-            return True
-
-        def _on_rollout_end(self) -> None:
-            # The training curve: the episodes that ended in the last 100 (SB3's window), once per rollout.
-            infos = list(self.model.ep_info_buffer)
-            if not infos:
-                return
-            row = {
-                "steps": int(self.model.num_timesteps),
-                "return": round(float(np.mean([e["r"] for e in infos])), 4),
-                "length": round(float(np.mean([e["l"] for e in infos])), 2),
-                "success": round(float(np.mean([e.get("success", 0.0) for e in infos])), 4),
-                "episodes": len(infos),
-            }
-            with open(out / "train.jsonl", "a") as f:
-                f.write(json.dumps(row) + "\n")
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    return Side()
+    return append_val(out, model.num_timesteps, evaluate_policy(model, episodes, settings, settings.seed), logger)
 
 
 def train(
@@ -314,25 +238,12 @@ def train(
     progress: bool = True,
 ) -> dict:
     """Train (or resume) into ``out``; returns a summary (see the module docstring)."""
-    import torch
     from stable_baselines3 import PPO
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    settings_path, ckpt = out / "settings.json", out / CHECKPOINT
-    if fresh:
-        for p in (ckpt, out / "val.jsonl", out / "train.jsonl", out / "runs.jsonl"):
-            p.unlink(missing_ok=True)
-    elif settings_path.exists() and ckpt.exists():
-        old = json.loads(settings_path.read_text())
-        if not settings.same_run(old):
-            diff = {k: (old.get(k), v) for k, v in asdict(settings).items() if old.get(k) != v}
-            raise ValueError(
-                f"{out} holds an objectnav run with other settings {diff} (old, new); use another --out or --fresh"
-            )
-    settings_path.write_text(json.dumps(asdict(settings), indent=2))
-    if settings.device.startswith("cuda") and not torch.cuda.is_available():
-        raise ValueError("--device cuda: torch sees no CUDA device here; use --device cpu")
+    from policies.learned import sb3_run
+
+    out = open_run(out, settings, "objectnav", fresh)
+    ckpt = out / CHECKPOINT
     t0 = time.monotonic()
     train_eps = _episodes(settings.train, settings.per_house, settings.seed, settings.houses)
     val_eps = _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses)
@@ -344,25 +255,20 @@ def train(
             model = make_ppo(env, settings, tensorboard_log=str(out / "tb"))
             if settings.init:
                 warm_start(model, settings.init, out)
-        start = int(model.num_timesteps)
-        side = _callback(settings, out, val_eps, t0 + 60 * max_minutes, progress)
-        if start < settings.steps:
-            model.learn(
-                settings.steps - start, callback=side, reset_num_timesteps=False, tb_log_name="ppo", progress_bar=False
-            )
-        model.save(ckpt)
-        finished = int(model.num_timesteps) >= settings.steps
-        last = _last_val(out)
-        if finished and (last is None or last["steps"] != int(model.num_timesteps)):
-            record_val(model, val_eps, settings, out)
+        start, finished = sb3_run.learn(
+            model,
+            settings,
+            out,
+            "train objectnav",
+            lambda m, logger: record_val(m, val_eps, settings, out, logger),
+            max_minutes,
+            progress,
+            t0,
+            tb_log_name="ppo",
+        )
     finally:
         env.close()
-    minutes = round((time.monotonic() - t0) / 60, 2)
-    with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
-        f.write(
-            json.dumps({"from": start, "to": int(model.num_timesteps), "minutes": minutes, "device": settings.device})
-            + "\n"
-        )
+    minutes = sb3_run.jsonl(out / "runs.jsonl")[-1]["minutes"]
     return {
         "module": "objectnav",
         "finished": finished,
@@ -371,7 +277,7 @@ def train(
         "minutes_this_run": minutes,
         "train_episodes": len(train_eps),
         "val_episodes": len(val_eps),
-        "val": _last_val(out),
+        "val": last_val(out),
         "checkpoint": str(ckpt),
     }
 
@@ -403,20 +309,6 @@ def warm_start(model, init: str, out: Path) -> dict:
     }
     (out / "init.json").write_text(json.dumps(record, indent=2) + "\n")
     return record
-
-
-def _last_val(out: Path) -> dict | None:
-    path = out / "val.jsonl"
-    if not path.exists():
-        return None
-    lines = [line for line in path.read_text().splitlines() if line.strip()]
-    return json.loads(lines[-1]) if lines else None
-
-
-def _jsonl(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
 def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
@@ -451,7 +343,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         raise ValueError(f"the run's observation space {space} is not the one ObjectNavActor rebuilds")
     actor.policy.load_state_dict(model.policy.state_dict())
     actor.eval()
-    val, curve = _jsonl(out / "val.jsonl"), _jsonl(out / "train.jsonl")
+    val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
     if not val:
         raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
     # The shipped weights as HTP runs them (sampled actions), on the same val episodes as the curve's rows.
@@ -489,8 +381,8 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_curve": val,
         "train_curve": curve,
         "init": json.loads((out / "init.json").read_text()) if run.init else None,
-        "minutes": round(sum(r["minutes"] for r in _jsonl(out / "runs.jsonl")), 1),
-        "runs": _jsonl(out / "runs.jsonl"),
+        "minutes": round(sum(r["minutes"] for r in jsonl(out / "runs.jsonl")), 1),
+        "runs": jsonl(out / "runs.jsonl"),
         "code": code_version(),
         "machine": machine_info(),
     }

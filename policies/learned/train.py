@@ -485,15 +485,20 @@ def export(name: str, run: Path, command: str, card_path: Path | None, dest: Pat
     return dest
 
 
+# The flat baselines' names (policies.learned.baselines.BASELINES; not imported here: it needs sb3-contrib).
+FLAT_BASELINES = ("nomap", "oraclemap-occ", "oraclemap-occobj")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mjhot train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument(
         "module",
-        choices=[*sorted(SPECS), "objectnav", "gcn"],
+        choices=[*sorted(SPECS), "objectnav", "gcn", *FLAT_BASELINES],
         help="which learned module (objectnav: the PPO object-navigation policy, see mjhot train objectnav -h; "
-        "gcn: the GCN exploration scorer, see mjhot train gcn -h)",
+        "gcn: the GCN exploration scorer, see mjhot train gcn -h; nomap, oraclemap-occ, oraclemap-occobj: the "
+        "flat baselines, see mjhot train nomap -h)",
     )
     p.add_argument(
         "--data",
@@ -525,6 +530,10 @@ def main(argv: list[str] | None = None) -> int:
         from policies.learned import gcn_train
 
         return gcn_train.main(argv[1:])
+    if argv[:1] and argv[0] in FLAT_BASELINES:  # the flat baselines: RecurrentPPO (policies.learned.flat_train)
+        from policies.learned import flat_train
+
+        return flat_train.main(argv[0], argv[1:])
     args = build_parser().parse_args(argv)
     settings = TrainSettings(
         args.module,

@@ -1,0 +1,196 @@
+"""The paper's flat end-to-end baselines (section 5, appendix B.1 and B.2): NoMap and OracleMap (Occ) /
+(Occ+Obj), as stable-baselines3 feature extractors for sb3-contrib's `RecurrentPPO`, and the Long-HOT
+Gymnasium env each one sees.
+
+`FlatAgentExtractor` is the architecture of B.1, with B.2's map branch when the observation space holds the
+ground-truth maps:
+
+- RGB-D (RGB and depth stacked, 4 channels, scaled to 0..1): three conv layers (kernels 8/4/3, strides
+  4/2/1, channels 32/64/32), flattened, a linear layer to 512;
+- the hand state (K + 1) and the goal state (K), each through a dense layer to 32;
+- the previous action (-1 before the first step) through a 32-d embedding;
+- OracleMap only: the 10 m x 10 m egocentric ground-truth map (`privileged/occupancy_map`, with
+  `privileged/object_map` for Occ+Obj), one class per cell (free, obstacle, and for Occ+Obj each object's
+  id) embedded to 16, a map encoder (kernels 4/3/2, strides 3/1/1, channels 32/64/32) to 256.
+
+The features are concatenated; RecurrentPPO's LSTM (`MultiInputLstmPolicy`) takes them and feeds the policy
+and value heads. Actions: FORWARD, TURN_LEFT, TURN_RIGHT, PICKUP, DROP; reward: the task's (appendix
+eq. (1), `mjhot.tasks.longhot`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+OCCUPANCY, OBJECTS = "privileged/occupancy_map", "privileged/object_map"
+BASE_KEYS = ("robot/rgb", "robot/depth", "hand_state", "goal_state", "prev_action")
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """What a flat baseline observes: the base keys and the ground-truth maps it adds."""
+
+    name: str
+    label: str
+    maps: tuple[str, ...] = ()
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return BASE_KEYS + self.maps
+
+    @property
+    def privileged(self) -> bool:
+        return bool(self.maps)
+
+
+BASELINES: dict[str, Baseline] = {
+    b.name: b
+    for b in (
+        Baseline("nomap", "NoMap"),
+        Baseline("oraclemap-occ", "OracleMap (Occ)", (OCCUPANCY,)),
+        Baseline("oraclemap-occobj", "OracleMap (Occ+Obj)", (OCCUPANCY, OBJECTS)),
+    )
+}
+
+
+def baseline(name: str) -> Baseline:
+    if name not in BASELINES:
+        raise ValueError(f"unknown flat baseline {name!r}: choose from {sorted(BASELINES)}")
+    return BASELINES[name]
+
+
+def _conv(in_channels: int, kernels: tuple[int, ...], strides: tuple[int, ...], channels: tuple[int, ...]):
+    layers: list[nn.Module] = []
+    for k, s, c in zip(kernels, strides, channels, strict=True):
+        layers += [nn.Conv2d(in_channels, c, kernel_size=k, stride=s), nn.ReLU()]
+        in_channels = c
+    return nn.Sequential(*layers, nn.Flatten())
+
+
+def _flat_size(net: nn.Module, shape: tuple[int, ...]) -> int:
+    with torch.no_grad():
+        return int(net(torch.zeros(1, *shape)).shape[1])
+
+
+class FlatAgentExtractor(BaseFeaturesExtractor):
+    """NoMap's (B.1) encoder, with OracleMap's map branch (B.2) when the space holds the maps."""
+
+    IMAGE: ClassVar[dict] = {"kernels": (8, 4, 3), "strides": (4, 2, 1), "channels": (32, 64, 32)}
+    MAP: ClassVar[dict] = {"kernels": (4, 3, 2), "strides": (3, 1, 1), "channels": (32, 64, 32)}
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        image_dim: int = 512,
+        state_dim: int = 32,
+        map_embedding: int = 16,
+        map_dim: int = 256,
+    ) -> None:
+        missing = [k for k in BASE_KEYS if k not in observation_space.spaces]
+        if missing:
+            raise ValueError(f"a flat baseline needs the observations {list(BASE_KEYS)}; missing {missing}")
+        rgb, depth = observation_space["robot/rgb"].shape, observation_space["robot/depth"].shape
+        if rgb[0] != 3 or depth[0] != 1 or rgb[1:] != depth[1:]:
+            raise ValueError(f"RGB {rgb} and depth {depth} must be channel-first images of one size")
+        self.maps = tuple(k for k in (OCCUPANCY, OBJECTS) if k in observation_space.spaces)
+        if self.maps and self.maps[0] != OCCUPANCY:
+            raise ValueError("the object map comes with the occupancy map (OracleMap (Occ+Obj))")
+        k = int(observation_space["goal_state"].shape[0])
+        self.k = k
+        # Cell classes: 0 free, 1 obstacle, and with the object map 1 + id for ids 1..K+2 (targets,
+        # container, goal).
+        self.classes = 2 + (k + 2 if OBJECTS in self.maps else 0)
+        features = image_dim + 3 * state_dim + (map_dim if self.maps else 0)
+        super().__init__(observation_space, features)
+        self.image = _conv(4, **self.IMAGE)
+        self.image_fc = nn.Sequential(nn.Linear(_flat_size(self.image, (4, *rgb[1:])), image_dim), nn.ReLU())
+        self.hand = nn.Sequential(nn.Linear(k + 1, state_dim), nn.ReLU())
+        self.goal = nn.Sequential(nn.Linear(k, state_dim), nn.ReLU())
+        self.prev_action = nn.Embedding(6, state_dim)  # -1 (none yet) and the 5 actions
+        if self.maps:
+            cells = observation_space[OCCUPANCY].shape[-2:]
+            self.map_embedding = nn.Embedding(self.classes, map_embedding)
+            self.map = _conv(map_embedding, **self.MAP)
+            self.map_fc = nn.Sequential(nn.Linear(_flat_size(self.map, (map_embedding, *cells)), map_dim), nn.ReLU())
+
+    def cell_classes(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """(B, H, W) long: 0 free, 1 obstacle, 1 + id where the object map marks object id."""
+        occ = obs[OCCUPANCY].long().clamp(0, 1)
+        if OBJECTS not in self.maps:
+            return occ
+        ids = obs[OBJECTS].long().clamp(0, self.k + 2)
+        return torch.where(ids > 0, ids + 1, occ)
+
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        rgbd = torch.cat([obs["robot/rgb"], obs["robot/depth"]], dim=1).float() / 255.0
+        parts = [
+            self.image_fc(self.image(rgbd)),
+            self.hand(obs["hand_state"].float()),
+            self.goal(obs["goal_state"].float()),
+            self.prev_action(obs["prev_action"].long().reshape(-1).clamp(-1, 4) + 1),
+        ]
+        if self.maps:
+            cells = self.map_embedding(self.cell_classes(obs)).permute(0, 3, 1, 2)
+            parts.append(self.map_fc(self.map(cells)))
+        return torch.cat(parts, dim=1)
+
+
+class MapCells(gym.ObservationWrapper):
+    """The ground-truth maps as (cells, cells) integer grids (not images): SB3 neither transposes nor scales
+    them, so the extractor sees the cell classes as the task gives them."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        spaces_ = dict(env.observation_space.spaces)
+        for key in (OCCUPANCY, OBJECTS):
+            if key in spaces_:
+                h, w = spaces_[key].shape[:2]
+                spaces_[key] = spaces.Box(0, 255, (h, w), np.uint8)
+        self.observation_space = spaces.Dict(spaces_)
+
+    def observation(self, observation: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        out = dict(observation)
+        for key in (OCCUPANCY, OBJECTS):
+            if key in out:
+                out[key] = np.ascontiguousarray(out[key].reshape(out[key].shape[:2]))
+        return out
+
+
+def make_baseline_env(
+    name: str, dataset: str = "train_mini", resolution: int = 64, seed: int = 0, order: str = "random", **config: Any
+) -> gym.Env:
+    """Long-HOT over ``dataset`` as baseline ``name`` sees it: SB3 images at ``resolution`` px, the hand and
+    goal states, the previous action, and for OracleMap the ground-truth maps (the task's privileged
+    observations). ``order``: the dataset's episodes in ``"random"`` or ``"sequential"`` order (a new house
+    costs an MJCF compile). ``config``: `LongHOTConfig` fields (e.g. ``max_steps``)."""
+    from mjhot.gym import make_longhot_gym
+
+    b = baseline(name)
+    env = make_longhot_gym(
+        dataset,
+        keys=b.keys,
+        seed=seed,
+        order=order,
+        camera={"width": resolution, "height": resolution},
+        privileged=b.privileged,
+        **config,
+    )
+    return MapCells(env) if b.maps else env
+
+
+def policy_kwargs(lstm_hidden: int = 256) -> dict[str, Any]:
+    """RecurrentPPO's `MultiInputLstmPolicy` over `FlatAgentExtractor` (which scales the images itself)."""
+    return {
+        "features_extractor_class": FlatAgentExtractor,
+        "normalize_images": False,
+        "lstm_hidden_size": int(lstm_hidden),
+        "n_lstm_layers": 1,
+    }

@@ -1,0 +1,245 @@
+"""`mjhot train nomap | oraclemap-occ | oraclemap-occobj`: the paper's flat baselines (`policies.learned.baselines`)
+trained with sb3-contrib's RecurrentPPO on Long-HOT episodes of a train-split dataset, at the default level.
+
+Environments: ``--workers`` `SubprocVecEnv` workers (spawn, one torch thread each), each playing its own
+houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at
+``--max-steps``. Val: the first episode of each of ``--val-episodes`` houses of ``--val`` (val split), the
+most probable action, the LSTM state carried through the episode, the same step limit; success, progress
+and SPL every ``--eval-every`` steps and at the end. The run folder (`policies.learned.sb3_run`: settings,
+checkpoint, train and val curves, minutes per invocation, TensorBoard) resumes when the command is rerun; a
+larger ``--steps`` continues.
+
+The CPU default is sized for one working session on 2 cores and sits far below the paper's budget (about
+40M steps, 24 simulators): the step budget goes on every card and table row. `GPU_SETTINGS` is the
+full-scale run for a GPU machine with many CPU cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from policies.learned.sb3_run import CHECKPOINT, EnvFactory, append_val, jsonl, last_val, open_run
+
+
+@dataclass(frozen=True)
+class FlatTrainSettings:
+    baseline: str = "nomap"
+    steps: int = 100_000  # environment steps in all
+    train: str = "train_mini"
+    val: str = "val_mini"
+    val_episodes: int = 6  # val houses (the first episode of each)
+    resolution: int = 64  # camera width = height (px); the paper: 256
+    max_steps: int = 500  # Long-HOT's step limit while training and validating (the benchmark's T: 2,500)
+    workers: int = 4
+    n_steps: int = 128  # rollout length per worker
+    batch: int = 128
+    epochs: int = 2
+    lr: float = 2.5e-4
+    gamma: float = 0.99
+    ent_coef: float = 0.01
+    lstm_hidden: int = 256
+    seed: int = 0
+    device: str = "cpu"
+    checkpoint_every: int = 10_000
+    eval_every: int = 50_000
+
+    RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every", "val_episodes")
+
+    def __post_init__(self) -> None:
+        from policies.learned.baselines import baseline
+
+        baseline(self.baseline)
+        for name in ("steps", "val_episodes", "max_steps", "workers", "n_steps", "batch", "epochs", "lstm_hidden"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        if self.resolution < 36:
+            raise ValueError(f"resolution {self.resolution} px is below 36, the smallest the conv stack (8/4/3) takes")
+
+
+CPU_DEFAULTS = FlatTrainSettings()
+# The paper's scale (section 5, appendix B: ~40M steps, 24 simulators, 256 x 256 RGB-D, T = 2,500).
+GPU_SETTINGS = replace(
+    CPU_DEFAULTS,
+    steps=40_000_000,
+    workers=24,
+    resolution=256,
+    max_steps=2500,
+    batch=24 * 128 // 4,
+    device="cuda",
+    checkpoint_every=500_000,
+    eval_every=1_000_000,
+    val_episodes=18,
+)
+
+
+def _houses(episodes: list) -> list[tuple[str, int]]:
+    return list(dict.fromkeys((e.house_size, e.house_seed) for e in episodes))
+
+
+def _dataset(name: str, split: str):
+    from mjhot.episodes.dataset import load_dataset
+
+    ds = load_dataset(name)
+    if ds.split != split:
+        raise ValueError(f"{name} is a {ds.split}-split dataset; the flat baselines {split} on {split} houses only")
+    return ds
+
+
+def make_env(settings: FlatTrainSettings, dataset, seed: int):
+    from policies.learned.baselines import make_baseline_env
+
+    return make_baseline_env(
+        settings.baseline,
+        dataset,
+        resolution=settings.resolution,
+        seed=seed,
+        order="sequential",
+        max_steps=settings.max_steps,
+    )
+
+
+def vec_env(settings: FlatTrainSettings):
+    from policies.learned import sb3_run
+
+    ds = _dataset(settings.train, "train")
+    houses = _houses(ds.episodes)
+    factories = []
+    for i in range(settings.workers):
+        mine = set(houses[i :: settings.workers]) or set(houses)
+        rng = np.random.default_rng([settings.seed, i])
+        shard = []
+        for key in [h for h in houses if h in mine]:
+            group = [e for e in ds.episodes if (e.house_size, e.house_seed) == key]
+            shard += [group[j] for j in rng.permutation(len(group))]
+        factories.append(EnvFactory(make_env, settings, replace(ds, episodes=shard), settings.seed * 1000 + i))
+    return sb3_run.vec_env(factories)
+
+
+def make_model(env, settings: FlatTrainSettings, tensorboard_log: str | None = None):
+    from sb3_contrib import RecurrentPPO
+
+    from policies.learned.baselines import policy_kwargs
+
+    return RecurrentPPO(
+        "MultiInputLstmPolicy",
+        env,
+        n_steps=settings.n_steps,
+        batch_size=settings.batch,
+        n_epochs=settings.epochs,
+        learning_rate=settings.lr,
+        gamma=settings.gamma,
+        ent_coef=settings.ent_coef,
+        seed=settings.seed,
+        device=settings.device,
+        tensorboard_log=tensorboard_log,
+        policy_kwargs=policy_kwargs(settings.lstm_hidden),
+        verbose=0,
+    )
+
+
+def val_episodes(settings: FlatTrainSettings) -> list:
+    ds = _dataset(settings.val, "val")
+    firsts: dict = {}
+    for ep in ds.episodes:
+        firsts.setdefault((ep.house_size, ep.house_seed), ep)
+    return list(firsts.values())[: settings.val_episodes]
+
+
+def evaluate_model(model, episodes: list, settings: FlatTrainSettings) -> dict:
+    """Success, progress, SPL and steps of ``model`` (RecurrentPPO) on each of ``episodes`` once: the most
+    probable action, the LSTM state carried from step to step, ``settings.max_steps`` steps at most."""
+    from mjhot.episodes.dataset import load_dataset
+
+    ds = replace(load_dataset(settings.val), episodes=list(episodes))
+    env = make_env(settings, ds, seed=settings.seed)
+    rows = []
+    try:
+        for _ in episodes:  # sequential order: each reset starts the next one
+            obs, _ = env.reset()
+            state, start, done = None, np.ones((1,), dtype=bool), False
+            while not done:
+                action, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+                obs, _, terminated, truncated, _ = env.step(int(action))
+                start[:] = False
+                done = terminated or truncated
+            rows.append(env.unwrapped.dm_env.task.episode_metrics())
+    finally:
+        env.close()
+    return {
+        "episodes": len(rows),
+        "success": float(np.mean([r.success for r in rows])),
+        "progress": float(np.mean([r.progress for r in rows])),
+        "spl": float(np.mean([r.spl for r in rows])),
+        "picked": float(np.mean([r.picked for r in rows])),
+        "mean_steps": float(np.mean([r.steps for r in rows])),
+    }
+
+
+def train(
+    settings: FlatTrainSettings, out: str | Path, fresh: bool = False, max_minutes: float = 85.0, progress=True
+) -> dict:
+    """Train (or resume) into ``out``; returns a summary (see the module docstring)."""
+    from sb3_contrib import RecurrentPPO
+
+    from policies.learned import sb3_run
+
+    out = open_run(out, settings, settings.baseline, fresh)
+    t0 = time.monotonic()
+    val_eps = val_episodes(settings)
+
+    def validate(model, logger) -> dict:
+        return append_val(out, model.num_timesteps, evaluate_model(model, val_eps, settings), logger)
+
+    env = vec_env(settings)
+    try:
+        if (out / CHECKPOINT).exists() and not fresh:
+            model = RecurrentPPO.load(out / CHECKPOINT, env=env, device=settings.device)
+        else:
+            model = make_model(env, settings, tensorboard_log=str(out / "tb"))
+        start, finished = sb3_run.learn(
+            model, settings, out, f"train {settings.baseline}", validate, max_minutes, progress, t0
+        )
+    finally:
+        env.close()
+    return {
+        "module": settings.baseline,
+        "finished": finished,
+        "steps": int(model.num_timesteps),
+        "steps_this_run": int(model.num_timesteps) - start,
+        "minutes_this_run": jsonl(out / "runs.jsonl")[-1]["minutes"],
+        "val_episodes": len(val_eps),
+        "val": last_val(out),
+        "checkpoint": str(out / CHECKPOINT),
+    }
+
+
+def build_parser(baseline: str = "nomap") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=f"mjhot train {baseline}", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    for f in fields(FlatTrainSettings):
+        if f.name == "baseline":
+            continue
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=type(f.default), default=f.default)
+    p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
+    p.add_argument("--out", default=None, help="run folder (default runs/train/<baseline>); a rerun resumes")
+    p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    return p
+
+
+def main(baseline: str, argv: list[str] | None = None) -> int:
+    args = build_parser(baseline).parse_args(sys.argv[2:] if argv is None else argv)
+    values = {k: v for k, v in vars(args).items() if k in FlatTrainSettings.__dataclass_fields__}
+    settings = FlatTrainSettings(baseline=baseline, **values)
+    summary = train(settings, args.out or f"runs/train/{baseline}", fresh=args.fresh, max_minutes=args.max_minutes)
+    print(json.dumps({**summary, "settings": asdict(settings)}, indent=2))
+    if not summary["finished"]:
+        print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)
+    return 0

@@ -1,0 +1,187 @@
+"""One home for what every stable-baselines3 trainer of `mjhot train` does around ``model.learn``: the run
+folder (settings checked on resume, ``--fresh``), the subprocess env workers, the side work during learning
+(progress bar, periodic checkpoints and val rows, the time budget, the training curve once per rollout)
+and the minutes of each invocation. `policies.learned.objectnav` (PPO) and `policies.learned.flat_train`
+(RecurrentPPO) build on it.
+
+A run folder holds ``settings.json``, ``checkpoint.zip``, ``train.jsonl`` (per rollout: steps, mean return,
+length and success of SB3's last 100 episodes), ``val.jsonl`` (one row per evaluation), ``runs.jsonl``
+(steps and minutes per invocation) and TensorBoard logs (``tb/``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CHECKPOINT = "checkpoint.zip"
+RUN_FILES = (CHECKPOINT, "val.jsonl", "train.jsonl", "runs.jsonl")
+
+
+def same_run(settings: Any, other: dict, resumable: tuple[str, ...]) -> bool:
+    """Whether saved settings ``other`` describe the run ``settings`` would continue (a setting added since
+    the run was made counts as its default)."""
+    defaults = {f.name: f.default for f in fields(settings)}
+    mine = {k: v for k, v in asdict(settings).items() if k not in resumable}
+    return mine == {k: other.get(k, defaults[k]) for k in mine} and not set(other) - set(defaults)
+
+
+def open_run(out: str | Path, settings: Any, module: str, fresh: bool) -> Path:
+    """The run folder ``out`` for ``settings`` (a dataclass with ``RESUMABLE`` and ``device``): emptied with
+    ``fresh``, refused when it holds a run with other settings, and a CUDA device checked."""
+    import torch
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings_path = out / "settings.json"
+    if fresh:
+        for name in RUN_FILES:
+            (out / name).unlink(missing_ok=True)
+    elif settings_path.exists() and (out / CHECKPOINT).exists():
+        old = json.loads(settings_path.read_text())
+        if not same_run(settings, old, settings.RESUMABLE):
+            diff = {k: (old.get(k), v) for k, v in asdict(settings).items() if old.get(k) != v}
+            raise ValueError(
+                f"{out} holds a {module} run with other settings {diff} (old, new); use another --out or --fresh"
+            )
+    settings_path.write_text(json.dumps(asdict(settings), indent=2))
+    if settings.device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError("--device cuda: torch sees no CUDA device here; use --device cpu")
+    return out
+
+
+class EnvFactory:
+    """A picklable env constructor for `SubprocVecEnv` workers: one torch thread, headless EGL."""
+
+    def __init__(self, make: Callable[..., Any], *args: Any) -> None:
+        self.make, self.args = make, args
+
+    def __call__(self):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import torch
+
+        torch.set_num_threads(1)
+        return self.make(*self.args)
+
+
+def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("success",)):
+    """The workers in subprocesses (``spawn``: a forked renderer deadlocks), or in-process for one."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    venv = DummyVecEnv(factories) if len(factories) == 1 else SubprocVecEnv(factories, start_method="spawn")
+    return VecMonitor(venv, info_keywords=info_keywords)
+
+
+def jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def last_val(out: Path) -> dict | None:
+    rows = jsonl(Path(out) / "val.jsonl")
+    return rows[-1] if rows else None
+
+
+def append_val(out: Path, steps: int, figures: dict, logger=None) -> dict:
+    """A val row for ``out/val.jsonl`` (and TensorBoard via ``logger``)."""
+    if logger is not None:
+        for k, v in figures.items():
+            if isinstance(v, (int, float)) and k != "episodes":
+                logger.record(f"val/{k}", v)
+    row = {"steps": int(steps), **figures}
+    with open(Path(out) / "val.jsonl", "a") as f:
+        f.write(json.dumps(row) + "\n")
+    return row
+
+
+def side_callback(
+    desc: str,
+    settings: Any,
+    out: Path,
+    validate: Callable[[Any, Any], dict],
+    deadline: float,
+    progress: bool,
+):
+    """Progress bar, a checkpoint every ``settings.checkpoint_every`` steps, ``validate(model, logger)``
+    every ``settings.eval_every`` steps, a stop at ``deadline`` (time.monotonic), and the training curve."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    class Side(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(
+                total=settings.steps, initial=self.model.num_timesteps, desc=desc, unit="step", disable=not progress
+            )
+            self.last_ckpt = self.last_eval = self.model.num_timesteps
+
+        def _on_step(self) -> bool:
+            t = self.model.num_timesteps
+            self.bar.update(t - self.bar.n)
+            if t - self.last_ckpt >= settings.checkpoint_every:
+                self.model.save(out / CHECKPOINT)
+                self.last_ckpt = t
+            if t - self.last_eval >= settings.eval_every:
+                validate(self.model, self.logger)
+                self.last_eval = t
+            return time.monotonic() <= deadline
+
+        def _on_rollout_end(self) -> None:
+            # The training curve: the episodes that ended in the last 100 (SB3's window), once per rollout.
+            infos = list(self.model.ep_info_buffer)
+            if not infos:
+                return
+            row = {
+                "steps": int(self.model.num_timesteps),
+                "return": round(float(np.mean([e["r"] for e in infos])), 4),
+                "length": round(float(np.mean([e["l"] for e in infos])), 2),
+                "success": round(float(np.mean([e.get("success", 0.0) for e in infos])), 4),
+                "episodes": len(infos),
+            }
+            with open(out / "train.jsonl", "a") as f:
+                f.write(json.dumps(row) + "\n")
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return Side()
+
+
+def learn(
+    model,
+    settings: Any,
+    out: Path,
+    desc: str,
+    validate: Callable[[Any, Any], dict],
+    max_minutes: float,
+    progress: bool,
+    t0: float,
+    tb_log_name: str = "run",
+) -> tuple[int, bool]:
+    """Learn up to ``settings.steps`` (resuming from ``model.num_timesteps``), save the checkpoint, validate
+    at the end unless the last row is already there, and log the invocation's minutes; (start, finished)."""
+    start = int(model.num_timesteps)
+    side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress)
+    if start < settings.steps:
+        model.learn(settings.steps - start, callback=side, reset_num_timesteps=False, tb_log_name=tb_log_name)
+    model.save(out / CHECKPOINT)
+    finished = int(model.num_timesteps) >= settings.steps
+    last = last_val(out)
+    if finished and (last is None or last["steps"] != int(model.num_timesteps)):
+        validate(model, None)
+    minutes = round((time.monotonic() - t0) / 60, 2)
+    with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
+        row = {"from": start, "to": int(model.num_timesteps), "minutes": minutes, "device": settings.device}
+        f.write(json.dumps(row) + "\n")
+    return start, finished
+
+
+def minutes(out: Path) -> float:
+    return round(sum(r["minutes"] for r in jsonl(Path(out) / "runs.jsonl")), 1)

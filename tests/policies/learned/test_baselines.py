@@ -1,0 +1,119 @@
+"""The flat baselines' encoders (appendix B.1, B.2): the layer sizes the paper gives, the map's cell classes,
+and RecurrentPPO training on the Long-HOT env they see: the weights move and a saved model reloads to the
+same actions."""
+
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+from torch import nn
+
+from policies.learned import baselines as bl
+
+
+def _space(maps: tuple[str, ...] = (), k: int = 4, r: int = 64, cells: int = 64) -> spaces.Dict:
+    d = {
+        "robot/rgb": spaces.Box(0, 255, (3, r, r), np.uint8),
+        "robot/depth": spaces.Box(0, 255, (1, r, r), np.uint8),
+        "hand_state": spaces.Box(0.0, 1.0, (k + 1,), np.float32),
+        "goal_state": spaces.Box(0.0, 1.0, (k,), np.float32),
+        "prev_action": spaces.Box(-1, 4, (1,), np.int32),
+    }
+    d.update({m: spaces.Box(0, 255, (cells, cells), np.uint8) for m in maps})
+    return spaces.Dict(d)
+
+
+def _convs(net: nn.Module) -> list[tuple]:
+    return [(m.kernel_size[0], m.stride[0], m.out_channels) for m in net.modules() if isinstance(m, nn.Conv2d)]
+
+
+def test_the_encoders_have_the_papers_layers() -> None:
+    nomap = bl.FlatAgentExtractor(_space())
+    assert _convs(nomap.image) == [(8, 4, 32), (4, 2, 64), (3, 1, 32)]
+    assert nomap.features_dim == 512 + 32 * 3 and not hasattr(nomap, "map")
+    occobj = bl.FlatAgentExtractor(_space((bl.OCCUPANCY, bl.OBJECTS)))
+    assert _convs(occobj.map) == [(4, 3, 32), (3, 1, 64), (2, 1, 32)]
+    assert occobj.map_embedding.embedding_dim == 16 and occobj.classes == 2 + 6
+    assert occobj.features_dim == 512 + 32 * 3 + 256
+    assert bl.FlatAgentExtractor(_space((bl.OCCUPANCY,))).classes == 2
+    with pytest.raises(ValueError, match="missing \\['prev_action'\\]"):
+        bl.FlatAgentExtractor(spaces.Dict({k: v for k, v in _space().spaces.items() if k != "prev_action"}))
+    with pytest.raises(ValueError, match="unknown flat baseline 'oraclemap'"):
+        bl.baseline("oraclemap")
+
+
+def test_cell_classes_and_the_map_branch() -> None:
+    net = bl.FlatAgentExtractor(_space((bl.OCCUPANCY, bl.OBJECTS)))
+    occ = torch.zeros(1, 64, 64, dtype=torch.uint8)
+    occ[0, 0, :] = 1
+    ids = torch.zeros_like(occ)
+    ids[0, 10, 10], ids[0, 0, 5] = 2, 6  # a target, and the goal drawn over a wall
+    obs = {bl.OCCUPANCY: occ, bl.OBJECTS: ids}
+    cls = net.cell_classes(obs)
+    assert cls[0, 10, 10] == 3 and cls[0, 0, 5] == 7 and cls[0, 0, 0] == 1 and cls[0, 5, 5] == 0
+    batch = {k: torch.as_tensor(np.stack([v.sample() * 0] * 2)) for k, v in _space().spaces.items()}
+    batch.update({bl.OCCUPANCY: occ.repeat(2, 1, 1), bl.OBJECTS: ids.repeat(2, 1, 1)})
+    a = net(batch)
+    batch[bl.OBJECTS] = torch.zeros_like(batch[bl.OBJECTS])
+    assert a.shape == (2, net.features_dim) and not torch.allclose(a, net(batch))  # the objects matter
+
+
+def test_recurrent_ppo_trains_and_reloads(tmp_path) -> None:
+    from sb3_contrib import RecurrentPPO
+
+    env = bl.make_baseline_env(
+        "oraclemap-occobj", "train_mini", resolution=48, seed=0, order="sequential", max_steps=40, visuals="flat"
+    )
+    try:
+        obs, _ = env.reset(seed=0)
+        assert obs[bl.OBJECTS].shape == obs[bl.OCCUPANCY].shape == (64, 64)
+        model = RecurrentPPO(
+            "MultiInputLstmPolicy",
+            env,
+            n_steps=32,
+            batch_size=32,
+            n_epochs=1,
+            seed=0,
+            device="cpu",
+            policy_kwargs=bl.policy_kwargs(lstm_hidden=32),
+        )
+        before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+        model.learn(64)
+        after = model.policy.state_dict()
+        assert any(not torch.equal(before[k], after[k]) for k in before)
+        model.save(tmp_path / "m.zip")
+        again = RecurrentPPO.load(tmp_path / "m.zip", device="cpu")
+        state_a = state_b = None
+        start = np.ones((1,), dtype=bool)
+        for _ in range(5):
+            a, state_a = model.predict(obs, state=state_a, episode_start=start, deterministic=True)
+            b, state_b = again.predict(obs, state=state_b, episode_start=start, deterministic=True)
+            assert int(a) == int(b)
+            obs, *_ = env.step(int(a))
+            start = np.zeros((1,), dtype=bool)
+    finally:
+        env.close()
+
+
+TINY = dict(
+    steps=64, workers=1, n_steps=32, batch=32, epochs=1, max_steps=30, val_episodes=1, resolution=48, lstm_hidden=32
+)
+
+
+def test_the_training_command_resumes_and_validates(tmp_path) -> None:
+    from policies.learned import flat_train as ft
+    from policies.learned.train import FLAT_BASELINES
+
+    assert set(FLAT_BASELINES) == set(bl.BASELINES)
+    first = ft.train(ft.FlatTrainSettings(**TINY), tmp_path, progress=False)
+    assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == 1
+    assert 0.0 <= first["val"]["progress"] <= 1.0 and first["val"]["mean_steps"] <= 30
+    more = ft.train(ft.FlatTrainSettings(**{**TINY, "steps": 96}), tmp_path, progress=False)
+    assert more["steps"] == 96 and more["steps_this_run"] == 32  # resumed, not restarted
+    assert [r["steps"] for r in ft.jsonl(tmp_path / "val.jsonl")] == [64, 96]
+    with pytest.raises(ValueError, match="other settings"):
+        ft.train(ft.FlatTrainSettings(**{**TINY, "lr": 1e-3}), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="unknown flat baseline"):
+        ft.FlatTrainSettings(baseline="oraclemap")
+    with pytest.raises(ValueError, match="standard is a test-split dataset"):
+        ft.train(ft.FlatTrainSettings(**{**TINY, "train": "standard"}), tmp_path / "bad", progress=False)
