@@ -67,6 +67,22 @@ def depth_image(depth: np.ndarray) -> np.ndarray:
     return np.clip(scaled, 0, 255).astype(np.uint8)[None]
 
 
+def subsample(image: np.ndarray, size: int) -> np.ndarray:
+    """The pixels of an (H, W, ...) frame nearest the pixel centres of a ``size`` x ``size`` camera with the
+    same field of view: what that camera's own (point-sampled) render shows, near enough."""
+    h, w = image.shape[:2]
+    rows = ((np.arange(size) + 0.5) * h / size).astype(np.int64)
+    cols = ((np.arange(size) + 0.5) * w / size).astype(np.int64)
+    return image[rows][:, cols]
+
+
+def sb3_images(rgb: np.ndarray, depth: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """A camera's (H, W, 3) RGB and (H, W) depth frames as a policy trained at ``size`` px on these envs sees
+    them: (3, size, size) and (1, size, size) uint8 (`subsample`, `depth_image`)."""
+    small = np.ascontiguousarray(np.moveaxis(subsample(rgb, size), -1, 0))
+    return small, depth_image(subsample(depth, size))
+
+
 def _image(key: str, spec: specs.Array) -> tuple[spaces.Box, Callable[[np.ndarray], np.ndarray]]:
     """The channel-first uint8 space of a camera observation, and the conversion to it."""
     h, w = spec.shape[:2]

@@ -158,15 +158,6 @@ class RandomizedObjectNav(Module):
         return action
 
 
-def _subsample(image: np.ndarray, size: int) -> np.ndarray:
-    """The pixels of an (H, W, ...) frame nearest the pixel centres of a ``size`` x ``size`` camera with the
-    same field of view: what that camera's own (point-sampled) render shows, near enough."""
-    h, w = image.shape[:2]
-    rows = ((np.arange(size) + 0.5) * h / size).astype(np.int64)
-    cols = ((np.arange(size) + 0.5) * w / size).astype(np.int64)
-    return image[rows][:, cols]
-
-
 class PPOObjectNav(Module):
     """The paper's object navigation: the PPO policy `mjhot train objectnav` trains (checkpoint
     ``objectnav``, `policies.learned.store`), fed the frame as its training env feeds it (`mjhot.gym`:
@@ -190,7 +181,7 @@ class PPOObjectNav(Module):
         pass
 
     def observation(self, ctx: StepContext, target: int) -> dict[str, np.ndarray]:
-        from mjhot.gym import depth_image
+        from mjhot.gym import sb3_images
 
         r = self.net.resolution
         if ctx.k + 2 != self.net.objects:
@@ -200,8 +191,8 @@ class PPOObjectNav(Module):
             )
         goal = np.zeros(self.net.objects, np.float32)
         goal[target] = 1.0
-        rgb = np.ascontiguousarray(np.moveaxis(_subsample(ctx.rgb, r), -1, 0))
-        return {"robot/rgb": rgb, "robot/depth": depth_image(_subsample(ctx.depth, r)), "objectgoal": goal}
+        rgb, depth = sb3_images(ctx.rgb, ctx.depth, r)
+        return {"robot/rgb": rgb, "robot/depth": depth, "objectgoal": goal}
 
     def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
         p = self.net.probabilities(self.observation(ctx, target))

@@ -67,6 +67,9 @@ def baseline(name: str) -> Baseline:
     return BASELINES[name]
 
 
+_baseline = baseline  # for the constructors whose argument is called baseline
+
+
 def _conv(in_channels: int, kernels: tuple[int, ...], strides: tuple[int, ...], channels: tuple[int, ...]):
     layers: list[nn.Module] = []
     for k, s, c in zip(kernels, strides, channels, strict=True):
@@ -194,3 +197,134 @@ def policy_kwargs(lstm_hidden: int = 256) -> dict[str, Any]:
         "lstm_hidden_size": int(lstm_hidden),
         "n_lstm_layers": 1,
     }
+
+
+def observation_space(k: int, resolution: int, maps: tuple[str, ...] = (), cells: int = 64) -> spaces.Dict:
+    """The observation space a flat baseline's env gives (`make_baseline_env`), from plain arguments."""
+    d: dict[str, spaces.Space] = {
+        "goal_state": spaces.Box(0.0, 1.0, (k,), np.float32),
+        "hand_state": spaces.Box(0.0, 1.0, (k + 1,), np.float32),
+        "prev_action": spaces.Box(-1, 4, (1,), np.int32),
+        "robot/depth": spaces.Box(0, 255, (1, resolution, resolution), np.uint8),
+        "robot/rgb": spaces.Box(0, 255, (3, resolution, resolution), np.uint8),
+    }
+    d.update({m: spaces.Box(0, 255, (cells, cells), np.uint8) for m in maps})
+    return spaces.Dict(d)
+
+
+class FlatActor(nn.Module):
+    """A flat baseline's policy as shipped: sb3-contrib's recurrent multi-input actor-critic over
+    `FlatAgentExtractor`, rebuilt from plain arguments so a checkpoint needs no pickled spaces."""
+
+    def __init__(
+        self, baseline: str = "nomap", k: int = 4, resolution: int = 64, cells: int = 64, lstm_hidden: int = 256
+    ) -> None:
+        super().__init__()
+        from sb3_contrib.common.recurrent.policies import RecurrentMultiInputActorCriticPolicy
+
+        b = _baseline(baseline)
+        self.baseline, self.k, self.resolution, self.cells = b.name, int(k), int(resolution), int(cells)
+        self.observation_space = observation_space(self.k, self.resolution, b.maps, self.cells)
+        self.policy = RecurrentMultiInputActorCriticPolicy(
+            self.observation_space, spaces.Discrete(5), lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
+        )
+
+    def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):
+        return self.policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+class FlatAgent:
+    """A flat baseline as an agent of the contract (`mjhot.agents`): the trained policy (an `FlatActor`
+    checkpoint of `policies.learned.store`, or a training run's ``checkpoint.zip``) fed the observations as
+    its training env gives them (`mjhot.gym.sb3_images` from the benchmark's camera, the hand and goal
+    states, the previous action, the maps for OracleMap), the LSTM state carried through the episode."""
+
+    BASELINE = "nomap"
+
+    def __init__(self, checkpoint: str | None = None, deterministic: bool = True, seed: int = 0) -> None:
+        import torch
+
+        torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
+        self.spec = baseline(self.BASELINE)
+        self.requires_privileged = self.spec.privileged
+        if checkpoint is not None and str(checkpoint).endswith(".zip"):
+            from sb3_contrib import RecurrentPPO
+
+            model = RecurrentPPO.load(checkpoint, device="cpu")
+            self.policy, self.card = model.policy, {"command": None, "steps": int(model.num_timesteps)}
+            space = model.observation_space
+        else:
+            from policies.learned import store
+
+            net, self.card = store.load(self.BASELINE, checkpoint)
+            self.policy, space = net.policy, net.observation_space
+        self.space = space
+        self.resolution = int(space["robot/rgb"].shape[-1])
+        self.k = int(space["goal_state"].shape[0])
+        self.deterministic = bool(deterministic)
+        self.info = None
+        self.reset()
+
+    def seed(self, seed: int) -> None:
+        """The actions are the policy's most probable ones by default; nothing to seed."""
+
+    def configure(self, info) -> None:
+        self.info = info
+
+    def reset(self) -> None:
+        self.state = None
+        self.start = np.ones((1,), dtype=bool)
+
+    def render(self, size_px: int = 384) -> np.ndarray | None:
+        return None
+
+    def observation(self, obs: dict) -> dict[str, np.ndarray]:
+        from mjhot.gym import sb3_images
+
+        k = int(np.asarray(obs["goal_state"]).shape[0])
+        if k != self.k:
+            raise ValueError(
+                f"the {self.spec.label} policy was trained for K = {self.k} targets, this episode has K = {k}: "
+                f"train one for it with `mjhot train {self.BASELINE}` on such a dataset"
+            )
+        rgb, depth = sb3_images(np.asarray(obs["robot/rgb"]), np.asarray(obs["robot/depth"]), self.resolution)
+        out = {
+            "robot/rgb": rgb,
+            "robot/depth": depth,
+            "hand_state": np.asarray(obs["hand_state"], np.float32),
+            "goal_state": np.asarray(obs["goal_state"], np.float32),
+            "prev_action": np.asarray(obs["prev_action"], np.int32).reshape(1),
+        }
+        for key in self.spec.maps:
+            if key not in obs:
+                raise ValueError(f"{self.spec.label} reads {key}: run it in a privileged environment")
+            grid = np.asarray(obs[key])
+            out[key] = np.ascontiguousarray(grid.reshape(grid.shape[:2]).astype(np.uint8))
+            if out[key].shape != self.space[key].shape:
+                raise ValueError(
+                    f"{key} is {out[key].shape} here, the policy was trained on {self.space[key].shape}: "
+                    "evaluate with the training's oracle_map_cells"
+                )
+        return out
+
+    def __call__(self, time_step) -> int:
+        action, self.state = self.policy.predict(
+            self.observation(time_step.observation),
+            state=self.state,
+            episode_start=self.start,
+            deterministic=self.deterministic,
+        )
+        self.start[:] = False
+        return int(action)
+
+
+class NoMapAgent(FlatAgent):
+    BASELINE = "nomap"
+
+
+class OracleMapOccAgent(FlatAgent):
+    BASELINE = "oraclemap-occ"
+
+
+class OracleMapOccObjAgent(FlatAgent):
+    BASELINE = "oraclemap-occobj"

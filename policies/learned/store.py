@@ -14,6 +14,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from policies.learned.baselines import FlatActor
 from policies.learned.gcn import GCNQNet
 from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, ObjectNavActor
 
@@ -25,6 +26,10 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "autoencoder": AutoEncoder,
     "objectnav": ObjectNavActor,
     "gcn": GCNQNet,
+    # The flat baselines (issue 13): one class, the baseline named in its constructor arguments.
+    "nomap": FlatActor,
+    "oraclemap-occ": FlatActor,
+    "oraclemap-occobj": FlatActor,
 }
 # The modules whose checkpoints ship in the package today (gcn trains, but no run of it has been made yet).
 SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav")

@@ -117,3 +117,40 @@ def test_the_training_command_resumes_and_validates(tmp_path) -> None:
         ft.FlatTrainSettings(baseline="oraclemap")
     with pytest.raises(ValueError, match="standard is a test-split dataset"):
         ft.train(ft.FlatTrainSettings(**{**TINY, "train": "standard"}), tmp_path / "bad", progress=False)
+
+
+def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
+    """OracleMap (Occ+Obj) as an agent: its observation built from the dm_env time step equals the training
+    env's, and it runs through mjhot evaluate from a shipped-format checkpoint."""
+    from mjhot.evaluate import evaluate
+    from mjhot.tasks.longhot import LongHOTConfig
+    from policies.learned import store
+
+    torch.manual_seed(0)
+    actor = bl.FlatActor("oraclemap-occobj", k=4, resolution=48, cells=64, lstm_hidden=32)
+    kwargs = {"baseline": "oraclemap-occobj", "k": 4, "resolution": 48, "cells": 64, "lstm_hidden": 32}
+    path = tmp_path / "occobj.pt"
+    store.save(path, store.pack("oraclemap-occobj", actor, kwargs, {"command": "test", "steps": 0}))
+    agent = bl.OracleMapOccObjAgent(checkpoint=str(path))
+    assert agent.requires_privileged and agent.resolution == 48
+    env = bl.make_baseline_env("oraclemap-occobj", "val_mini", resolution=48, order="sequential", visuals="flat")
+    try:
+        obs, _ = env.reset()
+        for _ in range(3):
+            mine = agent.observation(env.unwrapped._last.observation)
+            assert set(mine) == set(obs) and all(np.array_equal(mine[k], obs[k]) for k in obs), "observations differ"
+            obs, *_ = env.step(agent(env.unwrapped._last))
+    finally:
+        env.close()
+    summary = evaluate(
+        "policies.learned.baselines:OracleMapOccObjAgent",
+        "val_mini",
+        tmp_path / "eval",
+        episodes=1,
+        agent_kwargs={"checkpoint": str(path)},
+        config=LongHOTConfig(max_steps=15, visuals="flat"),
+        progress=False,
+    )
+    assert summary["episodes"] == 1 and summary["mean_steps"] == 15
+    with pytest.raises(ValueError, match="trained for K = 4 targets"):
+        agent.observation({**env.unwrapped._last.observation, "goal_state": np.zeros(2)})

@@ -58,7 +58,7 @@ def test_bad_checkpoints_name_the_file_and_the_fix(tmp_path) -> None:
     with pytest.raises(ValueError, match="not a format-1 closeness checkpoint"):
         store.load("closeness", tmp_path / "other.pt")
     with pytest.raises(ValueError, match="unknown learned module"):
-        store.checkpoint_path("nomap")
+        store.checkpoint_path("resnet")
 
 
 def test_export_writes_the_checkpoint_and_its_card(frames_dir, tmp_path) -> None:
