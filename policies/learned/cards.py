@@ -259,10 +259,16 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "val_argmax")
-    keys += ("settings",)
+    _write_record(card, "objectnav", (*keys, "settings"), checkpoint, path)
+
+
+def _write_record(card: dict, module: str, keys: tuple[str, ...], checkpoint: Path, path: Path) -> None:
+    """The card's figures as JSON beside its markdown (what the README's models table and test_shipped read),
+    tied to the checkpoint file by its sha and to the code that made it."""
+    code = card.get("code", {})
     record = {k: card[k] for k in keys}
     record.update(
-        module="objectnav",
+        module=module,
         checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
         machine=card.get("machine", {}).get("machine"),
         when=card.get("machine", {}).get("when"),
@@ -346,15 +352,4 @@ def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     keys = ("command", "steps", "updates", "episodes", "parameters", "cpu_inference_ms", "minutes", "val")
-    record = {k: card[k] for k in (*keys, "settings")}
-    record.update(
-        module="gcn",
-        checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
-        machine=card.get("machine", {}).get("machine"),
-        when=card.get("machine", {}).get("when"),
-        commit=code.get("commit"),
-        dirty=code.get("dirty"),
-        code_id=code.get("code_id"),
-        checkpoint_bytes=checkpoint.stat().st_size,
-    )
-    path.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
+    _write_record(card, "gcn", (*keys, "settings"), checkpoint, path)

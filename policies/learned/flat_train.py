@@ -79,10 +79,6 @@ GPU_SETTINGS = replace(
 )
 
 
-def _houses(episodes: list) -> list[tuple[str, int]]:
-    return list(dict.fromkeys((e.house_size, e.house_seed) for e in episodes))
-
-
 def _dataset(name: str, split: str):
     from mjhot.episodes.dataset import load_dataset
 
@@ -109,39 +105,23 @@ def vec_env(settings: FlatTrainSettings):
     from policies.learned import sb3_run
 
     ds = _dataset(settings.train, "train")
-    houses = _houses(ds.episodes)
-    factories = []
-    for i in range(settings.workers):
-        mine = set(houses[i :: settings.workers]) or set(houses)
-        rng = np.random.default_rng([settings.seed, i])
-        shard = []
-        for key in [h for h in houses if h in mine]:
-            group = [e for e in ds.episodes if (e.house_size, e.house_seed) == key]
-            shard += [group[j] for j in rng.permutation(len(group))]
-        factories.append(EnvFactory(make_env, settings, replace(ds, episodes=shard), settings.seed * 1000 + i))
+    shards = sb3_run.house_shards(ds.episodes, settings.workers, settings.seed)
+    factories = [
+        EnvFactory(make_env, settings, replace(ds, episodes=shard), settings.seed * 1000 + i)
+        for i, shard in enumerate(shards)
+    ]
     return sb3_run.vec_env(factories)
 
 
 def make_model(env, settings: FlatTrainSettings, tensorboard_log: str | None = None):
+    """A fresh RecurrentPPO over the baseline's encoder with ``settings``' hyper-parameters."""
     from sb3_contrib import RecurrentPPO
 
     from policies.learned.baselines import policy_kwargs
+    from policies.learned.sb3_run import make_model as sb3_model
 
-    return RecurrentPPO(
-        "MultiInputLstmPolicy",
-        env,
-        n_steps=settings.n_steps,
-        batch_size=settings.batch,
-        n_epochs=settings.epochs,
-        learning_rate=settings.lr,
-        gamma=settings.gamma,
-        ent_coef=settings.ent_coef,
-        seed=settings.seed,
-        device=settings.device,
-        tensorboard_log=tensorboard_log,
-        policy_kwargs=policy_kwargs(settings.lstm_hidden),
-        verbose=0,
-    )
+    kwargs = policy_kwargs(settings.lstm_hidden)
+    return sb3_model(RecurrentPPO, "MultiInputLstmPolicy", env, settings, tensorboard_log, policy_kwargs=kwargs)
 
 
 def val_episodes(settings: FlatTrainSettings) -> list:

@@ -141,17 +141,7 @@ def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int):
 def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     from policies.learned import sb3_run
 
-    # Each worker plays its own houses (round robin), each house's episodes shuffled, one house at a time.
-    houses = list(dict.fromkeys(_house(e) for e in episodes))
-    shards = []
-    for i in range(settings.workers):
-        mine = set(houses[i :: settings.workers]) or set(houses)
-        rng = np.random.default_rng([settings.seed, i])
-        shard = []
-        for key in [h for h in houses if h in mine]:
-            group = [e for e in episodes if _house(e) == key]
-            shard += [group[j] for j in rng.permutation(len(group))]
-        shards.append(shard)
+    shards = sb3_run.house_shards(episodes, settings.workers, settings.seed)
     factories = [EnvFactory(make_env, shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
     return sb3_run.vec_env(factories)
 
@@ -174,20 +164,9 @@ def make_ppo(env, settings: ObjectNavTrainSettings, tensorboard_log: str | None 
     """A fresh SB3 PPO with ``settings``' hyper-parameters on ``env`` (the trainer's and the benchmark's)."""
     from stable_baselines3 import PPO
 
-    return PPO(
-        "MultiInputPolicy",
-        env,
-        n_steps=settings.n_steps,
-        batch_size=settings.batch,
-        n_epochs=settings.epochs,
-        learning_rate=settings.lr,
-        gamma=settings.gamma,
-        ent_coef=settings.ent_coef,
-        seed=settings.seed,
-        device=settings.device,
-        tensorboard_log=tensorboard_log,
-        verbose=0,
-    )
+    from policies.learned.sb3_run import make_model
+
+    return make_model(PPO, "MultiInputPolicy", env, settings, tensorboard_log)
 
 
 def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:

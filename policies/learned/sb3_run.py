@@ -79,6 +79,45 @@ def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("succ
     return VecMonitor(venv, info_keywords=info_keywords)
 
 
+def house_shards(episodes: list, workers: int, seed: int) -> list[list]:
+    """Each worker's episodes: its own houses (round robin), each house's episodes shuffled, one house after
+    another (a new house costs an MJCF compile)."""
+
+    def house(e) -> tuple[str, int]:
+        return (e.house_size, e.house_seed)
+
+    houses = list(dict.fromkeys(house(e) for e in episodes))
+    shards = []
+    for i in range(workers):
+        mine = set(houses[i::workers]) or set(houses)
+        rng = np.random.default_rng([seed, i])
+        shard = []
+        for key in [h for h in houses if h in mine]:
+            group = [e for e in episodes if house(e) == key]
+            shard += [group[j] for j in rng.permutation(len(group))]
+        shards.append(shard)
+    return shards
+
+
+def make_model(cls, policy: str, env, settings: Any, tensorboard_log: str | None = None, **extra: Any):
+    """An SB3 algorithm ``cls`` (PPO, RecurrentPPO) with ``settings``' rollout and optimiser settings."""
+    return cls(
+        policy,
+        env,
+        n_steps=settings.n_steps,
+        batch_size=settings.batch,
+        n_epochs=settings.epochs,
+        learning_rate=settings.lr,
+        gamma=settings.gamma,
+        ent_coef=settings.ent_coef,
+        seed=settings.seed,
+        device=settings.device,
+        tensorboard_log=tensorboard_log,
+        verbose=0,
+        **extra,
+    )
+
+
 def jsonl(path: Path) -> list[dict]:
     if not path.exists():
         return []
