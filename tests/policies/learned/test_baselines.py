@@ -1,6 +1,8 @@
-"""The flat baselines' encoders (appendix B.1, B.2): the layer sizes the paper gives, the map's cell classes,
-and RecurrentPPO training on the Long-HOT env they see: the weights move and a saved model reloads to the
-same actions."""
+"""The flat baselines (appendix B.1, B.2): the layer sizes the paper gives, the map's cell classes,
+RecurrentPPO training from the command (it resumes, the weights move, a checkpoint reloads as an agent to the
+same actions), and the agent seeing what the training env gives."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -58,65 +60,49 @@ def test_cell_classes_and_the_map_branch() -> None:
     assert a.shape == (2, net.features_dim) and not torch.allclose(a, net(batch))  # the objects matter
 
 
-def test_recurrent_ppo_trains_and_reloads(tmp_path) -> None:
-    from sb3_contrib import RecurrentPPO
-
-    env = bl.make_baseline_env(
-        "oraclemap-occobj", "train_mini", resolution=48, seed=0, order="sequential", max_steps=40, visuals="flat"
-    )
-    try:
-        obs, _ = env.reset(seed=0)
-        assert obs[bl.OBJECTS].shape == obs[bl.OCCUPANCY].shape == (64, 64)
-        model = RecurrentPPO(
-            "MultiInputLstmPolicy",
-            env,
-            n_steps=32,
-            batch_size=32,
-            n_epochs=1,
-            seed=0,
-            device="cpu",
-            policy_kwargs=bl.policy_kwargs(lstm_hidden=32),
-        )
-        before = {k: v.clone() for k, v in model.policy.state_dict().items()}
-        model.learn(64)
-        after = model.policy.state_dict()
-        assert any(not torch.equal(before[k], after[k]) for k in before)
-        model.save(tmp_path / "m.zip")
-        again = RecurrentPPO.load(tmp_path / "m.zip", device="cpu")
-        state_a = state_b = None
-        start = np.ones((1,), dtype=bool)
-        for _ in range(5):
-            a, state_a = model.predict(obs, state=state_a, episode_start=start, deterministic=True)
-            b, state_b = again.predict(obs, state=state_b, episode_start=start, deterministic=True)
-            assert int(a) == int(b)
-            obs, *_ = env.step(int(a))
-            start = np.zeros((1,), dtype=bool)
-    finally:
-        env.close()
-
-
 TINY = dict(
     steps=64, workers=1, n_steps=32, batch=32, epochs=1, max_steps=30, val_episodes=1, resolution=48, lstm_hidden=32
 )
 
 
-def test_the_training_command_resumes_and_validates(tmp_path) -> None:
+def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None:
+    """OracleMap (Occ+Obj), the largest encoder: RecurrentPPO trains from the command, resumes, the weights
+    move, and the checkpoint as an agent acts as the trained model does on the training env's observations."""
+    from sb3_contrib import RecurrentPPO
+
     from policies.learned import flat_train as ft
     from policies.learned.train import FLAT_BASELINES
 
     assert set(FLAT_BASELINES) == set(bl.BASELINES)
-    first = ft.train(ft.FlatTrainSettings(**TINY), tmp_path, progress=False)
+    tiny = ft.FlatTrainSettings(baseline="oraclemap-occobj", **TINY)
+    first = ft.train(tiny, tmp_path, progress=False)
     assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == 1
     assert 0.0 <= first["val"]["progress"] <= 1.0 and first["val"]["mean_steps"] <= 30
-    more = ft.train(ft.FlatTrainSettings(**{**TINY, "steps": 96}), tmp_path, progress=False)
+    at_64 = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
+    more = ft.train(replace(tiny, steps=96), tmp_path, progress=False)
     assert more["steps"] == 96 and more["steps_this_run"] == 32  # resumed, not restarted
     assert [r["steps"] for r in ft.jsonl(tmp_path / "val.jsonl")] == [64, 96]
+    model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
+    assert any(not torch.equal(at_64[k], v) for k, v in model.policy.state_dict().items())
     with pytest.raises(ValueError, match="other settings"):
-        ft.train(ft.FlatTrainSettings(**{**TINY, "lr": 1e-3}), tmp_path, progress=False)
+        ft.train(replace(tiny, lr=1e-3), tmp_path, progress=False)
     with pytest.raises(ValueError, match="unknown flat baseline"):
         ft.FlatTrainSettings(baseline="oraclemap")
     with pytest.raises(ValueError, match="standard is a test-split dataset"):
-        ft.train(ft.FlatTrainSettings(**{**TINY, "train": "standard"}), tmp_path / "bad", progress=False)
+        ft.train(replace(tiny, train="standard"), tmp_path / "bad", progress=False)
+
+    agent = bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"))
+    env = ft.make_env(tiny, "val_mini", seed=0)
+    try:
+        obs, _ = env.reset()
+        state, start = None, np.ones((1,), dtype=bool)
+        for _ in range(5):
+            want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+            start[:] = False
+            assert agent(env.unwrapped._last) == int(want)
+            obs, *_ = env.step(int(want))
+    finally:
+        env.close()
 
 
 def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
