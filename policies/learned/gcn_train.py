@@ -60,7 +60,7 @@ class GCNTrainSettings:
     slack: float = -0.01
     hidden: int = 128
     val: str = "val_mini"
-    val_episodes: int = 6  # val houses (the first this many), once each at the end
+    val_episodes: int = 6  # val houses (spread over the house list: every size class), once each at the end
     val_per_house: int = 2  # their first episodes
     seed: int = 0
     device: str = "cpu"
@@ -149,7 +149,8 @@ def _found(task, physics, k: int) -> np.ndarray:
 
 
 def val_episodes(dataset: str, n: int, per_house: int = 1) -> list:
-    """The first ``per_house`` episodes of each of the first ``n`` houses of a val-split dataset."""
+    """The first ``per_house`` episodes of ``n`` houses of a val-split dataset spread evenly over its house
+    list (which runs small to large: every size class is in the figure)."""
     from mjhot.episodes.dataset import load_dataset
 
     ds = load_dataset(dataset)
@@ -160,7 +161,9 @@ def val_episodes(dataset: str, n: int, per_house: int = 1) -> list:
         houses.setdefault((ep.house_size, ep.house_seed), [])
         if len(houses[(ep.house_size, ep.house_seed)]) < per_house:
             houses[(ep.house_size, ep.house_seed)].append(ep)
-    return [ep for eps in list(houses.values())[:n] for ep in eps]
+    groups = list(houses.values())
+    picks = sorted({int(i * len(groups) / max(n, 1)) for i in range(min(n, len(groups)))})
+    return [ep for i in picks for ep in groups[i]]
 
 
 def finding_rate(make_agent, episodes: list, episode_steps: int, seed: int = 0) -> dict:
@@ -346,9 +349,10 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         if env is not None:
             env.close()
         minutes = round((time.monotonic() - t0) / 60, 2)
-        with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
-            row = {"from": start_steps, "to": state["steps"], "minutes": minutes, "device": settings.device}
-            f.write(json.dumps(row) + "\n")
+        if state["steps"] > start_steps:  # each training invocation's share, for the card's training time
+            with open(out / "runs.jsonl", "a") as f:
+                row = {"from": start_steps, "to": state["steps"], "minutes": minutes, "device": settings.device}
+                f.write(json.dumps(row) + "\n")
     finished = state["steps"] >= settings.steps
     val = None
     if finished and state["steps"] == start_steps and (out / "model.pt").exists() and (out / "val.json").exists():
