@@ -31,8 +31,8 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "oraclemap-occ": FlatActor,
     "oraclemap-occobj": FlatActor,
 }
-# The modules whose checkpoints ship in the package today (gcn trains, but no run of it has been made yet).
-SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav")
+# The modules whose checkpoints ship in the package today (the flat baselines train, but none has a run yet).
+SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav", "gcn")
 
 
 def rebuild_command(name: str) -> str:

@@ -16,12 +16,16 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     model, card = store.load(name)
     assert not model.training
     assert card["command"].startswith(f"mjhot train {name}") and card["steps"] > 0
-    if name == "objectnav":  # trained by RL on ObjectNav episodes of a train set, checked on a val set
+    if name in ("objectnav", "gcn"):  # trained by RL on episodes of a train set, checked on a val set
         from mjhot.episodes.dataset import load_dataset
 
         settings = card["settings"]
-        assert load_dataset(settings["train"]).split == "train" and load_dataset(settings["val"]).split == "val"
-        assert card["val_sampled"]["episodes"] == card["val"]["episodes"] > 0
+        train = settings["train"] if name == "objectnav" else settings["dataset"]
+        assert load_dataset(train).split == "train" and load_dataset(settings["val"]).split == "val"
+        if name == "objectnav":
+            assert card["val_sampled"]["episodes"] == card["val"]["episodes"] > 0
+        else:  # the GCN's figure beside the nearest frontier's, on the same val episodes
+            assert card["val"]["gcn"]["episodes"] == card["val"]["nearest_frontier"]["episodes"] > 0
     else:
         assert card["train_data"]["splits"] == ["train"] and card["val_data"]["splits"] == ["val"]
     record = json.loads((DOCS / f"{name}.json").read_text())
