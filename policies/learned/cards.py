@@ -334,8 +334,8 @@ def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         f"Objects (of the K + 2: targets, container, goal) first seen in view within 5 m, per 1,000 steps, on "
         f"{val['gcn']['episodes']} episodes of `{val['dataset']}` (the first {s['val_per_house']} of each of "
-        f"{s['val_episodes']} houses, small to large), each cut at {val['episode_steps']} steps or when all are found; the "
-        "same episodes, seeds and modules with the nearest-frontier scorer beside it:",
+        f"{s['val_episodes']} houses, small to large), each cut at {val['episode_steps']} steps or when all are "
+        "found; the same episodes, seeds and modules with the nearest-frontier scorer beside it:",
         "",
         "| scorer | episodes | steps | objects found | found per 1,000 steps | all found |",
         "|---|---|---|---|---|---|",

@@ -193,7 +193,7 @@ def train(
         "finished": finished,
         "steps": int(model.num_timesteps),
         "steps_this_run": int(model.num_timesteps) - start,
-        "minutes_this_run": jsonl(out / "runs.jsonl")[-1]["minutes"],
+        "minutes_this_run": jsonl(out / "runs.jsonl")[-1]["minutes"] if int(model.num_timesteps) > start else 0.0,
         "val_episodes": len(val_eps),
         "val": last_val(out),
         "checkpoint": str(out / CHECKPOINT),

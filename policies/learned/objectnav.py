@@ -247,7 +247,7 @@ def train(
         )
     finally:
         env.close()
-    minutes = sb3_run.jsonl(out / "runs.jsonl")[-1]["minutes"]
+    minutes = sb3_run.jsonl(out / "runs.jsonl")[-1]["minutes"] if start < int(model.num_timesteps) else 0.0
     return {
         "module": "objectnav",
         "finished": finished,

@@ -141,6 +141,17 @@ def append_val(out: Path, steps: int, figures: dict, logger=None) -> dict:
     return row
 
 
+def record_minutes(out: Path, run_id: str, start: int, to: int, minutes: float, device: str) -> None:
+    """This invocation's row of ``out/runs.jsonl`` (steps from, to, minutes so far), rewritten at every
+    checkpoint: a run stopped by a kill keeps the time it trained up to its last checkpoint."""
+    path = Path(out) / "runs.jsonl"
+    rows = [r for r in jsonl(path) if r.get("run") != run_id]
+    rows.append({"run": run_id, "from": int(start), "to": int(to), "minutes": round(minutes, 2), "device": device})
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    tmp.replace(path)
+
+
 def side_callback(
     desc: str,
     settings: Any,
@@ -148,6 +159,7 @@ def side_callback(
     validate: Callable[[Any, Any], dict],
     deadline: float,
     progress: bool,
+    on_checkpoint: Callable[[int], None] = lambda steps: None,
 ):
     """Progress bar, a checkpoint every ``settings.checkpoint_every`` steps, ``validate(model, logger)``
     every ``settings.eval_every`` steps, a stop at ``deadline`` (time.monotonic), and the training curve."""
@@ -166,6 +178,7 @@ def side_callback(
             self.bar.update(t - self.bar.n)
             if t - self.last_ckpt >= settings.checkpoint_every:
                 self.model.save(out / CHECKPOINT)
+                on_checkpoint(t)
                 self.last_ckpt = t
             if t - self.last_eval >= settings.eval_every:
                 validate(self.model, self.logger)
@@ -207,7 +220,12 @@ def learn(
     """Learn up to ``settings.steps`` (resuming from ``model.num_timesteps``), save the checkpoint, validate
     at the end unless the last row is already there, and log the invocation's minutes; (start, finished)."""
     start = int(model.num_timesteps)
-    side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress)
+    run_id = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+    def log(to: int) -> None:
+        record_minutes(out, run_id, start, to, (time.monotonic() - t0) / 60, settings.device)
+
+    side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress, on_checkpoint=log)
     if start < settings.steps:
         model.learn(settings.steps - start, callback=side, reset_num_timesteps=False, tb_log_name=tb_log_name)
     model.save(out / CHECKPOINT)
@@ -215,10 +233,8 @@ def learn(
     last = last_val(out)
     if finished and (last is None or last["steps"] != int(model.num_timesteps)):
         validate(model, None)
-    minutes = round((time.monotonic() - t0) / 60, 2)
-    with open(out / "runs.jsonl", "a") as f:  # each invocation's share, for the card's training time
-        row = {"from": start, "to": int(model.num_timesteps), "minutes": minutes, "device": settings.device}
-        f.write(json.dumps(row) + "\n")
+    if int(model.num_timesteps) > start or not jsonl(out / "runs.jsonl"):
+        log(int(model.num_timesteps))  # each training invocation's share, for the card's training time
     return start, finished
 
 

@@ -12,7 +12,7 @@ from policies.learned.gcn import GCNQNet
 from tests.policies.learned.test_gcn import _graph
 
 TINY = dict(
-    steps=100, episode_steps=50, decide_every=2, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
+    steps=150, episode_steps=75, decide_every=2, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
 )
 
 
@@ -37,12 +37,12 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
 
 def test_train_resume_and_reload(tmp_path) -> None:
     first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
-    assert first["finished"] and first["steps"] == 100 and first["updates"] > 0 and first["val"] is None
+    assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
     rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
     assert rows and all(0 <= r["found"] <= r["objects"] for r in rows) and any(r["loss"] is not None for r in rows)
-    longer = gt.GCNTrainSettings(**{**TINY, "steps": 120, "val_episodes": 1, "val_per_house": 1})
+    longer = gt.GCNTrainSettings(**{**TINY, "steps": 180, "val_episodes": 1, "val_per_house": 1})
     more = gt.train(longer, tmp_path, progress=False)
-    assert more["steps"] == 120 and more["steps_this_run"] == 20  # resumed, not restarted
+    assert more["steps"] == 180 and more["steps_this_run"] == 30  # resumed, not restarted
     for who in ("gcn", "nearest_frontier"):  # the card's figure, on the same val episode for both
         assert more["val"][who]["episodes"] == 1 and 0 <= more["val"][who]["found"] <= 6
     with pytest.raises(ValueError, match="other settings"):
@@ -53,12 +53,12 @@ def test_train_resume_and_reload(tmp_path) -> None:
     saved = torch.load(tmp_path / gt.CHECKPOINT, weights_only=True)
     net = GCNQNet(feature_dim=32)
     net.load_state_dict(saved["online"])
-    dest = gt.export(tmp_path, "mjhot train gcn --steps 120", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
+    dest = gt.export(tmp_path, "mjhot train gcn --steps 180", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
     shipped = GCNScorer(checkpoint=str(dest))
-    assert shipped.card["steps"] == 120 and shipped.card["val"]["dataset"] == "val_mini"
-    assert [r["to"] for r in shipped.card["runs"]] == [100, 120] and shipped.card["cpu_inference_ms"] > 0
+    assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
+    assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0
     card = (tmp_path / "card" / "gcn.md").read_text()
-    assert "mjhot train gcn --steps 120" in card and "| nearest frontier | 1 |" in card
+    assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
     assert (tmp_path / "card" / "gcn_curve.png").stat().st_size > 0
     assert json.loads((tmp_path / "card" / "gcn.json").read_text())["checkpoint_bytes"] == dest.stat().st_size
     g = _graph(features=32)
