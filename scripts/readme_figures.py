@@ -298,7 +298,9 @@ def models_block(_: dict) -> str:
                 f"{d['val_argmax']['success']:.3f}, {d['val_argmax']['spl']:.3f}) on {v['episodes']} val starts "
                 f"1-5 m away | {s['per_house']} starts in each house "
                 f"of {s['train']} | "
-                f"{d['steps']:,} env steps (PPO), {d['minutes']} min | "
+                f"{d['steps']:,} env steps (PPO), {d['minutes']} min"
+                + (f", after an exported policy of {d['init']['steps']:,}" if d.get("init") else "")
+                + " | "
                 f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
             )
             continue

@@ -259,7 +259,8 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "val_argmax")
-    _write_record(card, "objectnav", (*keys, "settings"), checkpoint, path)
+    keys += ("settings", *(("init",) if card.get("init") else ()))
+    _write_record(card, "objectnav", keys, checkpoint, path)
 
 
 def _write_record(card: dict, module: str, keys: tuple[str, ...], checkpoint: Path, path: Path) -> None:

@@ -253,6 +253,7 @@ def test_the_visuals_reach_the_env_the_agent_and_the_title(tmp_path):
     assert parser.parse_args(["evaluate"]).visuals is None  # LongHOTConfig holds the default
 
 
+@pytest.mark.slow  # for time: the killed-run test checks resuming in the default run
 def test_a_stride_samples_every_house_and_resumes_only_with_the_same_stride(tmp_path):
     spin = dict(workers=1, progress=False, config=LongHOTConfig(max_steps=2, visuals="flat"))
     summary = evaluate(

@@ -27,6 +27,7 @@ def test_ompl_2_nanobind_import_path() -> None:
     assert hasattr(ob, "RealVectorStateSpace") and hasattr(og, "RRTConnect") and hasattr(og, "PRMstar")
 
 
+@pytest.mark.slow  # the default run compares OMPL with A* on fixed cases (failure reasons, clear paths)
 def test_matches_astar_on_random_queries(office: OccupancyGrid, tree_house: OccupancyGrid, maze: OccupancyGrid) -> None:
     """54 queries over three maps: a path every time A* has one (no fallback), <= 1.15x its length."""
     ratios = []

@@ -86,6 +86,7 @@ def _digest(seed: int, size: str) -> str:
     return h.hexdigest()
 
 
+@pytest.mark.slow  # two fresh interpreters: out of the default run for time
 def test_same_seed_same_mjcf_and_grid_in_a_fresh_process():
     cases = [(3, "small"), (8, "medium"), (2, "large")]
     code = (

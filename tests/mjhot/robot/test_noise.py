@@ -180,6 +180,7 @@ def _noisy_walk(seed, sensors="noisy", steps=5):
         env.close()
 
 
+@pytest.mark.slow  # replayed episodes in test_evaluate check noisy determinism in the default run
 def test_a_seed_repeats_the_noise_and_another_seed_changes_it():
     first, pose1, info = _noisy_walk(7)
     again, pose2, _ = _noisy_walk(7)
