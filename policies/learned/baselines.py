@@ -30,6 +30,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from mjhot.agents import AgentBase
+
 OCCUPANCY, OBJECTS = "privileged/occupancy_map", "privileged/object_map"
 BASE_KEYS = ("robot/rgb", "robot/depth", "hand_state", "goal_state", "prev_action")
 
@@ -65,9 +67,6 @@ def baseline(name: str) -> Baseline:
     if name not in BASELINES:
         raise ValueError(f"unknown flat baseline {name!r}: choose from {sorted(BASELINES)}")
     return BASELINES[name]
-
-
-_baseline = baseline  # for the constructors whose argument is called baseline
 
 
 def _conv(in_channels: int, kernels: tuple[int, ...], strides: tuple[int, ...], channels: tuple[int, ...]):
@@ -212,28 +211,7 @@ def observation_space(k: int, resolution: int, maps: tuple[str, ...] = (), cells
     return spaces.Dict(d)
 
 
-class FlatActor(nn.Module):
-    """A flat baseline's policy as shipped: sb3-contrib's recurrent multi-input actor-critic over
-    `FlatAgentExtractor`, rebuilt from plain arguments so a checkpoint needs no pickled spaces."""
-
-    def __init__(
-        self, baseline: str = "nomap", k: int = 4, resolution: int = 64, cells: int = 64, lstm_hidden: int = 256
-    ) -> None:
-        super().__init__()
-        from sb3_contrib.common.recurrent.policies import RecurrentMultiInputActorCriticPolicy
-
-        b = _baseline(baseline)
-        self.baseline, self.k, self.resolution, self.cells = b.name, int(k), int(resolution), int(cells)
-        self.observation_space = observation_space(self.k, self.resolution, b.maps, self.cells)
-        self.policy = RecurrentMultiInputActorCriticPolicy(
-            self.observation_space, spaces.Discrete(5), lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
-        )
-
-    def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):
-        return self.policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-
-
-class FlatAgent:
+class FlatAgent(AgentBase):
     """A flat baseline as an agent of the contract (`mjhot.agents`): the trained policy (an `FlatActor`
     checkpoint of `policies.learned.store`, or a training run's ``checkpoint.zip``) fed the observations as
     its training env gives them (`mjhot.gym.sb3_images` from the benchmark's camera, the hand and goal
@@ -262,21 +240,11 @@ class FlatAgent:
         self.resolution = int(space["robot/rgb"].shape[-1])
         self.k = int(space["goal_state"].shape[0])
         self.deterministic = bool(deterministic)
-        self.info = None
         self.reset()
-
-    def seed(self, seed: int) -> None:
-        """The actions are the policy's most probable ones by default; nothing to seed."""
-
-    def configure(self, info) -> None:
-        self.info = info
 
     def reset(self) -> None:
         self.state = None
         self.start = np.ones((1,), dtype=bool)
-
-    def render(self, size_px: int = 384) -> np.ndarray | None:
-        return None
 
     def observation(self, obs: dict) -> dict[str, np.ndarray]:
         from mjhot.gym import sb3_images

@@ -2,12 +2,12 @@
 trained with sb3-contrib's RecurrentPPO on Long-HOT episodes of a train-split dataset, at the default level.
 
 Environments: ``--workers`` `SubprocVecEnv` workers (spawn, one torch thread each), each playing its own
-houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at
-``--max-steps``. Val: the first episode of each of ``--val-episodes`` houses of ``--val`` (val split), the
-most probable action, the LSTM state carried through the episode, the same step limit; success, progress
-and SPL every ``--eval-every`` steps and at the end. The run folder (`policies.learned.sb3_run`: settings,
-checkpoint, train and val curves, minutes per invocation, TensorBoard) resumes when the command is rerun; a
-larger ``--steps`` continues.
+houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at ``--max-steps``.
+Val: the first episode of each of ``--val-episodes`` houses of ``--val`` (val split, spread from small to
+large), the most probable action, the LSTM state carried through the episode, the same step limit; success,
+progress and SPL every ``--eval-every`` steps and at the end. The run folder (`policies.learned.sb3_run`:
+settings, checkpoint, train and val curves, minutes per invocation, TensorBoard) resumes when the command is
+rerun; a larger ``--steps`` continues.
 
 The CPU default is sized for one working session on 2 cores and sits far below the paper's budget (about
 40M steps, 24 simulators): the step budget goes on every card and table row. `GPU_SETTINGS` is the
@@ -125,11 +125,11 @@ def make_model(env, settings: FlatTrainSettings, tensorboard_log: str | None = N
 
 
 def val_episodes(settings: FlatTrainSettings) -> list:
-    ds = _dataset(settings.val, "val")
-    firsts: dict = {}
-    for ep in ds.episodes:
-        firsts.setdefault((ep.house_size, ep.house_seed), ep)
-    return list(firsts.values())[: settings.val_episodes]
+    """The first episode of ``settings.val_episodes`` val houses spread over every size class."""
+    from policies.learned.sb3_run import val_episodes as spread
+
+    _dataset(settings.val, "val")
+    return spread(settings.val, settings.val_episodes, 1)
 
 
 def evaluate_model(model, episodes: list, settings: FlatTrainSettings) -> dict:

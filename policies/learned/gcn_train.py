@@ -148,24 +148,6 @@ def _found(task, physics, k: int) -> np.ndarray:
     return true_view(task, physics, k).closeness > 0
 
 
-def val_episodes(dataset: str, n: int, per_house: int = 1) -> list:
-    """The first ``per_house`` episodes of ``n`` houses of a val-split dataset spread evenly over its house
-    list (which runs small to large: every size class is in the figure)."""
-    from mjhot.episodes.dataset import load_dataset
-
-    ds = load_dataset(dataset)
-    if ds.split != "val":
-        raise ValueError(f"{dataset} is a {ds.split}-split dataset: the GCN's figures come from val houses")
-    houses: dict[tuple[str, int], list] = {}
-    for ep in ds.episodes:
-        houses.setdefault((ep.house_size, ep.house_seed), [])
-        if len(houses[(ep.house_size, ep.house_seed)]) < per_house:
-            houses[(ep.house_size, ep.house_seed)].append(ep)
-    groups = list(houses.values())
-    picks = sorted({int(i * len(groups) / max(n, 1)) for i in range(min(n, len(groups)))})
-    return [ep for i in picks for ep in groups[i]]
-
-
 def finding_rate(make_agent, episodes: list, episode_steps: int, seed: int = 0) -> dict:
     """Objects (of the K + 2) an HTP agent finds per 1,000 steps over ``episodes``, each cut at
     ``episode_steps`` or when all are found: the GCN card's figure, and NearestFrontier's beside it."""
@@ -216,6 +198,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     from policies.htp.exploration import GCNScorer
     from policies.htp.fsm import Kind
     from policies.learned.gcn import GCNQNet, graph_input
+    from policies.learned.sb3_run import record_minutes
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -255,6 +238,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     t0 = time.monotonic()
     deadline = t0 + 60 * max_minutes
     start_steps = state["steps"]
+    run_id = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     order = np.random.default_rng(settings.seed).permutation(len(ds.episodes))
     bar = tqdm(total=settings.steps, initial=state["steps"], desc="train gcn", unit="step", disable=not progress)
     env = None
@@ -343,16 +327,13 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
             if row["loss"] is not None:
                 writer.add_scalar("train/loss", row["loss"], state["steps"])
             _save(ckpt_path, online, target, optim, state)
+            # This invocation's minutes, rewritten with every checkpoint (a killed run keeps them).
+            record_minutes(out, run_id, start_steps, state["steps"], (time.monotonic() - t0) / 60, settings.device)
     finally:
         bar.close()
         writer.close()
         if env is not None:
             env.close()
-        minutes = round((time.monotonic() - t0) / 60, 2)
-        if state["steps"] > start_steps:  # each training invocation's share, for the card's training time
-            with open(out / "runs.jsonl", "a") as f:
-                row = {"from": start_steps, "to": state["steps"], "minutes": minutes, "device": settings.device}
-                f.write(json.dumps(row) + "\n")
     finished = state["steps"] >= settings.steps
     val = None
     if finished and state["steps"] == start_steps and (out / "model.pt").exists() and (out / "val.json").exists():
@@ -380,6 +361,8 @@ def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
 
     if settings.val_episodes <= 0:
         return None
+    from policies.learned.sb3_run import val_episodes
+
     episodes = val_episodes(settings.val, settings.val_episodes, settings.val_per_house)
 
     def gcn_agent():
@@ -431,12 +414,6 @@ def _export_model(
     store.save(path, store.pack("gcn", online.cpu(), kwargs, card))
 
 
-def _jsonl(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
 def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
     """Ship the finished run in ``out`` (its ``model.pt``, written when the run finished, with its val
     figures) into the package (or to ``dest``), its card completed with the training curve, the minutes of
@@ -445,6 +422,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
     from policies.htp.graph import TopoGraph
     from policies.learned import store
+    from policies.learned.sb3_run import jsonl, minutes
 
     out = Path(out)
     model_path = out / "model.pt"
@@ -466,12 +444,11 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         t0 = time.perf_counter()
         net.q_values(g, 400, 2500)
         times.append(time.perf_counter() - t0)
-    runs = _jsonl(out / "runs.jsonl")
     card.update(
         command=command,
-        train_curve=_jsonl(out / "train.jsonl"),
-        runs=runs,
-        minutes=round(sum(r["minutes"] for r in runs), 1),
+        train_curve=jsonl(out / "train.jsonl"),
+        runs=jsonl(out / "runs.jsonl"),
+        minutes=minutes(out),
         cpu_inference_ms=round(float(np.median(times[5:])) * 1e3, 3),
         graph_nodes=g.num_nodes,
     )

@@ -167,3 +167,29 @@ class ObjectNavActor(nn.Module):
         with torch.no_grad():
             tensors, _ = self.policy.obs_to_tensor(obs)
             return self.policy.get_distribution(tensors).distribution.probs[0].numpy()
+
+
+class FlatActor(nn.Module):
+    """A flat baseline's policy as shipped (`policies.learned.baselines`): sb3-contrib's recurrent
+    multi-input actor-critic over `FlatAgentExtractor`, rebuilt from plain arguments so a checkpoint needs no
+    pickled spaces (as `ObjectNavActor` is)."""
+
+    def __init__(
+        self, baseline: str = "nomap", k: int = 4, resolution: int = 64, cells: int = 64, lstm_hidden: int = 256
+    ) -> None:
+        super().__init__()
+        from gymnasium import spaces
+        from sb3_contrib.common.recurrent.policies import RecurrentMultiInputActorCriticPolicy
+
+        from policies.learned.baselines import baseline as spec
+        from policies.learned.baselines import observation_space, policy_kwargs
+
+        b = spec(baseline)
+        self.baseline, self.k, self.resolution, self.cells = b.name, int(k), int(resolution), int(cells)
+        self.observation_space = observation_space(self.k, self.resolution, b.maps, self.cells)
+        self.policy = RecurrentMultiInputActorCriticPolicy(
+            self.observation_space, spaces.Discrete(5), lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
+        )
+
+    def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):
+        return self.policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)

@@ -75,11 +75,6 @@ class ObjectNavTrainSettings:
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
 
-    def same_run(self, other: dict) -> bool:
-        from policies.learned.sb3_run import same_run
-
-        return same_run(self, other, self.RESUMABLE)
-
 
 CPU_DEFAULTS = ObjectNavTrainSettings()
 # The paper's scale (section 4.1: ~40M steps, 24 simulators, 2 epochs, mini-batch 4 rollouts) on a GPU box.
@@ -297,7 +292,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from stable_baselines3 import PPO
 
     from mjhot.bench.common import code_version, machine_info
-    from policies.learned import store
+    from policies.learned import sb3_run, store
     from policies.learned.models import ObjectNavActor
 
     out = Path(out)
@@ -360,7 +355,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_curve": val,
         "train_curve": curve,
         "init": json.loads((out / "init.json").read_text()) if run.init else None,
-        "minutes": round(sum(r["minutes"] for r in jsonl(out / "runs.jsonl")), 1),
+        "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
         "code": code_version(),
         "machine": machine_info(),

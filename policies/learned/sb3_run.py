@@ -2,7 +2,7 @@
 folder (settings checked on resume, ``--fresh``), the subprocess env workers, the side work during learning
 (progress bar, periodic checkpoints and val rows, the time budget, the training curve once per rollout)
 and the minutes of each invocation. `policies.learned.objectnav` (PPO) and `policies.learned.flat_train`
-(RecurrentPPO) build on it.
+(RecurrentPPO) build on it; the GCN's Q-learning trainer shares its run files and val episodes.
 
 A run folder holds ``settings.json``, ``checkpoint.zip``, ``train.jsonl`` (per rollout: steps, mean return,
 length and success of SB3's last 100 episodes), ``val.jsonl`` (one row per evaluation), ``runs.jsonl``
@@ -97,6 +97,24 @@ def house_shards(episodes: list, workers: int, seed: int) -> list[list]:
             shard += [group[j] for j in rng.permutation(len(group))]
         shards.append(shard)
     return shards
+
+
+def val_episodes(dataset: str, n: int, per_house: int = 1) -> list:
+    """The first ``per_house`` episodes of ``n`` houses of a val-split dataset spread evenly over its house
+    list (which runs small to large: every size class is in the figure)."""
+    from mjhot.episodes.dataset import load_dataset
+
+    ds = load_dataset(dataset)
+    if ds.split != "val":
+        raise ValueError(f"{dataset} is a {ds.split}-split dataset: val figures come from val houses")
+    houses: dict[tuple[str, int], list] = {}
+    for ep in ds.episodes:
+        houses.setdefault((ep.house_size, ep.house_seed), [])
+        if len(houses[(ep.house_size, ep.house_seed)]) < per_house:
+            houses[(ep.house_size, ep.house_seed)].append(ep)
+    groups = list(houses.values())
+    picks = sorted({int(i * len(groups) / max(n, 1)) for i in range(min(n, len(groups)))})
+    return [ep for i in picks for ep in groups[i]]
 
 
 def make_model(cls, policy: str, env, settings: Any, tensorboard_log: str | None = None, **extra: Any):
@@ -233,10 +251,11 @@ def learn(
     last = last_val(out)
     if finished and (last is None or last["steps"] != int(model.num_timesteps)):
         validate(model, None)
-    if int(model.num_timesteps) > start or not jsonl(out / "runs.jsonl"):
+    if int(model.num_timesteps) > start:
         log(int(model.num_timesteps))  # each training invocation's share, for the card's training time
     return start, finished
 
 
 def minutes(out: Path) -> float:
+    """The training minutes of every invocation of the run in ``out``, summed (the card's figure)."""
     return round(sum(r["minutes"] for r in jsonl(Path(out) / "runs.jsonl")), 1)

@@ -14,9 +14,8 @@ from typing import Any
 import torch
 from torch import nn
 
-from policies.learned.baselines import FlatActor
 from policies.learned.gcn import GCNQNet
-from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, ObjectNavActor
+from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, FlatActor, ObjectNavActor
 
 FORMAT = 1
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"

@@ -11,6 +11,7 @@ from gymnasium import spaces
 from torch import nn
 
 from policies.learned import baselines as bl
+from policies.learned.models import FlatActor
 
 
 def _space(maps: tuple[str, ...] = (), k: int = 4, r: int = 64, cells: int = 64) -> spaces.Dict:
@@ -113,7 +114,7 @@ def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
     from policies.learned import store
 
     torch.manual_seed(0)
-    actor = bl.FlatActor("oraclemap-occobj", k=4, resolution=48, cells=64, lstm_hidden=32)
+    actor = FlatActor("oraclemap-occobj", k=4, resolution=48, cells=64, lstm_hidden=32)
     kwargs = {"baseline": "oraclemap-occobj", "k": 4, "resolution": 48, "cells": 64, "lstm_hidden": 32}
     path = tmp_path / "occobj.pt"
     store.save(path, store.pack("oraclemap-occobj", actor, kwargs, {"command": "test", "steps": 0}))
