@@ -181,6 +181,13 @@ def task_block(data: dict) -> str:
 COLUMNS = TABLE_COLUMNS
 SET_ORDER = ("standard", "large_default", "large_hard", "large_harder")
 AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-nearest-paper": 2, "htp-cnn": 3, "htp-gcn": 4}
+# The paper's learned baselines, in the order of its Table 2.
+BASELINE_NAMES = {
+    "oraclemap-occ": "OracleMap (Occ)",
+    "oraclemap-occobj": "OracleMap (Occ+Obj)",
+    "oraclemap-waypoints": "OracleMap-Waypoints",
+    "nomap": "NoMap",
+}
 HTP_NAMES = {
     "htp-nearest": "HTP-NearestFrontier",
     "htp-nearest-paper": "HTP-NearestFrontier (paper)",
@@ -250,6 +257,63 @@ def htp_block(_: dict) -> str:
     return _table([(HTP_NAMES.get(n, n), d) for n, d in _by_set(_summaries("htp_"))])
 
 
+def _card(name: str) -> dict | None:
+    path = ROOT / "docs/models" / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _budget(agent: str) -> str:
+    """What a row's agent was trained with, from the shipped checkpoints' cards."""
+    if agent == "oracle":
+        return "none (ground truth)"
+    if agent == "htp-nearest":
+        return "none (colour thresholds fit on train / val)"
+    if agent in BASELINE_NAMES:
+        card = _card(agent)
+        if card is None:
+            return "?"
+        unit = "waypoints" if agent == "oraclemap-waypoints" else "env steps"
+        return f"{card['steps']:,} {unit} (RecurrentPPO; the paper: ~40M)"
+    parts = []
+    nav = _card("objectnav")
+    if nav is not None:
+        total = nav["steps"] + (nav.get("init") or {}).get("steps", 0)
+        parts.append(f"object-nav {total:,} env steps (PPO)")
+    if agent == "htp-gcn" and (gcn := _card("gcn")) is not None:
+        parts.append(f"GCN {gcn['steps']:,} env steps (Q-learning)")
+    if agent == "htp-cnn" and (cnn := _card("exploration")) is not None:
+        parts.append(f"exploration CNN {cnn['steps']:,} steps")
+    return "; ".join(parts) + "; F_O, F_A on collected frames" if parts else "?"
+
+
+def baselines_block(_: dict) -> str:
+    """Table 2 (standard) and Table 3 left (large sets) style: on each set a baseline ran on, the learned
+    baselines, the HTP variants and the oracle under the benchmark's look, with each row's training budget."""
+    base = _summaries("baseline_")
+    if not base:
+        return "(no results yet)"
+    sets = sorted({d["dataset"] for d in base.values()}, key=lambda n: (SET_ORDER.index(n) if n in SET_ORDER else 9, n))
+    others = [d for prefix in ("oracle_", "htp_") for d in _summaries(prefix).values()]
+    order = {**{n: i for i, n in enumerate(BASELINE_NAMES)}, **{n: 10 + i for n, i in AGENT_ORDER.items()}}
+    order["oracle"] = -1
+    rows: list[tuple[str, dict]] = []
+    for name in sets:
+        here = [d for d in [*base.values(), *others] if d["dataset"] == name and _world(d) == "realistic, distractors"]
+        here.sort(key=lambda d: order.get(d["agent"], 99))
+        rows += [(BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"])), d) for d in here]
+    lines = [
+        "| agent | dataset | episodes | training budget | " + " | ".join(COLUMNS) + " |",
+        "|---|---|---|---|" + "---|" * len(COLUMNS),
+    ]
+    for label, d in rows:
+        vals = [format_cell(c, d[c]) for c in COLUMNS]
+        head = f"| {label} | {d['dataset']} | {d['episodes']} | {_budget(d['agent'])} | "
+        lines.append(head + " | ".join(vals) + " |")
+    lines.append("")
+    lines += [f"- {_made(d)}" for _, d in rows]
+    return "\n".join(lines)
+
+
 def ablations_block(_: dict) -> str:
     """Per dataset: full HTP (htp_<set>.json), then each ablation found (ablation_*.json, told apart by the
     preset in their agent_kwargs) in the paper's order."""
@@ -275,11 +339,22 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder", "objectnav", "gcn"):
+    for name in ("closeness", "exploration", "autoencoder", "objectnav", "gcn", *BASELINE_NAMES):
         d = found.get(name)
         if d is None:
             continue
         v = d["val"]
+        if name in BASELINE_NAMES:
+            s, w = d["settings"], d["val_shipped"]
+            unit = "waypoints" if name == "oraclemap-waypoints" else "env steps"
+            lines.append(
+                f"| [{name}](docs/models/{name}.md) | success {w['success']:.3f}, progress {w['progress']:.3f}, "
+                f"SPL {w['spl']:.3f}, {w['picked']:.2f} objects picked on {w['episodes']} val episodes cut at "
+                f"{s['max_steps']} steps | {s['train']} episodes, each cut at {s['max_steps']} steps | "
+                f"{d['steps']:,} {unit} (RecurrentPPO), {d['minutes']} min | "
+                f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
+            )
+            continue
         if name == "gcn":
             s, g, nf = d["settings"], v["gcn"], v["nearest_frontier"]
             lines.append(
@@ -516,6 +591,10 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "validate": (_glob("docs/bench/world_validate_*.json"), _many(validate_block)),
     "htp": (_glob("docs/results/htp_*.json"), _many(htp_block)),
     "ablations": (_ablation_sources, _many(ablations_block)),
+    "baselines": (
+        lambda: sorted((ROOT / "docs/results").glob("baseline_*.json")) + sorted((ROOT / "docs/models").glob("*.json")),
+        _many(baselines_block),
+    ),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
@@ -537,7 +616,10 @@ def _git(*args: str) -> subprocess.CompletedProcess:
 
 
 # What names the learned modules in a result's settings.
-LEARNED_NAMES = ('"cnn"', '"autoencoder"', '"ppo"', '"gcn"', "htp-cnn", "htp-gcn", "htp-nearest-paper", "nearest_paper")
+LEARNED_NAMES = (
+    *('"cnn"', '"autoencoder"', '"ppo"', '"gcn"', "htp-cnn", "htp-gcn", "htp-nearest-paper", "nearest_paper"),
+    *("nomap", "oraclemap"),
+)
 
 
 def _uses_models(d: dict) -> bool:

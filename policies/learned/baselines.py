@@ -15,7 +15,8 @@ ground-truth maps:
 
 The features are concatenated; RecurrentPPO's LSTM (`MultiInputLstmPolicy`) takes them and feeds the policy
 and value heads. Actions: FORWARD, TURN_LEFT, TURN_RIGHT, PICKUP, DROP; reward: the task's (appendix
-eq. (1), `mjhot.tasks.longhot`).
+eq. (1), `mjhot.tasks.longhot`). OracleMap-Waypoints (`policies.learned.waypoints`) is the same extractor
+over the maps, hand and goal state alone (no images, no previous action), choosing waypoints instead.
 """
 
 from __future__ import annotations
@@ -33,20 +34,25 @@ from torch import nn
 from mjhot.agents import AgentBase
 
 OCCUPANCY, OBJECTS = "privileged/occupancy_map", "privileged/object_map"
-BASE_KEYS = ("robot/rgb", "robot/depth", "hand_state", "goal_state", "prev_action")
+IMAGE_KEYS = ("robot/rgb", "robot/depth")
+STATE_KEYS = ("hand_state", "goal_state")
+BASE_KEYS = (*IMAGE_KEYS, *STATE_KEYS, "prev_action")
 
 
 @dataclass(frozen=True)
 class Baseline:
-    """What a flat baseline observes: the base keys and the ground-truth maps it adds."""
+    """What a flat baseline observes (the base keys, or only the hand and goal state without ``images``,
+    and the ground-truth maps it adds) and how many actions it chooses from."""
 
     name: str
     label: str
     maps: tuple[str, ...] = ()
+    images: bool = True  # RGB-D and the previous action (OracleMap-Waypoints: neither)
+    actions: int = 5  # FORWARD, TURN_LEFT, TURN_RIGHT, PICKUP, DROP
 
     @property
     def keys(self) -> tuple[str, ...]:
-        return BASE_KEYS + self.maps
+        return (BASE_KEYS if self.images else STATE_KEYS) + self.maps
 
     @property
     def privileged(self) -> bool:
@@ -59,6 +65,8 @@ BASELINES: dict[str, Baseline] = {
         Baseline("nomap", "NoMap"),
         Baseline("oraclemap-occ", "OracleMap (Occ)", (OCCUPANCY,)),
         Baseline("oraclemap-occobj", "OracleMap (Occ+Obj)", (OCCUPANCY, OBJECTS)),
+        # M = 100 waypoint bins x {PICKUP, DROP} (`policies.learned.waypoints`).
+        Baseline("oraclemap-waypoints", "OracleMap-Waypoints", (OCCUPANCY, OBJECTS), images=False, actions=200),
     )
 }
 
@@ -96,27 +104,34 @@ class FlatAgentExtractor(BaseFeaturesExtractor):
         map_embedding: int = 16,
         map_dim: int = 256,
     ) -> None:
-        missing = [k for k in BASE_KEYS if k not in observation_space.spaces]
+        have = observation_space.spaces
+        self.images = all(k in have for k in IMAGE_KEYS)
+        self.maps = tuple(k for k in (OCCUPANCY, OBJECTS) if k in have)
+        need = BASE_KEYS if self.images or not self.maps else STATE_KEYS
+        missing = [k for k in need if k not in have]
         if missing:
-            raise ValueError(f"a flat baseline needs the observations {list(BASE_KEYS)}; missing {missing}")
-        rgb, depth = observation_space["robot/rgb"].shape, observation_space["robot/depth"].shape
-        if rgb[0] != 3 or depth[0] != 1 or rgb[1:] != depth[1:]:
-            raise ValueError(f"RGB {rgb} and depth {depth} must be channel-first images of one size")
-        self.maps = tuple(k for k in (OCCUPANCY, OBJECTS) if k in observation_space.spaces)
+            raise ValueError(
+                f"a flat baseline needs the observations {list(BASE_KEYS)} (or, with the maps, at least "
+                f"{list(STATE_KEYS)}); missing {missing}"
+            )
         if self.maps and self.maps[0] != OCCUPANCY:
             raise ValueError("the object map comes with the occupancy map (OracleMap (Occ+Obj))")
-        k = int(observation_space["goal_state"].shape[0])
+        k = int(have["goal_state"].shape[0])
         self.k = k
         # Cell classes: 0 free, 1 obstacle, and with the object map 1 + id for ids 1..K+2 (targets,
         # container, goal).
         self.classes = 2 + (k + 2 if OBJECTS in self.maps else 0)
-        features = image_dim + 3 * state_dim + (map_dim if self.maps else 0)
+        features = (image_dim + state_dim if self.images else 0) + 2 * state_dim + (map_dim if self.maps else 0)
         super().__init__(observation_space, features)
-        self.image = _conv(4, **self.IMAGE)
-        self.image_fc = nn.Sequential(nn.Linear(_flat_size(self.image, (4, *rgb[1:])), image_dim), nn.ReLU())
+        if self.images:
+            rgb, depth = have["robot/rgb"].shape, have["robot/depth"].shape
+            if rgb[0] != 3 or depth[0] != 1 or rgb[1:] != depth[1:]:
+                raise ValueError(f"RGB {rgb} and depth {depth} must be channel-first images of one size")
+            self.image = _conv(4, **self.IMAGE)
+            self.image_fc = nn.Sequential(nn.Linear(_flat_size(self.image, (4, *rgb[1:])), image_dim), nn.ReLU())
+            self.prev_action = nn.Embedding(6, state_dim)  # -1 (none yet) and the 5 actions
         self.hand = nn.Sequential(nn.Linear(k + 1, state_dim), nn.ReLU())
         self.goal = nn.Sequential(nn.Linear(k, state_dim), nn.ReLU())
-        self.prev_action = nn.Embedding(6, state_dim)  # -1 (none yet) and the 5 actions
         if self.maps:
             cells = observation_space[OCCUPANCY].shape[-2:]
             self.map_embedding = nn.Embedding(self.classes, map_embedding)
@@ -132,13 +147,12 @@ class FlatAgentExtractor(BaseFeaturesExtractor):
         return torch.where(ids > 0, ids + 1, occ)
 
     def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        rgbd = torch.cat([obs["robot/rgb"], obs["robot/depth"]], dim=1).float() / 255.0
-        parts = [
-            self.image_fc(self.image(rgbd)),
-            self.hand(obs["hand_state"].float()),
-            self.goal(obs["goal_state"].float()),
-            self.prev_action(obs["prev_action"].long().reshape(-1).clamp(-1, 4) + 1),
-        ]
+        # The order of the parts is the LSTM's input layout: trained checkpoints depend on it.
+        parts = [self.hand(obs["hand_state"].float()), self.goal(obs["goal_state"].float())]
+        if self.images:
+            rgbd = torch.cat([obs["robot/rgb"], obs["robot/depth"]], dim=1).float() / 255.0
+            action = self.prev_action(obs["prev_action"].long().reshape(-1).clamp(-1, 4) + 1)
+            parts = [self.image_fc(self.image(rgbd)), *parts, action]
         if self.maps:
             cells = self.map_embedding(self.cell_classes(obs)).permute(0, 3, 1, 2)
             parts.append(self.map_fc(self.map(cells)))
@@ -198,17 +212,55 @@ def policy_kwargs(lstm_hidden: int = 256) -> dict[str, Any]:
     }
 
 
-def observation_space(k: int, resolution: int, maps: tuple[str, ...] = (), cells: int = 64) -> spaces.Dict:
+def observation_space(
+    k: int, resolution: int, maps: tuple[str, ...] = (), cells: int = 64, images: bool = True
+) -> spaces.Dict:
     """The observation space a flat baseline's env gives (`make_baseline_env`), from plain arguments."""
     d: dict[str, spaces.Space] = {
         "goal_state": spaces.Box(0.0, 1.0, (k,), np.float32),
         "hand_state": spaces.Box(0.0, 1.0, (k + 1,), np.float32),
-        "prev_action": spaces.Box(-1, 4, (1,), np.int32),
-        "robot/depth": spaces.Box(0, 255, (1, resolution, resolution), np.uint8),
-        "robot/rgb": spaces.Box(0, 255, (3, resolution, resolution), np.uint8),
     }
+    if images:
+        d["prev_action"] = spaces.Box(-1, 4, (1,), np.int32)
+        d["robot/depth"] = spaces.Box(0, 255, (1, resolution, resolution), np.uint8)
+        d["robot/rgb"] = spaces.Box(0, 255, (3, resolution, resolution), np.uint8)
     d.update({m: spaces.Box(0, 255, (cells, cells), np.uint8) for m in maps})
     return spaces.Dict(d)
+
+
+def policy_observation(spec: Baseline, obs: dict, space: spaces.Dict) -> dict[str, np.ndarray]:
+    """A benchmark observation (a dm_env time step's) as ``spec``'s policy, trained on ``space``, sees it:
+    SB3 images at the training resolution from the benchmark's camera (`mjhot.gym.sb3_images`), the hand
+    and goal states, the previous action, and the maps as (cells, cells) class grids."""
+    from mjhot.gym import sb3_images
+
+    k, trained = int(np.asarray(obs["goal_state"]).shape[0]), int(space["goal_state"].shape[0])
+    if k != trained:
+        raise ValueError(
+            f"the {spec.label} policy was trained for K = {trained} targets, this episode has K = {k}: train one "
+            f"for it with `mjhot train {spec.name}` on such a dataset"
+        )
+    out = {
+        "hand_state": np.asarray(obs["hand_state"], np.float32),
+        "goal_state": np.asarray(obs["goal_state"], np.float32),
+    }
+    if spec.images:
+        size = int(space["robot/rgb"].shape[-1])
+        out["robot/rgb"], out["robot/depth"] = sb3_images(
+            np.asarray(obs["robot/rgb"]), np.asarray(obs["robot/depth"]), size
+        )
+        out["prev_action"] = np.asarray(obs["prev_action"], np.int32).reshape(1)
+    for key in spec.maps:
+        if key not in obs:
+            raise ValueError(f"{spec.label} reads {key}: run it in a privileged environment")
+        grid = np.asarray(obs[key])
+        out[key] = np.ascontiguousarray(grid.reshape(grid.shape[:2]).astype(np.uint8))
+        if out[key].shape != space[key].shape:
+            raise ValueError(
+                f"{key} is {out[key].shape} here, the policy was trained on {space[key].shape}: evaluate with the "
+                "training's oracle_map_cells"
+            )
+    return out
 
 
 class FlatAgent(AgentBase):
@@ -226,10 +278,17 @@ class FlatAgent(AgentBase):
         self.spec = baseline(self.BASELINE)
         self.requires_privileged = self.spec.privileged
         if checkpoint is not None and str(checkpoint).endswith(".zip"):
+            import json
+            from pathlib import Path
+
             from sb3_contrib import RecurrentPPO
 
             model = RecurrentPPO.load(checkpoint, device="cpu")
-            self.policy, self.card = model.policy, {"command": None, "steps": int(model.num_timesteps)}
+            self.card = {"command": None, "steps": int(model.num_timesteps)}
+            settings = Path(checkpoint).with_name("settings.json")  # the run folder's (policies.learned.sb3_run)
+            if settings.exists():
+                self.card["settings"] = json.loads(settings.read_text())
+            self.policy = model.policy
             space = model.observation_space
         else:
             from policies.learned import store
@@ -237,7 +296,6 @@ class FlatAgent(AgentBase):
             net, self.card = store.load(self.BASELINE, checkpoint)
             self.policy, space = net.policy, net.observation_space
         self.space = space
-        self.resolution = int(space["robot/rgb"].shape[-1])
         self.k = int(space["goal_state"].shape[0])
         self.deterministic = bool(deterministic)
         self.reset()
@@ -247,33 +305,7 @@ class FlatAgent(AgentBase):
         self.start = np.ones((1,), dtype=bool)
 
     def observation(self, obs: dict) -> dict[str, np.ndarray]:
-        from mjhot.gym import sb3_images
-
-        k = int(np.asarray(obs["goal_state"]).shape[0])
-        if k != self.k:
-            raise ValueError(
-                f"the {self.spec.label} policy was trained for K = {self.k} targets, this episode has K = {k}: "
-                f"train one for it with `mjhot train {self.BASELINE}` on such a dataset"
-            )
-        rgb, depth = sb3_images(np.asarray(obs["robot/rgb"]), np.asarray(obs["robot/depth"]), self.resolution)
-        out = {
-            "robot/rgb": rgb,
-            "robot/depth": depth,
-            "hand_state": np.asarray(obs["hand_state"], np.float32),
-            "goal_state": np.asarray(obs["goal_state"], np.float32),
-            "prev_action": np.asarray(obs["prev_action"], np.int32).reshape(1),
-        }
-        for key in self.spec.maps:
-            if key not in obs:
-                raise ValueError(f"{self.spec.label} reads {key}: run it in a privileged environment")
-            grid = np.asarray(obs[key])
-            out[key] = np.ascontiguousarray(grid.reshape(grid.shape[:2]).astype(np.uint8))
-            if out[key].shape != self.space[key].shape:
-                raise ValueError(
-                    f"{key} is {out[key].shape} here, the policy was trained on {self.space[key].shape}: "
-                    "evaluate with the training's oracle_map_cells"
-                )
-        return out
+        return policy_observation(self.spec, obs, self.space)
 
     def __call__(self, time_step) -> int:
         action, self.state = self.policy.predict(

@@ -35,9 +35,11 @@ def plot_curves(
     size: tuple[int, int] = (640, 360),
     xs: dict[str, list[float]] | None = None,
     x_label: str | None = None,
+    y_range: tuple[float, float] | None = None,
 ) -> None:
-    """Each series on its own min-max scale (a legend gives each one's range) against the epoch, or against
-    its own ``xs`` (e.g. training steps; all on one shared axis from 0, labelled ``x_label``)."""
+    """Each series on its own min-max scale (a legend gives each one's range), or all on ``y_range``, against
+    the epoch, or against its own ``xs`` (e.g. training steps; all on one shared axis from 0, labelled
+    ``x_label``)."""
     w, h = size
     img = np.full((h, w, 3), 255, np.uint8)
     left, right, top, bottom = 50, 20, 20, 40
@@ -47,7 +49,7 @@ def plot_curves(
     x_max = max(max(x) for x in xs.values()) if xs else 0.0
     for i, (label, values) in enumerate(series.items()):
         v = np.asarray(values, dtype=np.float64)
-        lo, hi = float(v.min()), float(v.max())
+        lo, hi = (float(v.min()), float(v.max())) if y_range is None else y_range
         span = hi - lo if hi > lo else 1.0
         if xs:
             frac = np.asarray(xs[label], dtype=np.float64) / max(x_max, 1e-9)
@@ -70,6 +72,9 @@ def plot_curves(
             1,
             cv2.LINE_AA,
         )
+    if y_range is not None:
+        cv2.putText(img, f"{y_range[1]:g}", (8, top + 5), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(img, f"{y_range[0]:g}", (8, h - bottom), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
     label = x_label if xs else f"epoch 1 .. {n}"
     cv2.putText(img, label, (w // 2 - 60, h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -261,6 +266,90 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "val_argmax")
     keys += ("settings", *(("init",) if card.get("init") else ()))
     _write_record(card, "objectnav", keys, checkpoint, path)
+
+
+def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
+    """The card of a flat baseline (NoMap, OracleMap; `policies.learned.flat_train.export`)."""
+    from policies.learned.baselines import baseline
+
+    path = Path(path)
+    s, code, runs = card["settings"], card.get("code", {}), card.get("runs", [])
+    spec = baseline(s["baseline"])
+    curve_png = path.with_name(f"{spec.name}_curve.png")
+    train, val = card["train_curve"], card["val_curve"]
+    series, xs = {}, {}
+    if train:
+        series["train return (last 100 episodes)"] = [r["return"] for r in train]
+        series["train success (last 100 episodes)"] = [r["success"] for r in train]
+        xs["train return (last 100 episodes)"] = xs["train success (last 100 episodes)"] = [r["steps"] for r in train]
+    series["val progress"] = [r["progress"] for r in val]
+    series["val success"] = [r["success"] for r in val]
+    xs["val progress"] = xs["val success"] = [r["steps"] for r in val]
+    plot_curves(series, curve_png, xs=xs, x_label=f"env steps 0 .. {card['steps']:,}")
+    maps = " + ".join(m.split("/")[-1] for m in spec.maps) or "none"
+    lines = [
+        f"# The {spec.label} baseline (`mjhot evaluate --agent {spec.name}`)",
+        "",
+        f"Written by `mjhot train {spec.name} --export` from the checkpoint's own card; do not edit by hand.",
+        "",
+        f"- Command: `{card.get('command', '?')}`",
+        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
+        f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1, LSTM state carried)",
+        f"- Inputs: {s['resolution']} x {s['resolution']} px RGB-D (the paper: 256 x 256), hand and goal state, "
+        f"previous action; ground-truth maps: {maps}",
+        f"- Training: sb3-contrib RecurrentPPO (LSTM {s['lstm_hidden']}), **{card['steps']:,} env steps** (the "
+        f"paper: about 40M), {s['workers']} workers x {s['n_steps']} steps a rollout, mini-batch {s['batch']}, "
+        f"{s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy {s['ent_coef']}; "
+        f"{card['minutes']} minutes over {len(runs)} invocation(s) on "
+        f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
+        f"- Train episodes: `{s['train']}` (train split, default level), each cut at {s['max_steps']} steps "
+        "(the benchmark's T is 2,500)",
+        f"- Val episodes: the first episode of each of {len(card['val_houses'])} houses of `{s['val']}` "
+        f"({', '.join(card['val_houses'])}), the most probable action, cut at {s['max_steps']} steps",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
+        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        "",
+        "## Quality on val",
+        "",
+        "| policy | env steps | val episodes | success | progress | SPL | objects picked | mean steps |",
+        "|---|---|---|---|---|---|---|---|",
+        *[
+            f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['progress']:.3f} "
+            f"| {r['spl']:.3f} | {r['picked']:.2f} | {r['mean_steps']:.1f} |"
+            for who, r in (
+                ("the run's float32 weights (the curve below)", card["val"]),
+                ("the shipped float16 weights", card["val_shipped"]),
+            )
+        ],
+        "",
+        "## Learning curve",
+        "",
+        f"![learning curve]({curve_png.name})",
+        "",
+        "| env steps | val success | val progress | val SPL |",
+        "|---|---|---|---|",
+        *[f"| {r['steps']:,} | {r['success']:.3f} | {r['progress']:.3f} | {r['spl']:.3f} |" for r in val],
+    ]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_shipped", "val_curve")
+    _write_record(card, spec.name, (*keys, "settings"), checkpoint, path)
+
+
+def write_baselines_curve(cards: dict[str, dict], path: Path) -> None:
+    """Success and progress on val against training steps for the flat baselines in ``cards`` (name -> card
+    JSON, `write_flat_card`'s), on one 0..1 axis: the learning-curve figure of the results."""
+    from policies.learned.baselines import baseline
+
+    series, xs = {}, {}
+    for name, card in cards.items():
+        label = baseline(name).label
+        for key in ("success", "progress"):
+            series[f"{label}: val {key}"] = [r[key] for r in card["val_curve"]]
+            xs[f"{label}: val {key}"] = [r["steps"] for r in card["val_curve"]]
+    steps = max(max(x) for x in xs.values())
+    plot_curves(series, Path(path), xs=xs, x_label=f"env steps 0 .. {steps:,}", y_range=(0.0, 1.0))
 
 
 def _write_record(card: dict, module: str, keys: tuple[str, ...], checkpoint: Path, path: Path) -> None:

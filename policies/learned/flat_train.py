@@ -1,5 +1,6 @@
-"""`mjhot train nomap | oraclemap-occ | oraclemap-occobj`: the paper's flat baselines (`policies.learned.baselines`)
-trained with sb3-contrib's RecurrentPPO on Long-HOT episodes of a train-split dataset, at the default level.
+"""`mjhot train nomap | oraclemap-occ | oraclemap-occobj | oraclemap-waypoints`: the paper's learned baselines
+(`policies.learned.baselines`, `policies.learned.waypoints`) trained with sb3-contrib's RecurrentPPO on
+Long-HOT episodes of a train-split dataset, at the default level.
 
 Environments: ``--workers`` `SubprocVecEnv` workers (spawn, one torch thread each), each playing its own
 houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at ``--max-steps``.
@@ -31,7 +32,7 @@ from policies.learned.sb3_run import CHECKPOINT, EnvFactory, append_val, jsonl, 
 @dataclass(frozen=True)
 class FlatTrainSettings:
     baseline: str = "nomap"
-    steps: int = 100_000  # environment steps in all
+    steps: int = 100_000  # environment steps in all (OracleMap-Waypoints: waypoints, see DEFAULT_STEPS)
     train: str = "train_mini"
     val: str = "val_mini"
     val_episodes: int = 6  # val houses (the first episode of each)
@@ -45,10 +46,11 @@ class FlatTrainSettings:
     gamma: float = 0.99
     ent_coef: float = 0.01
     lstm_hidden: int = 256
+    t_k: int = 8  # OracleMap-Waypoints: environment steps per waypoint (`policies.learned.waypoints`)
     seed: int = 0
     device: str = "cpu"
     checkpoint_every: int = 10_000
-    eval_every: int = 50_000
+    eval_every: int = 25_000
 
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every", "val_episodes")
 
@@ -64,6 +66,9 @@ class FlatTrainSettings:
 
 
 CPU_DEFAULTS = FlatTrainSettings()
+# OracleMap-Waypoints counts its steps in waypoints (up to t_k = 8 environment steps each, most of them all
+# 8): 30,000 of them are about 200,000 environment steps and take about as long as the others' 100,000.
+DEFAULT_STEPS = {"oraclemap-waypoints": 30_000}
 # The paper's scale (section 5, appendix B: ~40M steps, 24 simulators, 256 x 256 RGB-D, T = 2,500).
 GPU_SETTINGS = replace(
     CPU_DEFAULTS,
@@ -91,6 +96,10 @@ def _dataset(name: str, split: str):
 def make_env(settings: FlatTrainSettings, dataset, seed: int):
     from policies.learned.baselines import make_baseline_env
 
+    if settings.baseline == "oraclemap-waypoints":
+        from policies.learned.waypoints import WaypointEnv
+
+        return WaypointEnv(dataset, seed=seed, order="sequential", t_k=settings.t_k, max_steps=settings.max_steps)
     return make_baseline_env(
         settings.baseline,
         dataset,
@@ -200,6 +209,85 @@ def train(
     }
 
 
+def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
+    """Ship the finished run in ``out``: the policy alone (`FlatActor`, float16, no optimiser state) into the
+    package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it). The shipped
+    weights are evaluated again on the run's val episodes (the most probable action, as the agent acts)."""
+    import torch
+    from sb3_contrib import RecurrentPPO
+
+    from mjhot.bench.common import code_version, machine_info
+    from policies.learned import sb3_run, store
+    from policies.learned.baselines import OCCUPANCY
+    from policies.learned.models import FlatActor
+
+    out = Path(out)
+    ckpt, settings_path = out / CHECKPOINT, out / "settings.json"
+    if not ckpt.exists() or not settings_path.exists():
+        raise FileNotFoundError(f"{out} holds no flat-baseline run (checkpoint.zip, settings.json): train it first")
+    run = FlatTrainSettings(**json.loads(settings_path.read_text()))
+    model = RecurrentPPO.load(ckpt, device="cpu")
+    if int(model.num_timesteps) < run.steps:
+        raise ValueError(
+            f"{out} has trained {model.num_timesteps:,} of its {run.steps:,} steps: run the command again to "
+            "finish before --export"
+        )
+    space = model.observation_space
+    kwargs = {
+        "baseline": run.baseline,
+        "k": int(space["goal_state"].shape[0]),
+        "resolution": int(space["robot/rgb"].shape[-1]) if "robot/rgb" in space.spaces else 0,
+        "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
+        "lstm_hidden": run.lstm_hidden,
+    }
+    actor = FlatActor(**kwargs)
+    if actor.observation_space != space:
+        raise ValueError(f"the run's observation space {space} is not the one FlatActor rebuilds")
+    actor.policy.load_state_dict(model.policy.state_dict())
+    actor.eval()
+    val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
+    if not val:
+        raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
+    shipped = FlatActor(**kwargs)
+    shipped.load_state_dict(
+        {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
+    )
+    shipped.eval()
+    val_eps = val_episodes(run)
+    shipped_val = {"steps": int(model.num_timesteps), **evaluate_model(shipped, val_eps, run)}
+    torch.set_num_threads(1)
+    probe = {k: np.zeros(b.shape, b.dtype) for k, b in space.spaces.items()}
+    times, state, start = [], None, np.ones((1,), dtype=bool)
+    for _ in range(30):
+        t0 = time.perf_counter()
+        _, state = actor.predict(probe, state, start)
+        times.append(time.perf_counter() - t0)
+        start[:] = False
+    card = {
+        "command": command,
+        "settings": asdict(run),
+        "steps": int(model.num_timesteps),
+        "parameters": int(sum(p.numel() for p in actor.parameters())),
+        "cpu_inference_ms": round(float(np.median(times[5:])) * 1e3, 3),
+        "val": val[-1],
+        "val_shipped": shipped_val,
+        "val_curve": val,
+        "train_curve": curve,
+        "val_houses": [f"{e.house_size} {e.house_seed}" for e in val_eps],
+        "minutes": sb3_run.minutes(out),
+        "runs": jsonl(out / "runs.jsonl"),
+        "code": code_version(),
+        "machine": machine_info(),
+    }
+    dest = store.checkpoint_path(run.baseline) if dest is None else Path(dest)
+    store.save(dest, store.pack(run.baseline, actor, kwargs, card))
+    if card_path is not None:
+        from policies.learned.cards import write_flat_card
+
+        write_flat_card(card, dest, Path(card_path))
+    return dest
+
+
 def build_parser(baseline: str = "nomap") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=f"mjhot train {baseline}", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -207,10 +295,13 @@ def build_parser(baseline: str = "nomap") -> argparse.ArgumentParser:
     for f in fields(FlatTrainSettings):
         if f.name == "baseline":
             continue
-        p.add_argument(f"--{f.name.replace('_', '-')}", type=type(f.default), default=f.default)
+        default = DEFAULT_STEPS.get(baseline, f.default) if f.name == "steps" else f.default
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=type(f.default), default=default)
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default=None, help="run folder (default runs/train/<baseline>); a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
+    p.add_argument("--export", action="store_true", help="ship the finished policy in the package, with its card")
+    p.add_argument("--card", default=f"docs/models/{baseline}.md", help="card path for --export")
     return p
 
 
@@ -218,7 +309,14 @@ def main(baseline: str, argv: list[str] | None = None) -> int:
     args = build_parser(baseline).parse_args(sys.argv[2:] if argv is None else argv)
     values = {k: v for k, v in vars(args).items() if k in FlatTrainSettings.__dataclass_fields__}
     settings = FlatTrainSettings(baseline=baseline, **values)
-    summary = train(settings, args.out or f"runs/train/{baseline}", fresh=args.fresh, max_minutes=args.max_minutes)
+    out = args.out or f"runs/train/{baseline}"
+    summary = train(settings, out, fresh=args.fresh, max_minutes=args.max_minutes)
+    if args.export and summary["finished"]:
+        import shlex
+
+        command = shlex.join(["mjhot", "train", baseline, *(sys.argv[2:] if argv is None else argv)])
+        summary["exported"] = str(export(out, command, Path(args.card)))
+        summary["card"] = args.card
     print(json.dumps({**summary, "settings": asdict(settings)}, indent=2))
     if not summary["finished"]:
         print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)

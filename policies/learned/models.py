@@ -186,9 +186,10 @@ class FlatActor(nn.Module):
 
         b = spec(baseline)
         self.baseline, self.k, self.resolution, self.cells = b.name, int(k), int(resolution), int(cells)
-        self.observation_space = observation_space(self.k, self.resolution, b.maps, self.cells)
+        self.observation_space = observation_space(self.k, self.resolution, b.maps, self.cells, b.images)
+        self.action_space = spaces.Discrete(b.actions)
         self.policy = RecurrentMultiInputActorCriticPolicy(
-            self.observation_space, spaces.Discrete(5), lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
+            self.observation_space, self.action_space, lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
         )
 
     def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):

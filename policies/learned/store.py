@@ -29,6 +29,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "nomap": FlatActor,
     "oraclemap-occ": FlatActor,
     "oraclemap-occobj": FlatActor,
+    "oraclemap-waypoints": FlatActor,
 }
 # The modules whose checkpoints ship in the package today (the flat baselines train, but none has a run yet).
 SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav", "gcn")

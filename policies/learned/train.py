@@ -486,7 +486,7 @@ def export(name: str, run: Path, command: str, card_path: Path | None, dest: Pat
 
 
 # The flat baselines' names (policies.learned.baselines.BASELINES; not imported here: it needs sb3-contrib).
-FLAT_BASELINES = ("nomap", "oraclemap-occ", "oraclemap-occobj")
+FLAT_BASELINES = ("nomap", "oraclemap-occ", "oraclemap-occobj", "oraclemap-waypoints")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -497,8 +497,8 @@ def build_parser() -> argparse.ArgumentParser:
         "module",
         choices=[*sorted(SPECS), "objectnav", "gcn", *FLAT_BASELINES],
         help="which learned module (objectnav: the PPO object-navigation policy, see mjhot train objectnav -h; "
-        "gcn: the GCN exploration scorer, see mjhot train gcn -h; nomap, oraclemap-occ, oraclemap-occobj: the "
-        "flat baselines, see mjhot train nomap -h)",
+        "gcn: the GCN exploration scorer, see mjhot train gcn -h; nomap, oraclemap-occ, oraclemap-occobj, "
+        "oraclemap-waypoints: the paper's learned baselines, see mjhot train nomap -h)",
     )
     p.add_argument(
         "--data",

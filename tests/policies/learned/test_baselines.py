@@ -2,6 +2,7 @@
 RecurrentPPO training from the command (it resumes, the weights move, a checkpoint reloads as an agent to the
 same actions), and the agent seeing what the training env gives."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -92,6 +93,14 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     with pytest.raises(ValueError, match="standard is a test-split dataset"):
         ft.train(replace(tiny, train="standard"), tmp_path / "bad", progress=False)
 
+    # --export: the policy alone in the store's format, with its card; it reloads as the agent's default form.
+    shipped = ft.export(tmp_path, "mjhot train oraclemap-occobj (test)", tmp_path / "card.md", tmp_path / "occobj.pt")
+    record = json.loads((tmp_path / "card.json").read_text())
+    assert record["steps"] == 96 and record["val_shipped"]["episodes"] == 1 and record["module"] == "oraclemap-occobj"
+    assert (tmp_path / "oraclemap-occobj_curve.png").exists() and "RecurrentPPO" in (tmp_path / "card.md").read_text()
+    from_store = bl.OracleMapOccObjAgent(checkpoint=str(shipped))
+    assert from_store.card["steps"] == 96
+
     agent = bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"))
     env = ft.make_env(tiny, "val_mini", seed=0)
     try:
@@ -119,7 +128,7 @@ def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
     path = tmp_path / "occobj.pt"
     store.save(path, store.pack("oraclemap-occobj", actor, kwargs, {"command": "test", "steps": 0}))
     agent = bl.OracleMapOccObjAgent(checkpoint=str(path))
-    assert agent.requires_privileged and agent.resolution == 48
+    assert agent.requires_privileged and agent.space["robot/rgb"].shape[-1] == 48
     env = bl.make_baseline_env("oraclemap-occobj", "val_mini", resolution=48, order="sequential", visuals="flat")
     try:
         obs, _ = env.reset()
