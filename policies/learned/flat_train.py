@@ -67,8 +67,9 @@ class FlatTrainSettings:
 
 CPU_DEFAULTS = FlatTrainSettings()
 # OracleMap-Waypoints counts its steps in waypoints (up to t_k = 8 environment steps each, most of them all
-# 8): 30,000 of them are about 200,000 environment steps and take about as long as the others' 100,000.
-DEFAULT_STEPS = {"oraclemap-waypoints": 30_000}
+# 8): 20,000 of them are about 150,000 environment steps (no images to render, no conv over RGB-D) and take
+# about as long here as the others' 100,000.
+DEFAULT_STEPS = {"oraclemap-waypoints": 20_000}
 # The paper's scale (section 5, appendix B: ~40M steps, 24 simulators, 256 x 256 RGB-D, T = 2,500).
 GPU_SETTINGS = replace(
     CPU_DEFAULTS,
