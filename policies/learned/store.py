@@ -31,8 +31,10 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "oraclemap-occobj": FlatActor,
     "oraclemap-waypoints": FlatActor,
 }
-# The modules whose checkpoints ship in the package today (the flat baselines train, but none has a run yet).
-SHIPPED = ("closeness", "exploration", "autoencoder", "objectnav", "gcn")
+# The modules whose checkpoints ship in the package today.
+PERCEPTION = ("closeness", "exploration", "autoencoder")
+BASELINES_SHIPPED = ("nomap",)
+SHIPPED = (*PERCEPTION, "objectnav", "gcn", *BASELINES_SHIPPED)
 
 
 def rebuild_command(name: str) -> str:

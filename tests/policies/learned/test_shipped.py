@@ -16,13 +16,16 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     model, card = store.load(name)
     assert not model.training
     assert card["command"].startswith(f"mjhot train {name}") and card["steps"] > 0
-    if name in ("objectnav", "gcn"):  # trained by RL on episodes of a train set, checked on a val set
+    if name not in store.PERCEPTION:  # trained by RL on episodes of a train set, checked on a val set
         from mjhot.episodes.dataset import load_dataset
 
         settings = card["settings"]
-        train = settings["train"] if name == "objectnav" else settings["dataset"]
+        train = settings["dataset"] if name == "gcn" else settings["train"]
         assert load_dataset(train).split == "train" and load_dataset(settings["val"]).split == "val"
-        if name == "objectnav":
+        if name in store.BASELINES_SHIPPED:  # the shipped weights measured again on the run's val episodes
+            assert card["val_shipped"]["episodes"] == card["val"]["episodes"] > 0
+            assert card["settings"]["baseline"] == name
+        elif name == "objectnav":
             assert card["val_sampled"]["episodes"] == card["val"]["episodes"] > 0
         else:  # the GCN's figure beside the nearest frontier's, on the same val episodes
             assert card["val"]["gcn"]["episodes"] == card["val"]["nearest_frontier"]["episodes"] > 0
@@ -34,6 +37,10 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
 
 
 def test_shipped_checkpoints_are_small() -> None:
+    """HTP's learned perception within 20 MB together (its issue's budget); everything, the baselines' recurrent
+    policies (two LSTMs, the map encoder's 2.7M-weight layer) included, within 40 MB."""
     assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED)
+    perception = sum(store.checkpoint_path(n).stat().st_size for n in store.PERCEPTION)
+    assert perception < 20e6, f"the perception checkpoints take {perception / 1e6:.1f} MB (the budget is 20 MB)"
     total = sum(store.checkpoint_path(n).stat().st_size for n in store.SHIPPED)
-    assert total < 20e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 20 MB)"
+    assert total < 40e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 40 MB)"
