@@ -282,7 +282,7 @@ def _budget(agent: str) -> str:
     if agent == "htp-gcn" and (gcn := _card("gcn")) is not None:
         parts.append(f"GCN {gcn['steps']:,} env steps (Q-learning)")
     if agent == "htp-cnn" and (cnn := _card("exploration")) is not None:
-        parts.append(f"exploration CNN {cnn['steps']:,} steps")
+        parts.append(f"exploration CNN {cnn['epochs']} epochs over {cnn['train_data']['frames']:,} frames")
     return "; ".join(parts) + "; F_O, F_A on collected frames" if parts else "?"
 
 
@@ -591,10 +591,8 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "validate": (_glob("docs/bench/world_validate_*.json"), _many(validate_block)),
     "htp": (_glob("docs/results/htp_*.json"), _many(htp_block)),
     "ablations": (_ablation_sources, _many(ablations_block)),
-    "baselines": (
-        lambda: sorted((ROOT / "docs/results").glob("baseline_*.json")) + sorted((ROOT / "docs/models").glob("*.json")),
-        _many(baselines_block),
-    ),
+    # The HTP and oracle rows beside the baselines are checked in their own blocks.
+    "baselines": (_glob("docs/results/baseline_*.json"), _many(baselines_block)),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
