@@ -285,8 +285,21 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
     series["val progress"] = [r["progress"] for r in val]
     series["val success"] = [r["success"] for r in val]
     xs["val progress"] = xs["val success"] = [r["steps"] for r in val]
-    plot_curves(series, curve_png, xs=xs, x_label=f"env steps 0 .. {card['steps']:,}")
+    x_unit = "waypoints" if not spec.images else "env steps"
+    plot_curves(series, curve_png, xs=xs, x_label=f"{x_unit} 0 .. {card['steps']:,}")
     maps = " + ".join(m.split("/")[-1] for m in spec.maps) or "none"
+    if spec.images:
+        inputs = (
+            f"{s['resolution']} x {s['resolution']} px RGB-D (the paper: 256 x 256), hand and goal state, previous "
+            f"action; ground-truth maps: {maps}"
+        )
+        unit = "env steps"
+    else:  # OracleMap-Waypoints (policies.learned.waypoints)
+        inputs = (
+            f"ground-truth maps {maps}, hand and goal state (no images); actions: 100 waypoint bins x "
+            f"{{PICKUP, DROP}}, each driven for at most t_k = {s['t_k']} env steps"
+        )
+        unit = f"waypoints (at most {s['t_k']} env steps each)"
     lines = [
         f"# The {spec.label} baseline (`mjhot evaluate --agent {spec.name}`)",
         "",
@@ -296,10 +309,10 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1, LSTM state carried)",
-        f"- Inputs: {s['resolution']} x {s['resolution']} px RGB-D (the paper: 256 x 256), hand and goal state, "
-        f"previous action; ground-truth maps: {maps}",
-        f"- Training: sb3-contrib RecurrentPPO (LSTM {s['lstm_hidden']}), **{card['steps']:,} env steps** (the "
-        f"paper: about 40M), {s['workers']} workers x {s['n_steps']} steps a rollout, mini-batch {s['batch']}, "
+        f"- Inputs: {inputs}",
+        f"- Training: sb3-contrib RecurrentPPO (LSTM {s['lstm_hidden']}), **{card['steps']:,} {unit}** (the "
+        f"paper: about 40M env steps), {s['workers']} workers x {s['n_steps']} steps a rollout, "
+        f"mini-batch {s['batch']}, "
         f"{s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy {s['ent_coef']}; "
         f"{card['minutes']} minutes over {len(runs)} invocation(s) on "
         f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
@@ -312,7 +325,8 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         "## Quality on val",
         "",
-        "| policy | env steps | val episodes | success | progress | SPL | objects picked | mean steps |",
+        f"| policy | {unit.split(' (')[0]} | val episodes | success | progress | SPL | objects picked "
+        "| mean env steps |",
         "|---|---|---|---|---|---|---|---|",
         *[
             f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['progress']:.3f} "
@@ -327,7 +341,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         f"![learning curve]({curve_png.name})",
         "",
-        "| env steps | val success | val progress | val SPL |",
+        f"| {unit.split(' (')[0]} | val success | val progress | val SPL |",
         "|---|---|---|---|",
         *[f"| {r['steps']:,} | {r['success']:.3f} | {r['progress']:.3f} | {r['spl']:.3f} |" for r in val],
     ]
