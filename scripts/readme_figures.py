@@ -349,7 +349,8 @@ def models_block(_: dict) -> str:
             unit = "waypoints" if name == "oraclemap-waypoints" else "env steps"
             lines.append(
                 f"| [{name}](docs/models/{name}.md) | success {w['success']:.3f}, progress {w['progress']:.3f}, "
-                f"SPL {w['spl']:.3f}, {w['picked']:.2f} objects picked on {w['episodes']} val episodes cut at "
+                f"SPL {w['spl']:.3f}, share of the K targets ever picked {w['picked']:.2f} on {w['episodes']} "
+                f"val episodes cut at "
                 f"{s['max_steps']} steps | {s['train']} episodes, each cut at {s['max_steps']} steps | "
                 f"{d['steps']:,} {unit} (RecurrentPPO), {d['minutes']} min | "
                 f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"

@@ -325,7 +325,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         "## Quality on val",
         "",
-        f"| policy | {unit.split(' (')[0]} | val episodes | success | progress | SPL | objects picked "
+        f"| policy | {unit.split(' (')[0]} | val episodes | success | progress | SPL | share of targets picked "
         "| mean env steps |",
         "|---|---|---|---|---|---|---|---|",
         *[
