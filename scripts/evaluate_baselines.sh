@@ -27,3 +27,13 @@ for agent in $BASELINES; do
     cp "runs/baseline_${name}_$set/summary.json" "docs/results/baseline_${name}_$set.json"
   done
 done
+# Table A.1: a PICKUP of no target object ends the episode (--wrong-pickup-terminates), the baselines and
+# HTP-GCN on the standard set (A1=0 skips).
+if [ "${A1:-1}" != 0 ]; then
+  for agent in $BASELINES htp-gcn; do
+    name="${agent//-/_}"
+    mjhot evaluate --agent "$agent" --dataset standard --stride "$S" --wrong-pickup-terminates --workers "$W" \
+      --out "runs/a1_${name}_standard"
+    cp "runs/a1_${name}_standard/summary.json" "docs/results/a1_${name}_standard.json"
+  done
+fi

@@ -314,6 +314,14 @@ def baselines_block(_: dict) -> str:
     return "\n".join(lines)
 
 
+def a1_block(_: dict) -> str:
+    """Table A.1 style: runs where a PICKUP of no target object ends the episode (``--wrong-pickup-terminates``)."""
+    found = [d for d in _summaries("a1_").values() if d.get("config", {}).get("wrong_pickup_terminates")]
+    order = {**{n: i for i, n in enumerate(BASELINE_NAMES)}, **{n: 10 + i for n, i in AGENT_ORDER.items()}}
+    found.sort(key=lambda d: (d["dataset"], order.get(d["agent"], 99)))
+    return _table([(BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"])), d) for d in found])
+
+
 def ablations_block(_: dict) -> str:
     """Per dataset: full HTP (htp_<set>.json), then each ablation found (ablation_*.json, told apart by the
     preset in their agent_kwargs) in the paper's order."""
@@ -594,6 +602,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "ablations": (_ablation_sources, _many(ablations_block)),
     # The HTP and oracle rows beside the baselines are checked in their own blocks.
     "baselines": (_glob("docs/results/baseline_*.json"), _many(baselines_block)),
+    "a1": (_glob("docs/results/a1_*.json"), _many(a1_block)),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
