@@ -150,3 +150,19 @@ def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
     assert summary["episodes"] == 1 and summary["mean_steps"] == 15
     with pytest.raises(ValueError, match="trained for K = 4 targets"):
         agent.observation({**env.unwrapped._last.observation, "goal_state": np.zeros(2)})
+
+
+def test_the_learning_curve_figure_puts_both_baselines_on_one_axis(tmp_path) -> None:
+    import cv2
+
+    from policies.learned.cards import write_baselines_curve
+
+    def card(values: list[float]) -> dict:
+        return {"val_curve": [{"steps": 1000 * (i + 1), "success": v, "progress": v} for i, v in enumerate(values)]}
+
+    path = tmp_path / "curve.png"
+    write_baselines_curve({"nomap": card([0.0, 0.1]), "oraclemap-occobj": card([0.2, 0.6])}, path)
+    image = cv2.imread(str(path))
+    assert image is not None and image.shape == (360, 640, 3) and image.std() > 1.0
+    with pytest.raises(ValueError, match="unknown flat baseline"):
+        write_baselines_curve({"oraclemap": card([0.0])}, tmp_path / "bad.png")
