@@ -296,7 +296,6 @@ class FlatAgent(AgentBase):
             net, self.card = store.load(self.BASELINE, checkpoint)
             self.policy, space = net.policy, net.observation_space
         self.space = space
-        self.k = int(space["goal_state"].shape[0])
         self.deterministic = bool(deterministic)
         self.reset()
 

@@ -223,16 +223,8 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from policies.learned.models import FlatActor
 
     out = Path(out)
-    ckpt, settings_path = out / CHECKPOINT, out / "settings.json"
-    if not ckpt.exists() or not settings_path.exists():
-        raise FileNotFoundError(f"{out} holds no flat-baseline run (checkpoint.zip, settings.json): train it first")
-    run = FlatTrainSettings(**json.loads(settings_path.read_text()))
-    model = RecurrentPPO.load(ckpt, device="cpu")
-    if int(model.num_timesteps) < run.steps:
-        raise ValueError(
-            f"{out} has trained {model.num_timesteps:,} of its {run.steps:,} steps: run the command again to "
-            "finish before --export"
-        )
+    settings, model = sb3_run.finished_run(out, RecurrentPPO, "flat-baseline")
+    run = FlatTrainSettings(**settings)
     space = model.observation_space
     kwargs = {
         "baseline": run.baseline,
@@ -241,19 +233,8 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
         "lstm_hidden": run.lstm_hidden,
     }
-    actor = FlatActor(**kwargs)
-    if actor.observation_space != space:
-        raise ValueError(f"the run's observation space {space} is not the one FlatActor rebuilds")
-    actor.policy.load_state_dict(model.policy.state_dict())
-    actor.eval()
+    actor, shipped = sb3_run.shipped_actor(FlatActor, kwargs, model)
     val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
-    if not val:
-        raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
-    shipped = FlatActor(**kwargs)
-    shipped.load_state_dict(
-        {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
-    )
-    shipped.eval()
     val_eps = val_episodes(run)
     shipped_val = {"steps": int(model.num_timesteps), **evaluate_model(shipped, val_eps, run)}
     torch.set_num_threads(1)

@@ -296,38 +296,18 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from policies.learned.models import ObjectNavActor
 
     out = Path(out)
-    ckpt, settings_path = out / CHECKPOINT, out / "settings.json"
-    if not ckpt.exists() or not settings_path.exists():
-        raise FileNotFoundError(f"{out} holds no objectnav run (checkpoint.zip, settings.json): train it first")
-    settings = json.loads(settings_path.read_text())
-    model = PPO.load(ckpt, device="cpu")
-    if int(model.num_timesteps) < int(settings["steps"]):
-        raise ValueError(
-            f"{out} has trained {model.num_timesteps:,} of its {settings['steps']:,} steps: run the command again "
-            "to finish before --export"
-        )
+    settings, model = sb3_run.finished_run(out, PPO, "objectnav")
     space = model.observation_space
     kwargs = {
         "resolution": int(space["robot/rgb"].shape[-1]),
         "objects": int(space["objectgoal"].shape[0]),
         "actions": int(model.action_space.n),
     }
-    actor = ObjectNavActor(**kwargs)
-    if actor.observation_space != space:
-        raise ValueError(f"the run's observation space {space} is not the one ObjectNavActor rebuilds")
-    actor.policy.load_state_dict(model.policy.state_dict())
-    actor.eval()
+    actor, shipped = sb3_run.shipped_actor(ObjectNavActor, kwargs, model)
     val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
-    if not val:
-        raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
     # The shipped weights as HTP runs them (sampled actions), on the same val episodes as the curve's rows.
     run = ObjectNavTrainSettings(**settings)
     val_eps = _episodes(run.val, run.val_per_house, run.seed + 1, run.houses)
-    shipped = ObjectNavActor(**kwargs)
-    shipped.load_state_dict(
-        {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
-    )
-    shipped.eval()
     steps = {"steps": int(model.num_timesteps)}
     sampled = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=run.seed)}
     argmax = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=None)}

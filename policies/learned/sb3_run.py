@@ -6,7 +6,8 @@ and the minutes of each invocation. `policies.learned.objectnav` (PPO) and `poli
 
 A run folder holds ``settings.json``, ``checkpoint.zip``, ``train.jsonl`` (per rollout: steps, mean return,
 length and success of SB3's last 100 episodes), ``val.jsonl`` (one row per evaluation), ``runs.jsonl``
-(steps and minutes per invocation) and TensorBoard logs (``tb/``).
+(steps and minutes per invocation) and TensorBoard logs (``tb/``). `finished_run` and `shipped_actor` are
+the first steps of every ``--export``.
 """
 
 from __future__ import annotations
@@ -134,6 +135,40 @@ def make_model(cls, policy: str, env, settings: Any, tensorboard_log: str | None
         verbose=0,
         **extra,
     )
+
+
+def finished_run(out: str | Path, cls, module: str) -> tuple[dict, Any]:
+    """The saved settings and the model (an SB3 class ``cls``, on the CPU) of the finished run in ``out``, or
+    an error saying what to run first: no run there, steps left to train, no val figures for the card."""
+    out = Path(out)
+    ckpt, settings_path = out / CHECKPOINT, out / "settings.json"
+    if not ckpt.exists() or not settings_path.exists():
+        raise FileNotFoundError(f"{out} holds no {module} run (checkpoint.zip, settings.json): train it first")
+    settings = json.loads(settings_path.read_text())
+    model = cls.load(ckpt, device="cpu")
+    if int(model.num_timesteps) < int(settings["steps"]):
+        raise ValueError(
+            f"{out} has trained {model.num_timesteps:,} of its {settings['steps']:,} steps: run the command again "
+            "to finish before --export"
+        )
+    if not jsonl(out / "val.jsonl"):
+        raise ValueError(f"{out}/val.jsonl is empty: the run has no val figures to put on the card")
+    return settings, model
+
+
+def shipped_actor(cls, kwargs: dict[str, Any], model) -> tuple[Any, Any]:
+    """The run's policy rebuilt as ``cls(**kwargs)`` (an actor of `policies.learned.models` with a
+    ``policy`` and an ``observation_space``), and a copy with its weights rounded to float16 as the package
+    stores them (what the shipped figures are measured on); both in eval mode."""
+    actor = cls(**kwargs)
+    if actor.observation_space != model.observation_space:
+        space = model.observation_space
+        raise ValueError(f"the run's observation space {space} is not the one {cls.__name__} rebuilds")
+    actor.policy.load_state_dict(model.policy.state_dict())
+    shipped = cls(**kwargs)
+    rounded = {k: v.half().float() if v.is_floating_point() else v for k, v in actor.state_dict().items()}
+    shipped.load_state_dict(rounded)
+    return actor.eval(), shipped.eval()
 
 
 def jsonl(path: Path) -> list[dict]:

@@ -176,8 +176,9 @@ class WaypointEnv(gym.Env):
         return policy_observation(self.spec, self._last.observation, self.observation_space)
 
     def _info(self) -> dict:
-        task = self._env.task
-        return {**task.last_info, "episode_id": task.episode.episode_id}
+        from mjhot.gym import _longhot_info
+
+        return _longhot_info(self._env)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)
@@ -225,7 +226,7 @@ class OracleMapWaypointsAgent(FlatAgent):
 
     def reset(self) -> None:
         super().reset()
-        if hasattr(self, "driver"):
+        if hasattr(self, "driver"):  # FlatAgent.__init__ resets before the driver (its t_k is on the card) exists
             self.driver.reset()
 
     def __call__(self, time_step: dm_env.TimeStep) -> int:
