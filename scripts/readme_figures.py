@@ -25,7 +25,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from mjhot.bench.common import CODE_PATHS, MODELS_PATH, code_digest, models_digest
+from mjhot.bench.common import CODE_PATHS, MODELS_PATH, code_digest, model_digests, models_digest
 from mjhot.metrics import TABLE_COLUMNS, format_cell
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -645,12 +645,17 @@ def stale_sources(paths: list[Path]) -> list[str]:
     problems = []
     current = code_digest(ROOT)
     models = models_digest(ROOT / MODELS_PATH)
+    shas = model_digests(ROOT / MODELS_PATH)
     for path in paths:
         d = json.loads(path.read_text())
         rel = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
         if "checkpoint_sha" in d:  # a model card: it describes one checkpoint file
             if d["checkpoint_sha"] != _file_sha(ROOT / MODELS_PATH / f"{d['module']}.pt"):
                 problems.append(f"{rel} describes another {d['module']}.pt than the one shipped (export it again)")
+        elif _uses_models(d) and "models" in d:  # per checkpoint: one shipped since could not have been read
+            changed = sorted(n for n, sha in d["models"].items() if shas.get(n) != sha)
+            if changed:
+                problems.append(f"{rel}: made with another {', '.join(changed[:3])} than the one shipped (rerun it)")
         elif _uses_models(d) and d.get("models_id") != models:
             problems.append(f"{rel}: made with other shipped checkpoints than these (rerun it)")
         commit, made_by = d.get("commit"), d.get("code_id")

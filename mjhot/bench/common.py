@@ -56,11 +56,14 @@ def code_version() -> dict:
     (uncommitted changes under `CODE_PATHS`, tracked or untracked, the first few in ``dirty_paths``) and
     ``code_id``, a digest of the code under `CODE_PATHS` as it is (HEAD's trees, plus the uncommitted
     changes), equal for equal code whatever the commit; all None outside a git checkout (an installed
-    wheel); and ``models_id``, the digest of the shipped checkpoints (`MODELS_PATH`). Cached per process: a
-    run's code does not change while it runs."""
+    wheel); ``models_id``, the digest of the shipped checkpoints (`MODELS_PATH`) together, and ``models``, each
+    one's digest by file name (a checkpoint shipped after a run cannot have been read by it, so only a change
+    to one of these makes the run's figures stale). Cached per process: a run's code does not change while it
+    runs."""
     root = Path(__file__).resolve().parents[2]
     models_id = models_digest(root / MODELS_PATH)
-    none = {"commit": None, "dirty": None, "dirty_paths": [], "code_id": None, "models_id": models_id}
+    models = model_digests(root / MODELS_PATH)
+    none = {"commit": None, "dirty": None, "dirty_paths": [], "code_id": None, "models_id": models_id, "models": models}
     if not (root / ".git").exists():
         return none
     try:
@@ -76,7 +79,14 @@ def code_version() -> dict:
         "dirty_paths": status[:10],
         "code_id": code_id,
         "models_id": models_id,
+        "models": models,
     }
+
+
+def model_digests(folder: Path) -> dict[str, str]:
+    """Each shipped checkpoint's digest (16 hex digits of its SHA-256), by file name."""
+    files = sorted(folder.glob("*.pt")) if folder.is_dir() else []
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest()[:16] for f in files}
 
 
 def models_digest(folder: Path) -> str | None:

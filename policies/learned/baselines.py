@@ -267,11 +267,13 @@ class FlatAgent(AgentBase):
     """A flat baseline as an agent of the contract (`mjhot.agents`): the trained policy (an `FlatActor`
     checkpoint of `policies.learned.store`, or a training run's ``checkpoint.zip``) fed the observations as
     its training env gives them (`mjhot.gym.sb3_images` from the benchmark's camera, the hand and goal
-    states, the previous action, the maps for OracleMap), the LSTM state carried through the episode."""
+    states, the previous action, the maps for OracleMap), the LSTM state carried through the episode. Actions
+    are sampled from the policy with the agent's seeded generator, as the paper's habitat-baselines
+    evaluation samples them (``deterministic``: the most probable action)."""
 
     BASELINE = "nomap"
 
-    def __init__(self, checkpoint: str | None = None, deterministic: bool = True, seed: int = 0) -> None:
+    def __init__(self, checkpoint: str | None = None, deterministic: bool = False, seed: int = 0) -> None:
         import torch
 
         torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
@@ -297,7 +299,11 @@ class FlatAgent(AgentBase):
             self.policy, space = net.policy, net.observation_space
         self.space = space
         self.deterministic = bool(deterministic)
+        self.rng = np.random.default_rng(seed)
         self.reset()
+
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
 
     def reset(self) -> None:
         self.state = None
@@ -307,14 +313,17 @@ class FlatAgent(AgentBase):
         return policy_observation(self.spec, obs, self.space)
 
     def __call__(self, time_step) -> int:
-        action, self.state = self.policy.predict(
+        from policies.learned.models import recurrent_step
+
+        action, self.state = recurrent_step(
+            self.policy,
             self.observation(time_step.observation),
-            state=self.state,
-            episode_start=self.start,
-            deterministic=self.deterministic,
+            self.state,
+            self.start,
+            None if self.deterministic else self.rng,
         )
         self.start[:] = False
-        return int(action)
+        return action
 
 
 class NoMapAgent(FlatAgent):

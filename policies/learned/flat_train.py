@@ -143,20 +143,23 @@ def val_episodes(settings: FlatTrainSettings) -> list:
 
 
 def evaluate_model(model, episodes: list, settings: FlatTrainSettings) -> dict:
-    """Success, progress, SPL and steps of ``model`` (RecurrentPPO) on each of ``episodes`` once: the most
-    probable action, the LSTM state carried from step to step, ``settings.max_steps`` steps at most."""
+    """Success, progress, SPL and steps of ``model`` (RecurrentPPO) on each of ``episodes`` once: actions
+    sampled from the policy with a generator seeded by ``settings.seed`` (as `FlatAgent` evaluates), the LSTM
+    state carried from step to step, ``settings.max_steps`` steps at most."""
+    from policies.learned.models import recurrent_step
+
     from mjhot.episodes.dataset import load_dataset
 
     ds = replace(load_dataset(settings.val), episodes=list(episodes))
     env = make_env(settings, ds, seed=settings.seed)
-    rows = []
+    rows, rng = [], np.random.default_rng(settings.seed)
     try:
         for _ in episodes:  # sequential order: each reset starts the next one
             obs, _ = env.reset()
             state, start, done = None, np.ones((1,), dtype=bool), False
             while not done:
-                action, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
-                obs, _, terminated, truncated, _ = env.step(int(action))
+                action, state = recurrent_step(model.policy, obs, state, start, rng)
+                obs, _, terminated, truncated, _ = env.step(action)
                 start[:] = False
                 done = terminated or truncated
             rows.append(env.unwrapped.dm_env.task.episode_metrics())

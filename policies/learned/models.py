@@ -194,3 +194,22 @@ class FlatActor(nn.Module):
 
     def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):
         return self.policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def recurrent_step(policy, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, rng=None):
+    """One step of sb3-contrib's recurrent policy on one observation (numpy arrays, no batch axis): the
+    action and the LSTM state after it. ``rng`` (a `np.random.Generator`) samples the action from the
+    policy's distribution, as the paper's habitat-baselines evaluation does; None takes the most probable
+    one. SB3's own ``predict`` samples with torch's global generator, which no seed of ours reaches."""
+    policy.set_training_mode(False)
+    tensors, _ = policy.obs_to_tensor(obs)
+    if state is None:
+        zeros = np.zeros(policy.lstm_hidden_state_shape, np.float32)
+        state = (zeros, zeros)
+    with torch.no_grad():
+        lstm = (torch.as_tensor(state[0], dtype=torch.float32), torch.as_tensor(state[1], dtype=torch.float32))
+        starts = torch.as_tensor(np.asarray(episode_start, np.float32).reshape(-1))
+        dist, lstm = policy.get_distribution(tensors, lstm, starts)
+        p = dist.distribution.probs[0].double().numpy()
+    action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
+    return action, (lstm[0].numpy(), lstm[1].numpy())

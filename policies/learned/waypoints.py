@@ -213,11 +213,12 @@ class OracleMapWaypointsAgent(FlatAgent):
 
     BASELINE = NAME
 
-    def __init__(self, checkpoint: str | None = None, deterministic: bool = True, seed: int = 0) -> None:
+    def __init__(self, checkpoint: str | None = None, deterministic: bool = False, seed: int = 0) -> None:
         super().__init__(checkpoint, deterministic, seed)
         self.driver = WaypointDriver(int(self.card.get("settings", {}).get("t_k", T_K)), seed)
 
     def seed(self, seed: int) -> None:
+        super().seed(seed)
         self.driver.seed(seed)
 
     def configure(self, info: EnvInfo) -> None:

@@ -65,3 +65,25 @@ def test_the_check_names_tables_from_other_code(tmp_path, rf, monkeypatch) -> No
     assert any("differs from its JSON" in p for p in rf.check(plain.replace("| table |", "| typed by hand |")))
     empty = "<!-- figures:demo -->\n<!-- /figures:demo -->\n"  # a block not rendered yet is found
     assert any("differs from its JSON" in p for p in rf.check(empty))
+
+
+def test_a_checkpoint_shipped_later_leaves_earlier_results_current(tmp_path, rf, monkeypatch) -> None:
+    """A learned agent's result names each checkpoint it could have read: one shipped after it changes
+    nothing, a change to one it names makes it stale."""
+    from mjhot.bench.common import code_digest
+
+    folder = tmp_path / "checkpoints"
+    folder.mkdir()
+    (folder / "nomap.pt").write_bytes(b"weights")
+    monkeypatch.setattr(rf, "ROOT", tmp_path)
+    monkeypatch.setattr(rf, "MODELS_PATH", "checkpoints")
+    monkeypatch.setattr(rf, "code_digest", lambda root: code_digest(ROOT))
+    head = _git("rev-parse", "HEAD").strip()
+    record = {"commit": head, "dirty": False, "code_id": code_digest(ROOT), "agent": "nomap"}
+    result = tmp_path / "nomap.json"
+    result.write_text(json.dumps({**record, "models": rf.model_digests(folder)}))
+    assert rf.stale_sources([result]) == []
+    (folder / "oraclemap-occ.pt").write_bytes(b"a new baseline")
+    assert rf.stale_sources([result]) == []
+    (folder / "nomap.pt").write_bytes(b"retrained")
+    assert "another nomap.pt" in rf.stale_sources([result])[0]

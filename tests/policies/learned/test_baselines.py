@@ -101,18 +101,26 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     from_store = bl.OracleMapOccObjAgent(checkpoint=str(shipped))
     assert from_store.card["steps"] == 96
 
-    agent = bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"))
+    # The agent's most probable action is SB3's deterministic one, step after step (the LSTM state carried
+    # alike); sampled, two agents seeded alike act alike, and a different seed acts otherwise somewhere.
+    agent = bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
+    sampled = [bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), seed=s) for s in (3, 3, 4)]
+    acted: list[list[int]] = [[], [], []]
     env = ft.make_env(tiny, "val_mini", seed=0)
     try:
         obs, _ = env.reset()
         state, start = None, np.ones((1,), dtype=bool)
-        for _ in range(5):
+        for _ in range(12):
             want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
             start[:] = False
             assert agent(env.unwrapped._last) == int(want)
+            for row, a in zip(acted, sampled):
+                row.append(a(env.unwrapped._last))
             obs, *_ = env.step(int(want))
     finally:
         env.close()
+    assert acted[0] == acted[1] and acted[0] != acted[2]
+    assert all(0 <= a < 5 for a in acted[2])
 
 
 def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:

@@ -82,7 +82,7 @@ def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
     assert any(not torch.equal(before[k], v) for k, v in model.policy.state_dict().items())
     assert model.action_space.n == 200
 
-    agent = wp.OracleMapWaypointsAgent(checkpoint=str(tmp_path / "checkpoint.zip"))
+    agent = wp.OracleMapWaypointsAgent(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
     assert agent.requires_privileged and agent.driver.t_k == tiny.t_k
     env = ft.make_env(tiny, "val_mini", seed=0)
     try:
