@@ -28,9 +28,9 @@ for agent in $BASELINES; do
   done
 done
 # Table A.1: a PICKUP of no target object ends the episode (--wrong-pickup-terminates), the baselines and
-# HTP-GCN on the standard set (A1=0 skips).
+# HTP-GCN on the standard set (A1=0 skips; A1_AGENTS: which agents instead).
 if [ "${A1:-1}" != 0 ]; then
-  for agent in $BASELINES htp-gcn; do
+  for agent in ${A1_AGENTS:-$BASELINES htp-gcn}; do
     name="${agent//-/_}"
     mjhot evaluate --agent "$agent" --dataset standard --stride "$S" --wrong-pickup-terminates --workers "$W" \
       --out "runs/a1_${name}_standard"
