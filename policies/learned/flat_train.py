@@ -216,7 +216,7 @@ def train(
 def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
     """Ship the finished run in ``out``: the policy alone (`FlatActor`, float16, no optimiser state) into the
     package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it). The shipped
-    weights are evaluated again on the run's val episodes (actions sampled, as the agent acts)."""
+    weights are evaluated again on the run's val episodes (the most probable action, as the agent acts)."""
     import torch
     from sb3_contrib import RecurrentPPO
 
