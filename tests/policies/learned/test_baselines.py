@@ -123,6 +123,36 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     assert all(0 <= a < 5 for a in acted[2])
 
 
+@pytest.mark.parametrize("name", ["nomap", "oraclemap-occ"])
+def test_the_other_image_baselines_train_and_reload(tmp_path, name: str) -> None:
+    """NoMap and OracleMap (Occ), each trained a rollout from its command: the weights move, and the saved
+    checkpoint as its agent takes the trained model's most probable actions."""
+    from sb3_contrib import RecurrentPPO
+
+    from policies.learned import flat_train as ft
+
+    tiny = ft.FlatTrainSettings(baseline=name, **{**TINY, "steps": 32})
+    assert ft.train(tiny, tmp_path, progress=False)["steps"] == 32
+    before = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
+    assert ft.train(replace(tiny, steps=64), tmp_path, progress=False)["steps_this_run"] == 32
+    model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
+    assert any(not torch.equal(before[k], v) for k, v in model.policy.state_dict().items())
+    cls = {"nomap": bl.NoMapAgent, "oraclemap-occ": bl.OracleMapOccAgent}[name]
+    agent = cls(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
+    assert agent.requires_privileged == (name != "nomap")
+    env = ft.make_env(tiny, "val_mini", seed=0)
+    try:
+        obs, _ = env.reset()
+        state, start = None, np.ones((1,), dtype=bool)
+        for _ in range(4):
+            want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+            start[:] = False
+            assert agent(env.unwrapped._last) == int(want)
+            obs, *_ = env.step(int(want))
+    finally:
+        env.close()
+
+
 def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
     """OracleMap (Occ+Obj) as an agent: its observation built from the dm_env time step equals the training
     env's, and it runs through mjhot evaluate from a shipped-format checkpoint."""
