@@ -319,7 +319,8 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Train episodes: `{s['train']}` (train split, default level), each cut at {s['max_steps']} steps "
         "(the benchmark's T is 2,500)",
         f"- Val episodes: the first episode of each of {len(card['val_houses'])} houses of `{s['val']}` "
-        f"({', '.join(card['val_houses'])}), the most probable action, cut at {s['max_steps']} steps",
+        f"({', '.join(card['val_houses'])}), {card.get('val_actions', 'the most probable action')}, cut at "
+        f"{s['max_steps']} steps",
         f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
         f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
         "",

@@ -5,10 +5,10 @@ Long-HOT episodes of a train-split dataset, at the default level.
 Environments: ``--workers`` `SubprocVecEnv` workers (spawn, one torch thread each), each playing its own
 houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at ``--max-steps``.
 Val: the first episode of each of ``--val-episodes`` houses of ``--val`` (val split, spread from small to
-large), the most probable action, the LSTM state carried through the episode, the same step limit; success,
-progress and SPL every ``--eval-every`` steps and at the end. The run folder (`policies.learned.sb3_run`:
-settings, checkpoint, train and val curves, minutes per invocation, TensorBoard) resumes when the command is
-rerun; a larger ``--steps`` continues.
+large), actions sampled with a seeded generator, the LSTM state carried through the episode, the same step
+limit; success, progress and SPL every ``--eval-every`` steps and at the end. The run folder
+(`policies.learned.sb3_run`: settings, checkpoint, train and val curves, minutes per invocation, TensorBoard)
+resumes when the command is rerun; a larger ``--steps`` continues.
 
 The CPU default is sized for one working session on 2 cores and sits far below the paper's budget (about
 40M steps, 24 simulators): the step budget goes on every card and table row. `GPU_SETTINGS` is the
@@ -146,9 +146,8 @@ def evaluate_model(model, episodes: list, settings: FlatTrainSettings) -> dict:
     """Success, progress, SPL and steps of ``model`` (RecurrentPPO) on each of ``episodes`` once: actions
     sampled from the policy with a generator seeded by ``settings.seed`` (as `FlatAgent` evaluates), the LSTM
     state carried from step to step, ``settings.max_steps`` steps at most."""
-    from policies.learned.models import recurrent_step
-
     from mjhot.episodes.dataset import load_dataset
+    from policies.learned.models import recurrent_step
 
     ds = replace(load_dataset(settings.val), episodes=list(episodes))
     env = make_env(settings, ds, seed=settings.seed)
@@ -216,7 +215,7 @@ def train(
 def export(out: str | Path, command: str, card_path: Path | None, dest: Path | None = None) -> Path:
     """Ship the finished run in ``out``: the policy alone (`FlatActor`, float16, no optimiser state) into the
     package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it). The shipped
-    weights are evaluated again on the run's val episodes (the most probable action, as the agent acts)."""
+    weights are evaluated again on the run's val episodes (actions sampled, as the agent acts)."""
     import torch
     from sb3_contrib import RecurrentPPO
 
@@ -259,6 +258,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_curve": val,
         "train_curve": curve,
         "val_houses": [f"{e.house_size} {e.house_seed}" for e in val_eps],
+        "val_actions": "actions sampled from a generator seeded by the run's seed",  # cards before: the argmax
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
         "code": code_version(),

@@ -33,7 +33,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
 }
 # The modules whose checkpoints ship in the package today.
 PERCEPTION = ("closeness", "exploration", "autoencoder")
-BASELINES_SHIPPED = ("nomap", "oraclemap-occobj", "oraclemap-waypoints")
+BASELINES_SHIPPED = ("nomap", "oraclemap-occ", "oraclemap-occobj", "oraclemap-waypoints")
 SHIPPED = (*PERCEPTION, "objectnav", "gcn", *BASELINES_SHIPPED)
 
 

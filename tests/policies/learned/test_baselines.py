@@ -98,6 +98,7 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     record = json.loads((tmp_path / "card.json").read_text())
     assert record["steps"] == 96 and record["val_shipped"]["episodes"] == 1 and record["module"] == "oraclemap-occobj"
     assert (tmp_path / "oraclemap-occobj_curve.png").exists() and "RecurrentPPO" in (tmp_path / "card.md").read_text()
+    assert "actions sampled" in (tmp_path / "card.md").read_text()  # val measured as the agent acts
     from_store = bl.OracleMapOccObjAgent(checkpoint=str(shipped))
     assert from_store.card["steps"] == 96
 
@@ -114,7 +115,7 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
             want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
             start[:] = False
             assert agent(env.unwrapped._last) == int(want)
-            for row, a in zip(acted, sampled):
+            for row, a in zip(acted, sampled, strict=True):
                 row.append(a(env.unwrapped._last))
             obs, *_ = env.step(int(want))
     finally:

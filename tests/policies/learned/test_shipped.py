@@ -37,10 +37,13 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
 
 
 def test_shipped_checkpoints_are_small() -> None:
-    """HTP's learned perception within 20 MB together (its issue's budget); everything, the baselines' recurrent
-    policies (two LSTMs, the map encoder's 2.7M-weight layer) included, within 40 MB."""
+    """HTP's learned perception within 20 MB together (its issue's budget); everything, the four baselines'
+    recurrent policies (two LSTMs each, the map encoder's 2.7M-weight layer) included, within 45 MB, and no
+    one checkpoint above 12 MB (an OracleMap policy is 10.7 MB in float16)."""
     assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED)
     perception = sum(store.checkpoint_path(n).stat().st_size for n in store.PERCEPTION)
     assert perception < 20e6, f"the perception checkpoints take {perception / 1e6:.1f} MB (the budget is 20 MB)"
     total = sum(store.checkpoint_path(n).stat().st_size for n in store.SHIPPED)
-    assert total < 40e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 40 MB)"
+    assert total < 45e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 45 MB)"
+    largest = max(store.SHIPPED, key=lambda n: store.checkpoint_path(n).stat().st_size)
+    assert store.checkpoint_path(largest).stat().st_size < 12e6, f"{largest}.pt is above 12 MB"
