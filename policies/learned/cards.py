@@ -285,21 +285,20 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
     series["val progress"] = [r["progress"] for r in val]
     series["val success"] = [r["success"] for r in val]
     xs["val progress"] = xs["val success"] = [r["steps"] for r in val]
-    x_unit = "waypoints" if not spec.images else "env steps"
-    plot_curves(series, curve_png, xs=xs, x_label=f"{x_unit} 0 .. {card['steps']:,}")
     maps = " + ".join(m.split("/")[-1] for m in spec.maps) or "none"
     if spec.images:
         inputs = (
             f"{s['resolution']} x {s['resolution']} px RGB-D (the paper: 256 x 256), hand and goal state, previous "
             f"action; ground-truth maps: {maps}"
         )
-        unit = "env steps"
+        count, unit = "env steps", "env steps"
     else:  # OracleMap-Waypoints (policies.learned.waypoints)
         inputs = (
             f"ground-truth maps {maps}, hand and goal state (no images); actions: 100 waypoint bins x "
             f"{{PICKUP, DROP}}, each driven for at most t_k = {s['t_k']} env steps"
         )
-        unit = f"waypoints (at most {s['t_k']} env steps each)"
+        count, unit = "waypoints", f"waypoints (at most {s['t_k']} env steps each)"
+    plot_curves(series, curve_png, xs=xs, x_label=f"{count} 0 .. {card['steps']:,}")
     lines = [
         f"# The {spec.label} baseline (`mjhot evaluate --agent {spec.name}`)",
         "",
@@ -326,8 +325,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         "## Quality on val",
         "",
-        f"| policy | {unit.split(' (')[0]} | val episodes | success | progress | SPL | share of targets picked "
-        "| mean env steps |",
+        f"| policy | {count} | val episodes | success | progress | SPL | share of targets picked | mean env steps |",
         "|---|---|---|---|---|---|---|---|",
         *[
             f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['progress']:.3f} "
@@ -342,7 +340,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         f"![learning curve]({curve_png.name})",
         "",
-        f"| {unit.split(' (')[0]} | val success | val progress | val SPL |",
+        f"| {count} | val success | val progress | val SPL |",
         "|---|---|---|---|",
         *[f"| {r['steps']:,} | {r['success']:.3f} | {r['progress']:.3f} | {r['spl']:.3f} |" for r in val],
     ]

@@ -222,7 +222,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import sb3_run, store
     from policies.learned.baselines import OCCUPANCY
-    from policies.learned.models import FlatActor
+    from policies.learned.models import FlatActor, recurrent_step
 
     out = Path(out)
     settings, model = sb3_run.finished_run(out, RecurrentPPO, "flat-baseline")
@@ -241,10 +241,10 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     shipped_val = {"steps": int(model.num_timesteps), **evaluate_model(shipped, val_eps, run)}
     torch.set_num_threads(1)
     probe = {k: np.zeros(b.shape, b.dtype) for k, b in space.spaces.items()}
-    times, state, start = [], None, np.ones((1,), dtype=bool)
-    for _ in range(30):
+    times, state, start, rng = [], None, np.ones((1,), dtype=bool), np.random.default_rng(0)
+    for _ in range(30):  # the agent's step (FlatAgent), sampled
         t0 = time.perf_counter()
-        _, state = actor.predict(probe, state, start)
+        _, state = recurrent_step(actor.policy, probe, state, start, rng)
         times.append(time.perf_counter() - t0)
         start[:] = False
     card = {

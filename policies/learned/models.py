@@ -192,9 +192,6 @@ class FlatActor(nn.Module):
             self.observation_space, self.action_space, lr_schedule=lambda _: 0.0, **policy_kwargs(lstm_hidden)
         )
 
-    def predict(self, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, deterministic: bool = True):
-        return self.policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-
 
 def recurrent_step(policy, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, rng=None):
     """One step of sb3-contrib's recurrent policy on one observation (numpy arrays, no batch axis): the

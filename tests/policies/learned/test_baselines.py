@@ -106,22 +106,33 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     # alike); sampled, two agents seeded alike act alike, and a different seed acts otherwise somewhere.
     agent = bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
     sampled = [bl.OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), seed=s) for s in (3, 3, 4)]
-    acted: list[list[int]] = [[], [], []]
-    env = ft.make_env(tiny, "val_mini", seed=0)
+    wanted, (argmax, *acted) = _replay(model, tiny, [agent, *sampled], 12)
+    assert argmax == wanted
+    assert acted[0] == acted[1] and acted[0] != acted[2]
+    assert all(0 <= a < 5 for a in acted[2])
+
+
+def _replay(model, settings, agents: list, steps: int) -> tuple[list[int], list[list[int]]]:
+    """The trained ``model``'s most probable actions on the val env for ``steps`` steps (its LSTM state
+    carried), and what each of ``agents`` chose from the same time steps."""
+    from policies.learned import flat_train as ft
+
+    wanted: list[int] = []
+    acted: list[list[int]] = [[] for _ in agents]
+    env = ft.make_env(settings, "val_mini", seed=0)
     try:
         obs, _ = env.reset()
         state, start = None, np.ones((1,), dtype=bool)
-        for _ in range(12):
+        for _ in range(steps):
             want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
             start[:] = False
-            assert agent(env.unwrapped._last) == int(want)
-            for row, a in zip(acted, sampled, strict=True):
+            wanted.append(int(want))
+            for row, a in zip(acted, agents, strict=True):
                 row.append(a(env.unwrapped._last))
             obs, *_ = env.step(int(want))
     finally:
         env.close()
-    assert acted[0] == acted[1] and acted[0] != acted[2]
-    assert all(0 <= a < 5 for a in acted[2])
+    return wanted, acted
 
 
 @pytest.mark.parametrize("name", ["nomap", "oraclemap-occ"])
@@ -141,17 +152,8 @@ def test_the_other_image_baselines_train_and_reload(tmp_path, name: str) -> None
     cls = {"nomap": bl.NoMapAgent, "oraclemap-occ": bl.OracleMapOccAgent}[name]
     agent = cls(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
     assert agent.requires_privileged == (name != "nomap")
-    env = ft.make_env(tiny, "val_mini", seed=0)
-    try:
-        obs, _ = env.reset()
-        state, start = None, np.ones((1,), dtype=bool)
-        for _ in range(4):
-            want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
-            start[:] = False
-            assert agent(env.unwrapped._last) == int(want)
-            obs, *_ = env.step(int(want))
-    finally:
-        env.close()
+    wanted, (acted,) = _replay(model, tiny, [agent], 4)
+    assert acted == wanted
 
 
 def test_the_agent_sees_what_the_training_env_gives(tmp_path) -> None:
