@@ -10,6 +10,10 @@ Three parts, at the training resolution and on one house of the train dataset:
   collecting rollouts (policy forward passes included), the time of the policy updates, and the ratio of the
   rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
   the rollouts took.
+- ``vec_env``: the trainer's vectorised env alone (`objectnav.vec_env`: 1 worker in-process, more in
+  `SubprocVecEnv` subprocesses) stepped with seeded uniform random moves, no policy: its env steps/s beside
+  the raw floor summed over the workers (bare MuJoCo's rate on min(workers, cores) cores at the moves' FORWARD
+  share). This is the issue's target: the vectorised env delivers at least 80% of that floor.
 - ``split``: where a sample's time goes with 1 worker: physics, render, the rest of the environment step
   (composer, observables, task), observation packing, policy forward passes and policy update.
 
@@ -131,24 +135,62 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     }
 
 
+def bench_vec_env(settings, workers: int, steps: int, seed: int) -> dict:
+    """The trainer's vectorised env with ``workers`` envs stepped ``steps`` times (after an untimed warm-up)
+    with uniform random moves from a generator seeded with ``seed``: env steps/s and the FORWARD share."""
+    from policies.learned.objectnav import vec_env
+
+    s = replace(settings, workers=workers)
+    rng = np.random.default_rng(seed)
+    env = vec_env(_one_house(s, 20 * workers), s)
+    try:
+        env.reset()
+        for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
+            env.step(rng.integers(0, 3, size=workers))
+        actions = rng.integers(0, 3, size=(steps, workers))
+        t0 = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        wall = time.perf_counter() - t0
+    finally:
+        env.close()
+    return {
+        "workers": workers,
+        "env_steps": steps * workers,
+        "env_steps_per_s": round(steps * workers / wall, 1),
+        "forward_share": round(float((actions == 0).mean()), 3),
+    }
+
+
+def _floor(row: dict, raw_ms: dict, cores: int) -> None:
+    """Adds to ``row`` the raw floor summed over its workers (more workers than cores share them) at its
+    FORWARD share."""
+    f = row["forward_share"]
+    floor_ms = f * raw_ms["forward"] + (1 - f) * raw_ms["turn"]
+    row["raw_floor_steps_per_s"] = round(min(row["workers"], cores) * 1e3 / floor_ms, 1)
+
+
 def _med(samples: list[float]) -> float:
     return round(float(np.median(samples)) * 1e3, 3)
 
 
-def run_benchmark(steps: int = 300, rollouts: int = 3, seed: int = 0, workers: tuple[int, ...] = (1, 2, 4)) -> dict:
+def run_benchmark(
+    steps: int = 300, rollouts: int = 3, seed: int = 0, workers: tuple[int, ...] = (1, 2, 4), vec_steps: int = 600
+) -> dict:
     from policies.learned.objectnav import CPU_DEFAULTS
 
     settings = CPU_DEFAULTS
     env = bench_env(settings, steps, seed)
+    vec = [bench_vec_env(settings, w, vec_steps // w, seed) for w in workers]
     ppo = [bench_ppo(settings, w, rollouts) for w in workers]
     cores = os.cpu_count() or 1
     raw_ms = {k: env[k]["raw_mujoco_ms"] for k in ("forward", "turn")}
     env_ms = {k: env[k]["env_step_ms"] for k in ("forward", "turn")}
+    for row in vec:
+        _floor(row, raw_ms, cores)
+        row["vec_env_over_raw_floor"] = round(row["env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)
     for row in ppo:
-        f = row["forward_share"]
-        floor_ms = f * raw_ms["forward"] + (1 - f) * raw_ms["turn"]
-        # Bare MuJoCo on every core the workers can use (more workers than cores share them).
-        row["raw_floor_steps_per_s"] = round(min(row["workers"], cores) * 1e3 / floor_ms, 1)
+        _floor(row, raw_ms, cores)
         row["rollout_over_raw_floor"] = round(row["rollout_env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)
     one = ppo[0]
     f = one["forward_share"]
@@ -173,7 +215,8 @@ def run_benchmark(steps: int = 300, rollouts: int = 3, seed: int = 0, workers: t
         "resolution": settings.resolution,
         "settings": {"n_steps": settings.n_steps, "batch": settings.batch, "epochs": settings.epochs},
         "env": env,
+        "vec_env": vec,
         "ppo": ppo,
         "split": split,
-        "target": "rollout_over_raw_floor >= 0.8 with 2 workers",
+        "target": "vec_env_over_raw_floor >= 0.8 with 1 and 2 workers",
     }
