@@ -5,7 +5,8 @@ Three parts, at the training resolution and on one house of the train dataset:
 - ``env``: the ObjectNav environment's moves against bare MuJoCo doing the same physics substeps and one
   render of the same camera (`mjhot.bench.world.steps_against_raw`, per move kind), the bare cost split into
   physics and render, and the Gymnasium adapter's observation packing (channel-first RGB, depth to uint8).
-- ``ppo``: SB3 PPO learning with the CPU default's hyper-parameters for a few rollouts with 1 and 2
+- ``ppo``: SB3 PPO learning with the CPU default's hyper-parameters and the trainer's thread schedule
+  (`sb3_run.phase_threads`) for a few rollouts with 1 and 2
   `SubprocVecEnv` workers (1: in-process `DummyVecEnv`) and 4: samples/s in all, env steps/s while
   collecting rollouts (policy forward passes included), the time of the policy updates, and the ratio of the
   rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
@@ -83,9 +84,10 @@ def bench_env(settings, steps: int, seed: int) -> dict:
 
 def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     """PPO with ``workers`` envs for ``rollouts`` rollouts (after one untimed warm-up rollout)."""
-    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
     from policies.learned.objectnav import make_ppo, vec_env
+    from policies.learned.sb3_run import phase_threads
 
     s = replace(settings, workers=workers)
     episodes = _one_house(s, 20 * workers)
@@ -113,10 +115,11 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     try:
         model = make_ppo(env, replace(s, device="cpu"))
         per_rollout = s.n_steps * workers
-        model.learn(per_rollout)  # warm-up: worker start-up, first house build, first update
+        model.learn(per_rollout, callback=phase_threads())  # warm-up: worker start-up, first house, first update
         clock = Clock()
         t0 = time.perf_counter()
-        model.learn(per_rollout * rollouts, callback=clock, reset_num_timesteps=False)
+        # The trainer's thread schedule (sb3_run.learn): one while collecting, every core for the updates.
+        model.learn(per_rollout * rollouts, callback=CallbackList([clock, phase_threads()]), reset_num_timesteps=False)
         total = time.perf_counter() - t0
     finally:
         env.close()

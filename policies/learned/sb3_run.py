@@ -259,6 +259,38 @@ def side_callback(
     return Side()
 
 
+def phase_threads(update_threads: int | None = None):
+    """A callback giving the learner's process one torch thread while it collects rollouts and
+    ``update_threads`` (default: every core) for the policy updates, then the count it found.
+
+    While the envs step, the learner only runs the policy's forward pass between their steps; a second
+    OpenMP thread there spins on the cores the env workers need (`mjhot bench objectnav` measured 4 workers
+    collecting at 151 env steps/s with 2 threads, 184 with 1), while during an update every worker waits and
+    the cores are the learner's."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    update = max(1, int(update_threads or os.cpu_count() or 1))
+
+    class PhaseThreads(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.found = torch.get_num_threads()
+
+        def _on_rollout_start(self) -> None:
+            torch.set_num_threads(1)
+
+        def _on_rollout_end(self) -> None:
+            torch.set_num_threads(update)
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_training_end(self) -> None:
+            torch.set_num_threads(self.found)
+
+    return PhaseThreads()
+
+
 def learn(
     model,
     settings: Any,
@@ -278,9 +310,12 @@ def learn(
     def log(to: int) -> None:
         record_minutes(out, run_id, start, to, (time.monotonic() - t0) / 60, settings.device)
 
+    from stable_baselines3.common.callbacks import CallbackList
+
     side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress, on_checkpoint=log)
+    callback = CallbackList([side, phase_threads()])
     if start < settings.steps:
-        model.learn(settings.steps - start, callback=side, reset_num_timesteps=False, tb_log_name=tb_log_name)
+        model.learn(settings.steps - start, callback=callback, reset_num_timesteps=False, tb_log_name=tb_log_name)
     model.save(out / CHECKPOINT)
     finished = int(model.num_timesteps) >= settings.steps
     last = last_val(out)

@@ -1,0 +1,26 @@
+"""`policies.learned.sb3_run`: the pieces every SB3 trainer here shares."""
+
+import gymnasium
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+
+from policies.learned.sb3_run import phase_threads
+
+
+def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> None:
+    seen: dict[str, set[int]] = {"collecting": set(), "updating": set()}
+
+    class Spy(BaseCallback):
+        def _on_step(self) -> bool:
+            seen["collecting"].add(torch.get_num_threads())
+            return True
+
+        def _on_rollout_end(self) -> None:  # after phase_threads' own, just before the update
+            seen["updating"].add(torch.get_num_threads())
+
+    before = torch.get_num_threads()
+    model = PPO("MlpPolicy", gymnasium.make("CartPole-v1"), n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(64, callback=CallbackList([phase_threads(3), Spy()]))
+    assert seen == {"collecting": {1}, "updating": {3}}
+    assert torch.get_num_threads() == before
