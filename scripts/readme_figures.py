@@ -432,15 +432,17 @@ def objectnav_bench_block(data: dict) -> str:
         lines += [
             "",
             "The vectorised env alone (the trainer's `vec_env`, seeded random moves, no policy) against the "
-            "bare-MuJoCo floor summed over its workers (the target: 0.8 or more):",
+            "bare-MuJoCo floor summed over its workers, each block of env steps beside a block of bare MuJoCo timed "
+            "right after it (the target: 0.8 or more):",
             "",
-            "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor |",
+            "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) |",
             "|---|---|---|---|",
         ]
         for r in data["vec_env"]:
+            lo, hi = r.get("ratio_range", [r["vec_env_over_raw_floor"]] * 2)
             lines.append(
                 f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
-                f"{r['vec_env_over_raw_floor']:.2f} |"
+                f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r.get('blocks', 1)} blocks) |"
             )
     lines += [
         "",

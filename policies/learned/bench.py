@@ -12,9 +12,11 @@ Three parts, at the training resolution and on one house of the train dataset:
   rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
   the rollouts took.
 - ``vec_env``: the trainer's vectorised env alone (`objectnav.vec_env`: 1 worker in-process, more in
-  `SubprocVecEnv` subprocesses) stepped with seeded uniform random moves, no policy: its env steps/s beside
-  the raw floor summed over the workers (bare MuJoCo's rate on min(workers, cores) cores at the moves' FORWARD
-  share). This is the issue's target: the vectorised env delivers at least 80% of that floor.
+  `SubprocVecEnv` subprocesses) stepped with seeded uniform random moves, no policy, in blocks, each followed
+  by a block of bare MuJoCo in the same house (the same substeps and one render), so each block's env rate is
+  compared with a floor measured next to it in time: bare MuJoCo's rate summed over min(workers, cores)
+  cores at the block's FORWARD share. This is the throughput target: the vectorised env delivers at least
+  80% of that floor.
 - ``split``: where a sample's time goes with 1 worker: physics, render, the rest of the environment step
   (composer, observables, task), observation packing, policy forward passes and policy update.
 
@@ -138,30 +140,120 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     }
 
 
-def bench_vec_env(settings, workers: int, steps: int, seed: int) -> dict:
-    """The trainer's vectorised env with ``workers`` envs stepped ``steps`` times (after an untimed warm-up)
-    with uniform random moves from a generator seeded with ``seed``: env steps/s and the FORWARD share."""
+class _RawFloor:
+    """Bare MuJoCo in one house for the vectorised env's floor: states of a random walk there, and the same
+    camera rendered from its own GL context. A block is ``n`` moves, each from one of the states: the move
+    kind's physics substeps (the env benchmark's medians) and one render; only those are timed.
+
+    Build it before the env it is compared with and close it after that env (freeing a bare GL context
+    releases the thread's current one: `mjhot.bench.world.steps_against_raw`). ``depth_span`` is the widest
+    depth range (m) of the bare frames of the last block: 0 when nothing was drawn (no context current)."""
+
+    def __init__(self, settings, substeps: dict[str, int], seed: int, states: int = 8) -> None:
+        import mujoco
+
+        from mjhot.bench.world import _STATE, _RawRenderer
+        from policies.learned.objectnav import make_env
+
+        # The probe env stays open while the raw renderer lives: freeing its EGL context first leaves the bare
+        # one rendering nothing (black frames at a fraction of the cost).
+        self.probe = make_env(_one_house(settings, 20), settings, seed)
+        try:
+            dm = self.probe.dm_env
+            dm.reset()
+            model = dm.physics.model.ptr
+            rng = np.random.default_rng(seed)
+            self.states = []
+            for i in range(5 * states):
+                ts = dm.step(int(rng.integers(0, 3)))
+                if i % 5 == 4:
+                    state = np.empty(mujoco.mj_stateSize(model, _STATE))
+                    mujoco.mj_getState(model, dm.physics.data.ptr, state, _STATE)
+                    self.states.append(state)
+                if ts.last():
+                    dm.reset()
+            self.raw = _RawRenderer(model, dm.task.robot.camera.camera_name, settings.resolution, settings.resolution)
+        except BaseException:
+            self.probe.close()
+            raise
+        self.model, self.data, self.substeps, self._state_kind = model, mujoco.MjData(model), substeps, _STATE
+
+    def block(self, n: int) -> dict[str, float]:
+        """Mean ms of a bare FORWARD and a bare TURN over a block of ``n`` moves (every third a FORWARD)."""
+        import mujoco
+
+        spent = {"forward": 0.0, "turn": 0.0}
+        count = {"forward": 0, "turn": 0}
+        self.depth_span = 0.0
+        self.raw.activate()
+        for i in range(n):
+            kind = "forward" if i % 3 == 0 else "turn"
+            mujoco.mj_setState(self.model, self.data, self.states[i % len(self.states)], self._state_kind)
+            mujoco.mj_forward(self.model, self.data)
+            t0 = time.perf_counter()
+            mujoco.mj_step(self.model, self.data, self.substeps[kind])
+            self.raw.render(self.data)
+            spent[kind] += time.perf_counter() - t0
+            count[kind] += 1
+            self.depth_span = max(self.depth_span, float(np.ptp(self.raw.depth_m)))
+        return {k: 1e3 * spent[k] / max(count[k], 1) for k in spent}
+
+    def close(self) -> None:
+        self.probe.close()
+        self.raw.close()
+
+
+def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: int, substeps: dict[str, int]) -> dict:
+    """The trainer's vectorised env with ``workers`` envs stepped with uniform random moves from a generator
+    seeded with ``seed``, in ``blocks`` blocks of ``block_steps`` vec steps (after an untimed warm-up), each
+    followed by a block of bare MuJoCo (`_RawFloor`) timed right after it: per block, the env steps/s over the
+    floor summed over the workers at the block's FORWARD share; the median and range over blocks."""
+    from mjhot.bench.world import _make_env_gl_current
     from policies.learned.objectnav import vec_env
 
     s = replace(settings, workers=workers)
+    cores = os.cpu_count() or 1
     rng = np.random.default_rng(seed)
-    env = vec_env(_one_house(s, 20 * workers), s)
+    raw = _RawFloor(s, substeps, seed)
     try:
-        env.reset()
-        for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
-            env.step(rng.integers(0, 3, size=workers))
-        actions = rng.integers(0, 3, size=(steps, workers))
-        t0 = time.perf_counter()
-        for a in actions:
-            env.step(a)
-        wall = time.perf_counter() - t0
+        env = vec_env(_one_house(s, 20 * workers), s)
+        try:
+            # A single worker runs in-process (DummyVecEnv): its GL context is made current again after raw work.
+            local = list(getattr(env.venv, "envs", []))
+            env.reset()
+            for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
+                env.step(rng.integers(0, 3, size=workers))
+            rates, floors, ratios, shares, spans = [], [], [], [], []
+            for _ in range(blocks):
+                actions = rng.integers(0, 3, size=(block_steps, workers))
+                t0 = time.perf_counter()
+                for a in actions:
+                    env.step(a)
+                rate = block_steps * workers / (time.perf_counter() - t0)
+                raw_ms = raw.block(block_steps)
+                for e in local:
+                    _make_env_gl_current(e.dm_env.physics)  # the current physics: a reset may rebuild it
+                f = float((actions == 0).mean())
+                floor = min(workers, cores) * 1e3 / (f * raw_ms["forward"] + (1 - f) * raw_ms["turn"])
+                rates.append(rate)
+                floors.append(floor)
+                ratios.append(rate / floor)
+                shares.append(f)
+                spans.append(raw.depth_span)
+        finally:
+            env.close()
     finally:
-        env.close()
+        raw.close()
     return {
         "workers": workers,
-        "env_steps": steps * workers,
-        "env_steps_per_s": round(steps * workers / wall, 1),
-        "forward_share": round(float((actions == 0).mean()), 3),
+        "env_steps": blocks * block_steps * workers,
+        "env_steps_per_s": round(float(np.median(rates)), 1),
+        "raw_floor_steps_per_s": round(float(np.median(floors)), 1),
+        "vec_env_over_raw_floor": round(float(np.median(ratios)), 3),
+        "ratio_range": [round(float(min(ratios)), 3), round(float(max(ratios)), 3)],
+        "blocks": blocks,
+        "forward_share": round(float(np.mean(shares)), 3),
+        "raw_depth_span_min_m": round(float(min(spans)), 3),  # > 0: every bare block drew its frames
     }
 
 
@@ -178,20 +270,25 @@ def _med(samples: list[float]) -> float:
 
 
 def run_benchmark(
-    steps: int = 300, rollouts: int = 3, seed: int = 0, workers: tuple[int, ...] = (1, 2, 4), vec_steps: int = 600
+    steps: int = 300,
+    rollouts: int = 3,
+    seed: int = 0,
+    workers: tuple[int, ...] = (1, 2, 4),
+    vec_steps: int = 1200,
+    vec_blocks: int = 6,
 ) -> dict:
     from policies.learned.objectnav import CPU_DEFAULTS
 
     settings = CPU_DEFAULTS
     env = bench_env(settings, steps, seed)
-    vec = [bench_vec_env(settings, w, vec_steps // w, seed) for w in workers]
+    substeps = {k: env[k]["substeps_median"] for k in ("forward", "turn")}
+    vec = [
+        bench_vec_env(settings, w, vec_blocks, max(1, vec_steps // (vec_blocks * w)), seed, substeps) for w in workers
+    ]
     ppo = [bench_ppo(settings, w, rollouts) for w in workers]
     cores = os.cpu_count() or 1
     raw_ms = {k: env[k]["raw_mujoco_ms"] for k in ("forward", "turn")}
     env_ms = {k: env[k]["env_step_ms"] for k in ("forward", "turn")}
-    for row in vec:
-        _floor(row, raw_ms, cores)
-        row["vec_env_over_raw_floor"] = round(row["env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)
     for row in ppo:
         _floor(row, raw_ms, cores)
         row["rollout_over_raw_floor"] = round(row["rollout_env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)

@@ -10,14 +10,15 @@ import pytest
 def test_objectnav_benchmark_small() -> None:
     from policies.learned.bench import run_benchmark
 
-    out = run_benchmark(steps=20, rollouts=1, workers=(1,), vec_steps=40)
+    out = run_benchmark(steps=20, rollouts=1, workers=(1,), vec_steps=60, vec_blocks=3)
     json.dumps(out)
     for kind in ("forward", "turn"):
         row = out["env"][kind]
         assert 0.5 <= row["ratio"] <= 3.0 and row["raw_substeps_median"] == row["substeps_median"], row
     (vec,) = out["vec_env"]
-    assert vec["env_steps"] == 40 and 0 < vec["vec_env_over_raw_floor"] <= 1.5, vec
+    assert vec["env_steps"] == 60 and vec["blocks"] == 3 and 0 < vec["vec_env_over_raw_floor"] <= 1.5, vec
     assert 0.1 < vec["forward_share"] < 0.6, vec  # uniform over the three moves
+    assert vec["raw_depth_span_min_m"] > 0, vec  # the bare side drew its frames (a lost GL context draws none)
     (ppo,) = out["ppo"]
     assert ppo["workers"] == 1 and ppo["samples"] == 128 and 0 < ppo["rollout_over_raw_floor"] <= 1.5, ppo
     split = out["split"]
