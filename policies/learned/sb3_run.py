@@ -263,10 +263,9 @@ def phase_threads(update_threads: int | None = None):
     """A callback giving the learner's process one torch thread while it collects rollouts and
     ``update_threads`` (default: every core) for the policy updates, then the count it found.
 
-    While the envs step, the learner only runs the policy's forward pass between their steps; a second
-    OpenMP thread there spins on the cores the env workers need (`mjhot bench objectnav` measured 4 workers
-    collecting at 151 env steps/s with 2 threads, 184 with 1), while during an update every worker waits and
-    the cores are the learner's."""
+    While the envs step, the learner only runs the policy's forward pass between their steps, and a second
+    OpenMP thread there spins on the cores the env workers need; during an update every worker waits and the
+    cores are the learner's (docs/design.md, object-nav training, has the figures)."""
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
