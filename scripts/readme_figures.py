@@ -428,22 +428,21 @@ def objectnav_bench_block(data: dict) -> str:
             f"| {kind.upper()} | {r['env_step_ms']:.2f} | {r['raw_mujoco_ms']:.2f} | {r['ratio']:.2f} "
             f"({lo:.2f}-{hi:.2f}) |"
         )
-    if "vec_env" in data:
-        lines += [
-            "",
-            "The vectorised env alone (the trainer's `vec_env`, seeded random moves, no policy) against the "
-            "bare-MuJoCo floor summed over its workers, each block of env steps beside a block of bare MuJoCo timed "
-            "right after it (the target: 0.8 or more):",
-            "",
-            "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) |",
-            "|---|---|---|---|",
-        ]
-        for r in data["vec_env"]:
-            lo, hi = r.get("ratio_range", [r["vec_env_over_raw_floor"]] * 2)
-            lines.append(
-                f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
-                f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r.get('blocks', 1)} blocks) |"
-            )
+    lines += [
+        "",
+        "The vectorised env alone (the trainer's `vec_env`, seeded random moves, no policy) against the "
+        "bare-MuJoCo floor summed over its workers, each block of env steps beside a block of bare MuJoCo timed "
+        "right after it (the target: 0.8 or more):",
+        "",
+        "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) |",
+        "|---|---|---|---|",
+    ]
+    for r in data["vec_env"]:
+        lo, hi = r["ratio_range"]
+        lines.append(
+            f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
+            f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) |"
+        )
     lines += [
         "",
         "PPO learning with the same env (policy forward passes and updates included):",

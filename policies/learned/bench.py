@@ -176,24 +176,22 @@ class _RawFloor:
         except BaseException:
             self.probe.close()
             raise
-        self.model, self.data, self.substeps, self._state_kind = model, mujoco.MjData(model), substeps, _STATE
+        self.data, self.substeps = mujoco.MjData(model), substeps
 
     def block(self, n: int) -> dict[str, float]:
-        """Mean ms of a bare FORWARD and a bare TURN over a block of ``n`` moves (every third a FORWARD)."""
-        import mujoco
+        """Mean ms of a bare FORWARD and a bare TURN over a block of ``n`` moves (every third a FORWARD), each
+        timed as the env part times its raw replays (`mjhot.bench.world._time_raw_replay`)."""
+        from mjhot.bench.world import _time_raw_replay
 
         spent = {"forward": 0.0, "turn": 0.0}
         count = {"forward": 0, "turn": 0}
         self.depth_span = 0.0
-        self.raw.activate()
         for i in range(n):
             kind = "forward" if i % 3 == 0 else "turn"
-            mujoco.mj_setState(self.model, self.data, self.states[i % len(self.states)], self._state_kind)
-            mujoco.mj_forward(self.model, self.data)
-            t0 = time.perf_counter()
-            mujoco.mj_step(self.model, self.data, self.substeps[kind])
-            self.raw.render(self.data)
-            spent[kind] += time.perf_counter() - t0
+            state = self.states[i % len(self.states)]
+            spent[kind] += _time_raw_replay(self.raw, self.data, state, self.substeps[kind], self.probe.dm_env.physics)[
+                0
+            ]
             count[kind] += 1
             self.depth_span = max(self.depth_span, float(np.ptp(self.raw.depth_m)))
         return {k: 1e3 * spent[k] / max(count[k], 1) for k in spent}
@@ -223,7 +221,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
             env.reset()
             for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
                 env.step(rng.integers(0, 3, size=workers))
-            rates, floors, ratios, shares, spans = [], [], [], [], []
+            rates, floors, shares, spans = [], [], [], []
             for _ in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
                 t0 = time.perf_counter()
@@ -234,16 +232,15 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 for e in local:
                     _make_env_gl_current(e.dm_env.physics)  # the current physics: a reset may rebuild it
                 f = float((actions == 0).mean())
-                floor = min(workers, cores) * 1e3 / (f * raw_ms["forward"] + (1 - f) * raw_ms["turn"])
                 rates.append(rate)
-                floors.append(floor)
-                ratios.append(rate / floor)
+                floors.append(_floor_steps_per_s(workers, f, raw_ms, cores))
                 shares.append(f)
                 spans.append(raw.depth_span)
         finally:
             env.close()
     finally:
         raw.close()
+    ratios = np.asarray(rates) / np.asarray(floors)
     return {
         "workers": workers,
         "env_steps": blocks * block_steps * workers,
@@ -257,12 +254,11 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     }
 
 
-def _floor(row: dict, raw_ms: dict, cores: int) -> None:
-    """Adds to ``row`` the raw floor summed over its workers (more workers than cores share them) at its
-    FORWARD share."""
-    f = row["forward_share"]
-    floor_ms = f * raw_ms["forward"] + (1 - f) * raw_ms["turn"]
-    row["raw_floor_steps_per_s"] = round(min(row["workers"], cores) * 1e3 / floor_ms, 1)
+def _floor_steps_per_s(workers: int, forward_share: float, raw_ms: dict, cores: int) -> float:
+    """Bare MuJoCo's steps/s summed over ``workers`` (more workers than cores share them) at a FORWARD share,
+    from the bare ms of a FORWARD and a TURN."""
+    floor_ms = forward_share * raw_ms["forward"] + (1 - forward_share) * raw_ms["turn"]
+    return min(workers, cores) * 1e3 / floor_ms
 
 
 def _med(samples: list[float]) -> float:
@@ -290,7 +286,7 @@ def run_benchmark(
     raw_ms = {k: env[k]["raw_mujoco_ms"] for k in ("forward", "turn")}
     env_ms = {k: env[k]["env_step_ms"] for k in ("forward", "turn")}
     for row in ppo:
-        _floor(row, raw_ms, cores)
+        row["raw_floor_steps_per_s"] = round(_floor_steps_per_s(row["workers"], row["forward_share"], raw_ms, cores), 1)
         row["rollout_over_raw_floor"] = round(row["rollout_env_steps_per_s"] / row["raw_floor_steps_per_s"], 3)
     one = ppo[0]
     f = one["forward_share"]

@@ -306,10 +306,10 @@ def learn(
     start = int(model.num_timesteps)
     run_id = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
 
+    from stable_baselines3.common.callbacks import CallbackList
+
     def log(to: int) -> None:
         record_minutes(out, run_id, start, to, (time.monotonic() - t0) / 60, settings.device)
-
-    from stable_baselines3.common.callbacks import CallbackList
 
     side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress, on_checkpoint=log)
     callback = CallbackList([side, phase_threads()])
