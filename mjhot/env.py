@@ -44,16 +44,23 @@ def make_roam_env(
 
 
 class HouseSwitchingEnvironment(dm_env.Environment):
-    """A dm_env over episodes in several houses: one composer Environment per house, rebuilt when the next
-    episode is in another house (a new house costs one MJCF compile; episodes are grouped by house)."""
+    """A dm_env over episodes in several houses: one composer Environment per house, built when the next
+    episode is in another house (a new house costs one MJCF compile; episodes are grouped by house).
+    ``keep_houses``: how many built houses stay open (the most recently used), so that cycling through a few
+    houses, as a trainer does with short episodes, compiles each once and keeps its task's geodesic fields;
+    each open house holds its own model, data and renderer (tens of MB for a large house)."""
 
-    def __init__(self, episodes: list, make_task, seed: int = 0, order: str = "sequential") -> None:
+    def __init__(
+        self, episodes: list, make_task, seed: int = 0, order: str = "sequential", keep_houses: int = 1
+    ) -> None:
         from mjhot.house import generate_house
 
         if not episodes:
             raise ValueError("no episodes")
         if order not in ("sequential", "random"):
             raise ValueError(f"order must be 'sequential' or 'random', got {order!r}")
+        if int(keep_houses) < 1:
+            raise ValueError(f"keep_houses must be at least 1 (the house in use), got {keep_houses}")
         self._episodes = list(episodes)
         self._make_task = make_task
         self._rng = np.random.default_rng(seed)
@@ -61,6 +68,8 @@ class HouseSwitchingEnvironment(dm_env.Environment):
         self._order = order
         self._cursor = 0
         self._generate = generate_house
+        self._keep = int(keep_houses)
+        self._open: dict[tuple[str, int], composer.Environment] = {}  # least recently used first
         self._env: composer.Environment | None = None
         self._key: tuple[str, int] | None = None
         self._next = None
@@ -70,12 +79,15 @@ class HouseSwitchingEnvironment(dm_env.Environment):
         key = (episode.house_size, episode.house_seed)
         if key == self._key:
             return False
-        if self._env is not None:
-            self._env.close()
-        house = self._generate(episode.house_seed, episode.house_size)
-        mine = [e for e in self._episodes if (e.house_size, e.house_seed) == key]
-        self._env = make_environment(self._make_task(house, mine), 0)  # reseeded on every reset
-        self._key = key
+        env = self._open.pop(key, None)
+        if env is None:
+            while len(self._open) >= self._keep:
+                self._open.pop(next(iter(self._open))).close()
+            house = self._generate(episode.house_seed, episode.house_size)
+            mine = [e for e in self._episodes if (e.house_size, e.house_seed) == key]
+            env = make_environment(self._make_task(house, mine), 0)  # reseeded on every reset
+        self._open[key] = env
+        self._env, self._key = env, key
         return True
 
     @property
@@ -132,9 +144,10 @@ class HouseSwitchingEnvironment(dm_env.Environment):
         return self.env.discount_spec()
 
     def close(self) -> None:
-        if self._env is not None:
-            self._env.close()
-            self._env = None
+        for env in self._open.values():
+            env.close()
+        self._open.clear()
+        self._env, self._key = None, None
 
 
 def make_longhot_env(
@@ -169,14 +182,16 @@ def make_longhot_env(
     return make_episodes_env(list(episodes), make_task, seed=seed, order=order)
 
 
-def make_episodes_env(episodes: list, make_task, seed: int = 0, order: str = "sequential") -> dm_env.Environment:
+def make_episodes_env(
+    episodes: list, make_task, seed: int = 0, order: str = "sequential", keep_houses: int = 1
+) -> dm_env.Environment:
     """An environment over ``episodes`` (anything with ``house_size`` and ``house_seed``), with
     ``make_task(house, episodes_of_that_house)`` building the task: one house, the composer Environment
-    itself; several, a `HouseSwitchingEnvironment`."""
+    itself; several, a `HouseSwitchingEnvironment` (``keep_houses`` of them open at once)."""
     if not episodes:
         raise ValueError("no episodes: an environment needs at least one")
     houses = {(e.house_size, e.house_seed) for e in episodes}
     if len(houses) == 1:
         first = episodes[0]
         return make_environment(make_task(generate_house(first.house_seed, first.house_size), list(episodes)), seed)
-    return HouseSwitchingEnvironment(list(episodes), make_task, seed=seed, order=order)
+    return HouseSwitchingEnvironment(list(episodes), make_task, seed=seed, order=order, keep_houses=keep_houses)

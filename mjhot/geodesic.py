@@ -67,7 +67,8 @@ def distance_field(grid: OccupancyGrid, reachable: np.ndarray, target: tuple[flo
     phi[rc[0], rc[1]] = -1.0
     # The zero level set sits half a cell from the target's centre; add it back.
     dist = skfmm.distance(np.ma.MaskedArray(phi, ~reachable), dx=grid.resolution)
-    field = np.asarray(dist.filled(np.inf), dtype=np.float64) + 0.5 * grid.resolution
+    # (skfmm returns a plain array where no cell is masked: np.ma.filled takes both)
+    field = np.asarray(np.ma.filled(dist, np.inf), dtype=np.float64) + 0.5 * grid.resolution
     field[rc[0], rc[1]] = 0.0
     field[~reachable] = np.inf
     return GeodesicField(grid, (float(target[0]), float(target[1])), field)

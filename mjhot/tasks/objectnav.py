@@ -358,8 +358,10 @@ def make_objectnav_env(
     sensors="paper",
     seed: int = 0,
     order: str = "random",
+    keep_houses: int = 1,
 ):
-    """ObjectNav over ``episodes`` (one house: a composer Environment; several: a `HouseSwitchingEnvironment`)."""
+    """ObjectNav over ``episodes`` (one house: a composer Environment; several: a `HouseSwitchingEnvironment`
+    with ``keep_houses`` built houses open at once)."""
     from mjhot.env import make_episodes_env
     from mjhot.robot.noise import sensor_noise
 
@@ -370,4 +372,4 @@ def make_objectnav_env(
     def make_task(house: House, eps: list) -> ObjectNav:
         return ObjectNav(house, eps, DiffDriveRobot(camera=camera, sensors=sensors), config)
 
-    return make_episodes_env(list(episodes), make_task, seed=seed, order=order)
+    return make_episodes_env(list(episodes), make_task, seed=seed, order=order, keep_houses=keep_houses)

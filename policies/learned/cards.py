@@ -206,6 +206,7 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     plot_curves(series, curve_png, xs=xs, x_label=f"env steps 0 .. {card['steps']:,}")
     s, code, last = card["settings"], card.get("code", {}), card["val"]
     runs = card.get("runs", [])
+    imitated = card.get("imitation") or []
     houses = f" (its first {s['houses']} houses)" if s["houses"] else ""
     lines = [
         '# The object-navigation policy (`object_nav="ppo"`)',
@@ -228,6 +229,16 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
                 f"the env steps here are this run's, {card['init']['steps'] + card['steps']:,} in all"
             ]
             if card.get("init")
+            else []
+        ),
+        *(
+            [
+                f"- Imitation before PPO: DAgger from the geodesic expert (`policies.learned.imitation`: privileged, "
+                f"train houses only), {s['imitation_frames']:,} expert-labelled env steps over "
+                f"{s['imitation_rounds']} rounds ({sum(r['minutes'] for r in imitated):.1f} minutes); PPO starts "
+                f"from the policy of the last round; {s['imitation_frames'] + card['steps']:,} env steps in all"
+            ]
+            if imitated
             else []
         ),
         f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
@@ -257,6 +268,25 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         "",
         f"![learning curve]({curve_png.name})",
         "",
+        *(
+            [
+                "DAgger rounds (before PPO; frames: the expert-labelled env steps of all rounds so far; agreement: "
+                "the policy's most probable move against the expert's on those frames):",
+                "",
+                "| round | beta | frames | agreement | val success | val SPL |",
+                "|---|---|---|---|---|---|",
+                *[
+                    f"| {r['round'] + 1} | {r['beta']:g} | {r['frames_in_all']:,} | {r['agreement']:.3f} "
+                    f"| {r['val']['success']:.3f} | {r['val']['spl']:.3f} |"
+                    for r in imitated
+                ],
+                "",
+                "PPO (env steps of PPO alone):",
+                "",
+            ]
+            if imitated
+            else []
+        ),
         "| env steps | val success | val SPL |",
         "|---|---|---|",
         *[f"| {r['steps']:,} | {r['success']:.3f} | {r['spl']:.3f} |" for r in val],

@@ -7,6 +7,9 @@ split for training, val split for the periodic evaluation), sampled once in the 
 deadlocks), one torch thread each. Observations are SB3 images (`mjhot.gym`): RGB and depth as channel-first
 uint8 at ``--resolution``, and the one-hot object; `MultiInputPolicy` gives each image a NatureCNN.
 
+With ``--imitation-frames N``, PPO starts from a policy that first imitated a privileged geodesic expert
+(DAgger, `policies.learned.imitation`) for N env steps on the same train episodes and workers.
+
 The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``checkpoint.zip`` (written every
 ``--checkpoint-every`` steps, on ``--max-minutes`` and at the end), TensorBoard logs (``tb/``) and
 ``val.jsonl`` (success, SPL and steps on the val episodes after every ``--eval-every`` steps, and at the
@@ -61,6 +64,10 @@ class ObjectNavTrainSettings:
     # An exported objectnav checkpoint whose weights (policy and value) a fresh run starts from ("shipped":
     # the package's; "": SB3's initialisation). A copy goes into the run folder (init.pt, init.json).
     init: str = ""
+    # DAgger from the geodesic expert before PPO (`policies.learned.imitation`): expert-labelled env steps over
+    # ``imitation_rounds`` rounds, on the train episodes (0: PPO alone, as the paper trains).
+    imitation_frames: int = 0
+    imitation_rounds: int = 4
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -71,7 +78,19 @@ class ObjectNavTrainSettings:
                 f"resolution {self.resolution} px is below {MIN_RESOLUTION}, the smallest image SB3's NatureCNN "
                 "(kernels 8/4/3, strides 4/2/1) takes; use --resolution 64"
             )
-        for name in ("steps", "per_house", "val_per_house", "max_steps", "workers", "n_steps", "batch", "epochs"):
+        if self.imitation_frames < 0:
+            raise ValueError(f"imitation_frames must be 0 (no imitation) or positive, got {self.imitation_frames}")
+        for name in (
+            "steps",
+            "per_house",
+            "val_per_house",
+            "max_steps",
+            "workers",
+            "n_steps",
+            "batch",
+            "epochs",
+            "imitation_rounds",
+        ):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
 
@@ -121,23 +140,41 @@ def _camera(settings: ObjectNavTrainSettings):
     return CameraConfig(width=settings.resolution, height=settings.resolution)
 
 
-def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int):
+def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int, expert: bool = False, keep_houses: int = 1):
     """One SB3-ready ObjectNav env over ``episodes`` (`mjhot.gym.DmEnvToGym`, images on), run in their order:
-    a new house costs an MJCF compile (seconds), so the episodes of a house run one after another."""
+    a new house costs an MJCF compile (seconds), so the episodes of a house run one after another.
+    ``expert``: every info carries the geodesic expert's move (`policies.learned.imitation.ExpertLabels`).
+    ``keep_houses``: built houses kept open (`mjhot.env.HouseSwitchingEnvironment`)."""
     from mjhot.gym import DmEnvToGym, _objectnav_info
     from mjhot.tasks.objectnav import make_objectnav_env
 
     env = make_objectnav_env(
-        episodes, config=_config(settings), camera=_camera(settings), seed=seed, order="sequential"
+        episodes,
+        config=_config(settings),
+        camera=_camera(settings),
+        seed=seed,
+        order="sequential",
+        keep_houses=keep_houses,
     )
-    return DmEnvToGym(env, keys=KEYS, info_fn=_objectnav_info, images=True)
+    gym_env = DmEnvToGym(env, keys=KEYS, info_fn=_objectnav_info, images=True)
+    if expert:
+        from policies.learned.imitation import ExpertLabels
+
+        return ExpertLabels(gym_env)
+    return gym_env
 
 
 def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     from policies.learned import sb3_run
 
     shards = sb3_run.house_shards(episodes, settings.workers, settings.seed)
-    factories = [EnvFactory(make_env, shards[i], settings, settings.seed * 1000 + i) for i in range(settings.workers)]
+    expert = settings.imitation_frames > 0  # the same workers serve the imitation rounds and PPO
+    # A worker cycles through its few houses and keeps each built: a rebuild costs a compile and the task's
+    # geodesic fields, up to a second in a large house (as long as ~100 moves).
+    factories = [
+        EnvFactory(make_env, shards[i], settings, settings.seed * 1000 + i, expert, len({_house(e) for e in shards[i]}))
+        for i in range(settings.workers)
+    ]
     return sb3_run.vec_env(factories)
 
 
@@ -229,6 +266,8 @@ def train(
             model = make_ppo(env, settings, tensorboard_log=str(out / "tb"))
             if settings.init:
                 warm_start(model, settings.init, out)
+            if settings.imitation_frames:
+                imitate(model, env, settings, out, val_eps, progress)
         start, finished = sb3_run.learn(
             model,
             settings,
@@ -254,6 +293,23 @@ def train(
         "val": last_val(out),
         "checkpoint": str(ckpt),
     }
+
+
+def imitate(model, env, settings: ObjectNavTrainSettings, out: Path, val_eps: list, progress: bool = True) -> list:
+    """The DAgger rounds before PPO (`policies.learned.imitation`), each validated on ``val_eps`` as PPO's
+    rows are; the policy ``model`` holds afterwards is where PPO starts."""
+    from policies.learned import imitation
+
+    return imitation.imitate(
+        model,
+        env,
+        imitation.ImitationSettings(frames=settings.imitation_frames, rounds=settings.imitation_rounds),
+        out,
+        gamma=settings.gamma,
+        seed=settings.seed,
+        validate=lambda m: evaluate_policy(m, val_eps, settings, settings.seed),
+        progress=progress,
+    )
 
 
 def warm_start(model, init: str, out: Path) -> dict:
@@ -293,6 +349,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import sb3_run, store
+    from policies.learned.imitation import rows as imitation_rows
     from policies.learned.models import ObjectNavActor
 
     out = Path(out)
@@ -335,6 +392,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_curve": val,
         "train_curve": curve,
         "init": json.loads((out / "init.json").read_text()) if run.init else None,
+        "imitation": imitation_rows(out) if run.imitation_frames else None,
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
         "code": code_version(),
@@ -375,6 +433,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--init", default=d.init, help="start a fresh run from an exported policy (a path, or 'shipped': the package's)"
     )
+    p.add_argument(
+        "--imitation-frames",
+        type=int,
+        default=d.imitation_frames,
+        help="DAgger from the geodesic expert before PPO: expert-labelled env steps in all (0: PPO alone)",
+    )
+    p.add_argument("--imitation-rounds", type=int, default=d.imitation_rounds)
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict, fields
@@ -23,7 +24,8 @@ from typing import Any
 import numpy as np
 
 CHECKPOINT = "checkpoint.zip"
-RUN_FILES = (CHECKPOINT, "val.jsonl", "train.jsonl", "runs.jsonl")
+RUN_FILES = (CHECKPOINT, "val.jsonl", "train.jsonl", "runs.jsonl", "imitation.jsonl")
+RUN_FOLDERS = ("imitation",)  # policies.learned.imitation's rounds
 
 
 def same_run(settings: Any, other: dict, resumable: tuple[str, ...]) -> bool:
@@ -45,7 +47,9 @@ def open_run(out: str | Path, settings: Any, module: str, fresh: bool) -> Path:
     if fresh:
         for name in RUN_FILES:
             (out / name).unlink(missing_ok=True)
-    elif settings_path.exists() and (out / CHECKPOINT).exists():
+        for name in RUN_FOLDERS:
+            shutil.rmtree(out / name, ignore_errors=True)
+    elif settings_path.exists() and any((out / name).exists() for name in (CHECKPOINT, "imitation.jsonl")):
         old = json.loads(settings_path.read_text())
         if not same_run(settings, old, settings.RESUMABLE):
             diff = {k: (old.get(k), v) for k, v in asdict(settings).items() if old.get(k) != v}

@@ -1,0 +1,276 @@
+"""Imitation before PPO for `mjhot train objectnav`: DAgger (Ross et al., 2011) from a geodesic expert.
+
+PPO from SB3's initialisation learns object navigation slowly at a CPU budget (half the val starts after
+300k env steps here), because the success bonus is rare until the policy already heads for the object. A
+policy that first imitates an expert starts PPO where the reward is dense. The expert is privileged and used
+in training houses only: it reads the task's geodesic field to the object (the one eq. (2)'s progress term
+uses) and the robot's true pose, and picks the move that heads down the field (`expert_move`). It never runs
+at evaluation time.
+
+DAgger: round 0 drives the expert and records (observation, expert move); each later round drives a mixture
+(the expert's move with probability ``beta``, else the learner's sampled move, ``beta`` halving per round),
+still labels every frame with the expert's move, adds the frames to the data of all rounds before, and
+trains the policy on all of it: cross-entropy of the policy's action distribution against the expert's move,
+and the value head against the discounted return of eq. (2) the rollout received (so the critic PPO starts
+from is not random: a random critic's advantages would undo the imitation in PPO's first updates).
+
+Resumable: each round's frames (``imitation/round_<i>.npz``) and the policy after it (``imitation/policy.pt``)
+are written before the next round starts; ``imitation.jsonl`` holds one row per round (frames, beta, loss,
+agreement with the expert, val success). A rerun picks up after the last finished round.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from mjhot.geodesic import GeodesicField
+from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
+
+EXPERT_KEY = "expert_action"
+FOLDER = "imitation"
+
+
+def expert_move(
+    field: GeodesicField, pose: tuple[float, float, float], turn_rad: float, horizon_m: float = 0.75
+) -> int:
+    """The move that heads down ``field`` (geodesic metres to the object) from ``pose`` (x, y, yaw).
+
+    The candidate headings are the ones the robot's turns reach (yaw + k x turn); along each, the ray up to
+    ``horizon_m`` must stay in reachable space (sampled every 5 cm), and the heading whose ray end is nearest
+    the object by the field wins (ties to the smaller turn, then to the left). Straight ahead is FORWARD, a
+    heading to the left TURN_LEFT, else TURN_RIGHT. Where no ray is free (the base pressed against a wall,
+    its own cell inside the inflated obstacles), the ray ends are compared by the nearest reachable cell."""
+    x, y, yaw = (float(v) for v in pose)
+    n = max(int(round(2 * math.pi / turn_rad)), 1)
+    ks = np.array(sorted(range(-(n // 2) + (1 - n % 2), n // 2 + 1), key=lambda k: (abs(k), -k)))
+    headings = yaw + ks * turn_rad
+    s = np.arange(0.05, horizon_m + 1e-9, 0.05)
+    pts = np.stack([x + np.cos(headings)[:, None] * s, y + np.sin(headings)[:, None] * s], axis=-1)
+    d = np.asarray(field.at(pts))  # (headings, samples)
+    free = np.isfinite(d).all(axis=1)
+    if free.any():
+        value = np.where(free, d[:, -1], np.inf)
+    else:
+        value = np.array([field.at_nearest((float(p[0]), float(p[1]))) for p in pts[:, -1]])
+    k = int(ks[int(np.argmin(value))])  # argmin keeps the first of ties: ks is in preference order
+    return FORWARD if k == 0 else TURN_LEFT if k > 0 else TURN_RIGHT
+
+
+class ExpertLabels(gym.Wrapper):
+    """Adds the expert's move for the current state (`expert_move`) to the info of every reset and step of
+    an ObjectNav Gymnasium env (`mjhot.gym.DmEnvToGym` over ObjectNav, one house or several)."""
+
+    def _label(self, info: dict) -> dict:
+        inner = self.env.unwrapped.dm_env
+        task, physics = inner.task, inner.physics
+        field = task.geodesics.field(task.episode.target_xy)
+        pose = task.robot.true_pose(physics)
+        info[EXPERT_KEY] = expert_move(field, pose, task.robot.drive_params.turn_rad)
+        return info
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return obs, self._label(dict(info))
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, self._label(dict(info))
+
+
+@dataclass(frozen=True)
+class ImitationSettings:
+    frames: int  # expert-labelled env steps over all rounds
+    rounds: int = 4
+    epochs: int = 3  # passes over all rounds' frames after each round
+    batch: int = 256
+    lr: float = 5e-4
+    value_weight: float = 0.5
+
+
+def _round_frames(settings: ImitationSettings) -> list[int]:
+    base = settings.frames // settings.rounds
+    return [base + (1 if i < settings.frames % settings.rounds else 0) for i in range(settings.rounds)]
+
+
+def _beta(round_index: int) -> float:
+    return 1.0 if round_index == 0 else 0.5**round_index
+
+
+def collect_round(
+    model, vec_env, frames: int, beta: float, gamma: float, rng: np.random.Generator, progress=None
+) -> dict:
+    """Drive ``vec_env`` (SB3 VecEnv of `ExpertLabels` envs) for ``frames`` env steps with the expert's move
+    (probability ``beta``) or the policy's sampled move, and return the observations, the expert's labels and
+    the discounted returns of what was received (a trajectory cut at the end is summed as far as it went)."""
+    import torch
+
+    n = vec_env.num_envs
+    inner = vec_env.unwrapped  # the reset infos live on the innermost VecEnv, not on VecMonitor
+    obs = vec_env.reset()
+    labels = np.array([info[EXPERT_KEY] for info in inner.reset_infos], dtype=np.int64)
+    keys = list(obs)
+    steps = math.ceil(frames / n)
+    store = {k: np.empty((steps, n, *obs[k].shape[1:]), dtype=obs[k].dtype) for k in keys}
+    expert = np.empty((steps, n), dtype=np.int64)
+    rewards = np.empty((steps, n), dtype=np.float32)
+    dones = np.empty((steps, n), dtype=bool)
+    successes = []
+    for t in range(steps):
+        for k in keys:
+            store[k][t] = obs[k]
+        expert[t] = labels
+        with torch.no_grad():
+            tensors, _ = model.policy.obs_to_tensor(obs)
+            probs = model.policy.get_distribution(tensors).distribution.probs.cpu().numpy()
+        sampled = np.array([rng.choice(p.size, p=p / p.sum()) for p in probs])
+        actions = np.where(rng.random(n) < beta, labels, sampled)
+        obs, reward, done, infos = vec_env.step(actions)
+        rewards[t], dones[t] = reward, done
+        labels = np.empty(n, dtype=np.int64)
+        for i, info in enumerate(infos):
+            # A finished episode's next observation is the new episode's first: its label is the reset's.
+            labels[i] = inner.reset_infos[i][EXPERT_KEY] if done[i] else info[EXPERT_KEY]
+            if done[i]:
+                successes.append(bool(info.get("success")))
+        if progress is not None:
+            progress.update(n)
+    returns = np.zeros_like(rewards)
+    running = np.zeros(n, dtype=np.float32)
+    for t in range(steps - 1, -1, -1):
+        running = rewards[t] + gamma * running * (~dones[t])
+        returns[t] = running
+    flat = {k: v.reshape(steps * n, *v.shape[2:])[:frames] for k, v in store.items()}
+    return {
+        "obs": flat,
+        "expert": expert.reshape(-1)[:frames],
+        "returns": returns.reshape(-1)[:frames],
+        "episodes": len(successes),
+        "success": float(np.mean(successes)) if successes else float("nan"),
+    }
+
+
+def fit(model, data: dict, settings: ImitationSettings, rng: np.random.Generator, progress=None) -> dict:
+    """``settings.epochs`` passes of cross-entropy (policy vs the expert's move) plus ``value_weight`` x the
+    value's squared error against the returns, over ``data`` (all rounds so far) in shuffled mini-batches."""
+    import torch
+    import torch.nn.functional as F
+
+    policy = model.policy
+    policy.set_training_mode(True)
+    optimiser = torch.optim.Adam(policy.parameters(), lr=settings.lr)
+    n = len(data["expert"])
+    losses, agree = [], []
+    for _ in range(settings.epochs):
+        order = rng.permutation(n)
+        for lo in range(0, n, settings.batch):
+            idx = np.sort(order[lo : lo + settings.batch])
+            obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in data["obs"].items()})
+            target = torch.as_tensor(data["expert"][idx], device=policy.device)
+            returns = torch.as_tensor(data["returns"][idx], device=policy.device)
+            features = policy.extract_features(obs)
+            latent_pi, latent_vf = policy.mlp_extractor(features)
+            logits = policy.action_net(latent_pi)
+            value = policy.value_net(latent_vf).flatten()
+            ce = F.cross_entropy(logits, target)
+            loss = ce + settings.value_weight * F.mse_loss(value, returns)
+            optimiser.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
+            optimiser.step()
+            losses.append(ce.item())
+            agree.append(float((logits.argmax(1) == target).float().mean()))
+            if progress is not None:
+                progress.update(1)
+    policy.set_training_mode(False)
+    tail = max(len(losses) // settings.epochs, 1)  # the last epoch
+    return {"cross_entropy": float(np.mean(losses[-tail:])), "agreement": float(np.mean(agree[-tail:]))}
+
+
+def _save_round(folder: Path, i: int, data: dict) -> None:
+    tmp = folder / f"round_{i}.tmp.npz"
+    np.savez_compressed(
+        tmp, expert=data["expert"], returns=data["returns"], **{f"obs:{k}": v for k, v in data["obs"].items()}
+    )
+    tmp.replace(folder / f"round_{i}.npz")
+
+
+def _load_round(folder: Path, i: int) -> dict:
+    with np.load(folder / f"round_{i}.npz") as z:
+        return {
+            "expert": z["expert"],
+            "returns": z["returns"],
+            "obs": {k[4:]: z[k] for k in z.files if k.startswith("obs:")},
+        }
+
+
+def _concat(parts: list[dict]) -> dict:
+    return {
+        "expert": np.concatenate([p["expert"] for p in parts]),
+        "returns": np.concatenate([p["returns"] for p in parts]),
+        "obs": {k: np.concatenate([p["obs"][k] for p in parts]) for k in parts[0]["obs"]},
+    }
+
+
+def rows(out: Path) -> list[dict]:
+    path = Path(out) / "imitation.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()] if path.exists() else []
+
+
+def imitate(
+    model, vec_env, settings: ImitationSettings, out: Path, gamma: float, seed: int, validate, progress: bool = True
+) -> list[dict]:
+    """Run (or resume) the DAgger rounds on ``model``'s policy in place; ``validate(model)`` gives the val
+    row of each round. Returns the rows of ``imitation.jsonl``."""
+    import torch
+    from tqdm.auto import tqdm
+
+    folder = Path(out) / FOLDER
+    folder.mkdir(parents=True, exist_ok=True)
+    done = rows(out)
+    if done:
+        model.policy.load_state_dict(torch.load(folder / "policy.pt", map_location=model.policy.device))
+    sizes = _round_frames(settings)
+    parts = [_load_round(folder, i) for i in range(len(done))]
+    for i in range(len(done), settings.rounds):
+        t0 = time.monotonic()
+        rng = np.random.default_rng([seed, i])
+        beta = _beta(i)
+        with tqdm(
+            total=sizes[i],
+            desc=f"collect round {i + 1}/{settings.rounds} (beta {beta:g})",
+            unit="step",
+            disable=not progress,
+        ) as bar:
+            data = collect_round(model, vec_env, sizes[i], beta, gamma, rng, bar)
+        _save_round(folder, i, data)
+        parts.append({k: data[k] for k in ("obs", "expert", "returns")})
+        every = _concat(parts)
+        batches = settings.epochs * math.ceil(len(every["expert"]) / settings.batch)
+        with tqdm(
+            total=batches, desc=f"imitate round {i + 1}/{settings.rounds}", unit="batch", disable=not progress
+        ) as bar:
+            fitted = fit(model, every, settings, rng, bar)
+        torch.save(model.policy.state_dict(), folder / "policy.tmp.pt")
+        (folder / "policy.tmp.pt").replace(folder / "policy.pt")
+        row = {
+            "round": i,
+            "beta": beta,
+            "frames": int(len(data["expert"])),
+            "frames_in_all": int(len(every["expert"])),
+            "rollout_episodes": data["episodes"],
+            "rollout_success": data["success"],
+            **fitted,
+            "val": validate(model),
+            "minutes": round((time.monotonic() - t0) / 60, 2),
+        }
+        with (Path(out) / "imitation.jsonl").open("a") as f:
+            f.write(json.dumps(row) + "\n")
+        done.append(row)
+    return done

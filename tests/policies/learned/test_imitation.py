@@ -1,0 +1,145 @@
+"""DAgger before PPO (`policies.learned.imitation`): the geodesic expert heads for the object and around a wall,
+its labels reach an ObjectNav episode, and `mjhot train objectnav --imitation-frames` trains the policy
+towards the expert, writes its rounds, and resumes after the last finished one."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from mjhot.geodesic import distance_field
+from mjhot.grid import OccupancyGrid
+from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
+from policies.learned import imitation
+from policies.learned import objectnav as on
+
+TURN = math.radians(30)
+TINY = dict(
+    steps=32,
+    train="train_mini",
+    val="val_mini",
+    houses=1,
+    per_house=3,
+    val_per_house=1,
+    max_steps=16,
+    resolution=40,
+    workers=1,
+    n_steps=32,
+    batch=16,
+    checkpoint_every=32,
+    eval_every=10_000,
+    imitation_frames=192,
+    imitation_rounds=2,
+)
+
+
+def _field(wall: bool):
+    """A 6 m x 6 m room (10 cm cells), the object at (5, 3); ``wall``: a wall at x = 3 from y = 0 to 5."""
+    data = np.zeros((60, 60), dtype=np.int8)
+    if wall:
+        data[0:50, 29:31] = 1
+    grid = OccupancyGrid(data, (0.0, 0.0), 0.1)
+    return distance_field(grid, data == 0, (5.0, 3.0))
+
+
+def test_expert_heads_down_the_field():
+    field = _field(wall=False)
+    assert imitation.expert_move(field, (1.0, 3.0, 0.0), TURN) == FORWARD
+    assert imitation.expert_move(field, (1.0, 3.0, math.pi / 2), TURN) == TURN_RIGHT  # facing +y
+    assert imitation.expert_move(field, (1.0, 3.0, -math.pi / 2), TURN) == TURN_LEFT
+    # Straight behind: both ways are as long; the tie goes left.
+    assert imitation.expert_move(field, (1.0, 3.0, math.pi), TURN) == TURN_LEFT
+
+
+def test_expert_goes_around_a_wall():
+    field = _field(wall=True)
+    # Facing the object through the wall, the way round is up (+y), past the wall's end at y = 5.
+    assert imitation.expert_move(field, (2.0, 3.0, 0.0), TURN) == TURN_LEFT
+    pose = np.array([2.0, 3.0, 0.0])
+    for _ in range(200):  # drive the ideal moves on the grid: it must arrive without entering the wall
+        move = imitation.expert_move(field, tuple(pose), TURN)
+        if move == FORWARD:
+            pose[:2] += 0.25 * np.array([math.cos(pose[2]), math.sin(pose[2])])
+            assert np.isfinite(field.at(pose[:2])), f"drove into the wall at {pose}"
+        else:
+            pose[2] += TURN if move == TURN_LEFT else -TURN
+        if math.hypot(pose[0] - 5.0, pose[1] - 3.0) < 0.3:
+            break
+    assert math.hypot(pose[0] - 5.0, pose[1] - 3.0) < 0.3
+
+
+def test_expert_labels_solve_an_objectnav_episode():
+    settings = on.ObjectNavTrainSettings(**{**TINY, "max_steps": 120})
+    episodes = on._episodes("val_mini", 1, 0, houses=1)
+    env = on.make_env(episodes, settings, seed=0, expert=True)
+    try:
+        _, info = env.reset()
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(info[imitation.EXPERT_KEY])
+            done = terminated or truncated
+        assert info["success"], f"the expert did not reach the object in {info['step']} steps"
+    finally:
+        env.close()
+
+
+def test_train_imitates_then_resumes(tmp_path, monkeypatch):
+    settings = on.ObjectNavTrainSettings(**TINY)
+    on.train(settings, tmp_path, progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "imitation.jsonl").read_text().splitlines()]
+    assert [r["round"] for r in rows] == [0, 1] and [r["beta"] for r in rows] == [1.0, 0.5]
+    assert [r["frames_in_all"] for r in rows] == [96, 192]
+    assert all(r["val"]["episodes"] == 1 for r in rows)
+    assert (tmp_path / "imitation" / "round_1.npz").exists()
+
+    # The fitted policy agrees with the expert on its own frames more than chance does.
+    data = imitation._concat([imitation._load_round(tmp_path / "imitation", i) for i in range(2)])
+    env = _one_env(settings)
+    model = on.make_ppo(env, settings)
+    model.policy.load_state_dict(torch.load(tmp_path / "imitation" / "policy.pt"))
+    with torch.no_grad():
+        obs, _ = model.policy.obs_to_tensor(data["obs"])
+        logits = model.policy.get_distribution(obs).distribution.logits
+    fresh = on.make_ppo(env, settings)
+    with torch.no_grad():
+        fresh_logits = fresh.policy.get_distribution(obs).distribution.logits
+    env.close()
+    target = torch.as_tensor(data["expert"])
+    ce = torch.nn.functional.cross_entropy(logits, target)
+    assert ce < torch.nn.functional.cross_entropy(fresh_logits, target)
+
+    # A rerun after the rounds (the PPO checkpoint gone, as after a crash before its first save) does not
+    # collect again: it loads the last round's policy.
+    (tmp_path / on.CHECKPOINT).unlink()
+
+    def no_collect(*args, **kwargs):
+        raise AssertionError("a finished round was collected again")
+
+    monkeypatch.setattr(imitation, "collect_round", no_collect)
+    on.train(settings, tmp_path, progress=False)
+    assert len((tmp_path / "imitation.jsonl").read_text().splitlines()) == 2
+
+    with pytest.raises(ValueError, match="other settings"):
+        on.train(on.ObjectNavTrainSettings(**{**TINY, "imitation_frames": 96}), tmp_path, progress=False)
+
+    # The card names the imitation and its rounds.
+    card = tmp_path / "card.md"
+    on.export(tmp_path, "mjhot train objectnav --imitation-frames 192", card, dest=tmp_path / "objectnav.pt")
+    text = card.read_text()
+    assert "DAgger from the geodesic expert" in text and "| 2 | 0.5 | 192 |" in text
+
+
+def _one_env(settings):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    episodes = on._episodes("train_mini", 1, 0, houses=1)
+    return DummyVecEnv([lambda: on.make_env(episodes, settings, seed=0)])
+
+
+def test_bad_imitation_settings_are_named():
+    with pytest.raises(ValueError, match="imitation_frames"):
+        on.ObjectNavTrainSettings(imitation_frames=-1)
+    with pytest.raises(ValueError, match="imitation_rounds"):
+        on.ObjectNavTrainSettings(imitation_rounds=0)
