@@ -162,7 +162,8 @@ class PPOObjectNav(Module):
     """The paper's object navigation: the PPO policy `mjhot train objectnav` trains (checkpoint
     ``objectnav``, `policies.learned.store`), fed the frame as its training env feeds it (`mjhot.gym`:
     RGB and depth channel-first, depth as uint8 over 0..10 m, at the policy's resolution) and the target's
-    one-hot. It never gives up: pick-drop's step budget t_p ends a failed approach. Actions are sampled
+    one-hot (and, for a policy trained with it, the one-hot of its last move since the approach began). It
+    never gives up: pick-drop's step budget t_p ends a failed approach. Actions are sampled
     from the policy with this module's generator (``deterministic``: the most probable action)."""
 
     name = "ppo"
@@ -176,9 +177,10 @@ class PPOObjectNav(Module):
         torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
         self.net, self.card = store.load("objectnav", checkpoint)
         self.deterministic = bool(deterministic)
+        self._last: int | None = None  # this approach's last move, for a policy that sees it
 
     def reset(self) -> None:
-        pass
+        self._last = None  # a new approach (pick-drop's start): as after the training env's reset
 
     def observation(self, ctx: StepContext, target: int) -> dict[str, np.ndarray]:
         from mjhot.gym import sb3_images
@@ -192,10 +194,17 @@ class PPOObjectNav(Module):
         goal = np.zeros(self.net.objects, np.float32)
         goal[target] = 1.0
         rgb, depth = sb3_images(ctx.rgb, ctx.depth, r)
-        return {"robot/rgb": rgb, "robot/depth": depth, "objectgoal": goal}
+        obs = {"robot/rgb": rgb, "robot/depth": depth, "objectgoal": goal}
+        if self.net.previous_action:
+            from policies.learned.models import PREVIOUS_ACTION
+
+            obs[PREVIOUS_ACTION] = np.zeros(self.net.actions, np.float32)
+            if self._last is not None:
+                obs[PREVIOUS_ACTION][self._last] = 1.0
+        return obs
 
     def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
         p = self.net.probabilities(self.observation(ctx, target))
-        if self.deterministic:
-            return int(np.argmax(p))
-        return int(self.rng.choice(len(p), p=p / p.sum()))
+        action = int(np.argmax(p)) if self.deterministic else int(self.rng.choice(len(p), p=p / p.sum()))
+        self._last = action
+        return action

@@ -46,7 +46,7 @@ def bench_env(settings, steps: int, seed: int) -> dict:
     from policies.learned.objectnav import make_env
 
     env = make_env(_one_house(settings, 20), settings, seed)
-    dm = env.dm_env
+    dm = env.unwrapped.dm_env
     dm.reset()
     try:
         out, data, raw = steps_against_raw(dm, settings.resolution, steps, seed)
@@ -159,7 +159,7 @@ class _RawFloor:
         # one rendering nothing (black frames at a fraction of the cost).
         self.probe = make_env(_one_house(settings, 20), settings, seed)
         try:
-            dm = self.probe.dm_env
+            dm = self.probe.unwrapped.dm_env
             dm.reset()
             model = dm.physics.model.ptr
             rng = np.random.default_rng(seed)
@@ -189,9 +189,9 @@ class _RawFloor:
         for i in range(n):
             kind = "forward" if i % 3 == 0 else "turn"
             state = self.states[i % len(self.states)]
-            spent[kind] += _time_raw_replay(self.raw, self.data, state, self.substeps[kind], self.probe.dm_env.physics)[
-                0
-            ]
+            spent[kind] += _time_raw_replay(
+                self.raw, self.data, state, self.substeps[kind], self.probe.unwrapped.dm_env.physics
+            )[0]
             count[kind] += 1
             self.depth_span = max(self.depth_span, float(np.ptp(self.raw.depth_m)))
         return {k: 1e3 * spent[k] / max(count[k], 1) for k in spent}
@@ -230,7 +230,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 rate = block_steps * workers / (time.perf_counter() - t0)
                 raw_ms = raw.block(block_steps)
                 for e in local:
-                    _make_env_gl_current(e.dm_env.physics)  # the current physics: a reset may rebuild it
+                    _make_env_gl_current(e.unwrapped.dm_env.physics)  # the current physics: a reset may rebuild it
                 f = float((actions == 0).mean())
                 rates.append(rate)
                 floors.append(_floor_steps_per_s(workers, f, raw_ms, cores))

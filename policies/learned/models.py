@@ -133,27 +133,33 @@ class AutoEncoder(nn.Module):
         return self.decode(self.encode(x))
 
 
+PREVIOUS_ACTION = "prev_action"  # one-hot of the policy's last move in this approach (zeros at its start)
+
+
 class ObjectNavActor(nn.Module):
     """The object-navigation policy `mjhot train objectnav` trains, as shipped: SB3's
-    `MultiInputActorCriticPolicy` (a NatureCNN per image, the one-hot through a flatten, shared MLP heads)
+    `MultiInputActorCriticPolicy` (a NatureCNN per image, the vectors through a flatten, shared MLP heads)
     over the observation space of the training env (`mjhot.gym`: ``robot/rgb`` (3, R, R) uint8,
-    ``robot/depth`` (1, R, R) uint8 over 0..10 m, ``objectgoal`` one-hot over the K + 2 objects), rebuilt
-    from these plain arguments so a checkpoint needs no pickled spaces."""
+    ``robot/depth`` (1, R, R) uint8 over 0..10 m, ``objectgoal`` one-hot over the K + 2 objects, and with
+    ``previous_action`` the one-hot of its last move, `PREVIOUS_ACTION`), rebuilt from these plain arguments so
+    a checkpoint needs no pickled spaces."""
 
-    def __init__(self, resolution: int = 64, objects: int = 6, actions: int = 3) -> None:
+    def __init__(self, resolution: int = 64, objects: int = 6, actions: int = 3, previous_action: bool = False) -> None:
         super().__init__()
         from gymnasium import spaces
         from stable_baselines3.common.policies import MultiInputActorCriticPolicy
 
         self.resolution, self.objects, self.actions = int(resolution), int(objects), int(actions)
+        self.previous_action = bool(previous_action)
         r = self.resolution
-        self.observation_space = spaces.Dict(
-            {
-                "objectgoal": spaces.Box(0.0, 1.0, (self.objects,), np.float32),
-                "robot/depth": spaces.Box(0, 255, (1, r, r), np.uint8),
-                "robot/rgb": spaces.Box(0, 255, (3, r, r), np.uint8),
-            }
-        )
+        keys = {
+            "objectgoal": spaces.Box(0.0, 1.0, (self.objects,), np.float32),
+            "robot/depth": spaces.Box(0, 255, (1, r, r), np.uint8),
+            "robot/rgb": spaces.Box(0, 255, (3, r, r), np.uint8),
+        }
+        if self.previous_action:
+            keys[PREVIOUS_ACTION] = spaces.Box(0.0, 1.0, (self.actions,), np.float32)
+        self.observation_space = spaces.Dict(keys)
         self.policy = MultiInputActorCriticPolicy(
             self.observation_space, spaces.Discrete(self.actions), lr_schedule=lambda _: 0.0
         )

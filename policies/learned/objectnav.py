@@ -30,6 +30,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
 from policies.learned.sb3_run import CHECKPOINT, EnvFactory, append_val, jsonl, last_val, open_run
@@ -68,6 +69,9 @@ class ObjectNavTrainSettings:
     # ``imitation_rounds`` rounds, on the train episodes (0: PPO alone, as the paper trains).
     imitation_frames: int = 0
     imitation_rounds: int = 4
+    # The policy also sees its last move (`PreviousAction`); False: RGB-D and the object alone (the policies
+    # shipped before it).
+    previous_action: bool = True
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -157,11 +161,47 @@ def make_env(episodes: list, settings: ObjectNavTrainSettings, seed: int, expert
         keep_houses=keep_houses,
     )
     gym_env = DmEnvToGym(env, keys=KEYS, info_fn=_objectnav_info, images=True)
+    if settings.previous_action:
+        gym_env = PreviousAction(gym_env)
     if expert:
         from policies.learned.imitation import ExpertLabels
 
         return ExpertLabels(gym_env)
     return gym_env
+
+
+class PreviousAction(gym.ObservationWrapper):
+    """Adds the one-hot of the last move (`policies.learned.models.PREVIOUS_ACTION`; zeros after a reset)
+    to a discrete-move env's observations, as HTP's `PPOObjectNav` feeds it. A memoryless policy that knows
+    its last turn need not undo it: without it, the imitated policy's most probable moves alternated left
+    and right on the spot (val success 0.03 against 0.44 sampling, `docs/design.md`)."""
+
+    def __init__(self, env) -> None:
+        from gymnasium import spaces
+
+        from policies.learned.models import PREVIOUS_ACTION
+
+        super().__init__(env)
+        self._n = int(env.action_space.n)
+        self._key = PREVIOUS_ACTION
+        self._last: int | None = None
+        self.observation_space = spaces.Dict(
+            {**env.observation_space.spaces, PREVIOUS_ACTION: spaces.Box(0.0, 1.0, (self._n,), np.float32)}
+        )
+
+    def reset(self, **kwargs):
+        self._last = None
+        return super().reset(**kwargs)
+
+    def step(self, action):
+        self._last = int(action)
+        return super().step(action)
+
+    def observation(self, observation: dict) -> dict:
+        one_hot = np.zeros(self._n, np.float32)
+        if self._last is not None:
+            one_hot[self._last] = 1.0
+        return {**observation, self._key: one_hot}
 
 
 def vec_env(episodes: list, settings: ObjectNavTrainSettings):
@@ -215,7 +255,7 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
         return int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
 
     env = make_env(episodes, settings, seed=settings.seed)
-    inner = env.dm_env
+    inner = env.unwrapped.dm_env
     rows = []
     try:
         for ep in episodes:  # grouped by house, so a house is built once
@@ -350,7 +390,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import sb3_run, store
     from policies.learned.imitation import rows as imitation_rows
-    from policies.learned.models import ObjectNavActor
+    from policies.learned.models import PREVIOUS_ACTION, ObjectNavActor
 
     out = Path(out)
     settings, model = sb3_run.finished_run(out, PPO, "objectnav")
@@ -359,6 +399,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "resolution": int(space["robot/rgb"].shape[-1]),
         "objects": int(space["objectgoal"].shape[0]),
         "actions": int(model.action_space.n),
+        "previous_action": PREVIOUS_ACTION in space.spaces,
     }
     actor, shipped = sb3_run.shipped_actor(ObjectNavActor, kwargs, model)
     val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
@@ -374,6 +415,8 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "robot/depth": np.zeros((1, r, r), np.uint8),
         "objectgoal": np.eye(kwargs["objects"], dtype=np.float32)[0],
     }
+    if kwargs["previous_action"]:
+        probe[PREVIOUS_ACTION] = np.zeros(kwargs["actions"], np.float32)
     torch.set_num_threads(1)
     times = []
     for _ in range(30):
@@ -440,6 +483,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="DAgger from the geodesic expert before PPO: expert-labelled env steps in all (0: PPO alone)",
     )
     p.add_argument("--imitation-rounds", type=int, default=d.imitation_rounds)
+    p.add_argument(
+        "--previous-action",
+        action=argparse.BooleanOptionalAction,
+        default=d.previous_action,
+        help="the policy also sees its last move (--no-previous-action: RGB-D and the object alone)",
+    )
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")

@@ -54,15 +54,15 @@ def test_turns_in_one_direction_go_on_until_the_target_is_centred() -> None:
     assert nav.act(_ctx(1, -60.0), K) == TURN_RIGHT
 
 
-def _untrained_ppo(tmp_path, objects: int = K + 2) -> str:
+def _untrained_ppo(tmp_path, objects: int = K + 2, previous_action: bool = False) -> str:
     import torch
 
     from policies.learned import store
     from policies.learned.models import ObjectNavActor
 
     torch.manual_seed(0)
-    kwargs = {"resolution": 40, "objects": objects, "actions": 3}
-    path = tmp_path / f"objectnav_{objects}.pt"
+    kwargs = {"resolution": 40, "objects": objects, "actions": 3, "previous_action": previous_action}
+    path = tmp_path / f"objectnav_{objects}_{previous_action}.pt"
     store.save(path, store.pack("objectnav", ObjectNavActor(**kwargs), kwargs, {}))
     return str(path)
 
@@ -97,3 +97,22 @@ def test_a_ppo_policy_for_another_k_is_refused(tmp_path) -> None:
     nav = PPOObjectNav(_untrained_ppo(tmp_path, objects=4))
     with pytest.raises(ValueError, match="trained for K = 2 targets"):
         nav.act(_ctx(0, 0.0), 0)
+
+
+def test_a_policy_that_sees_its_last_move_gets_it_from_this_approach(tmp_path) -> None:
+    from policies.htp.objectnav import PPOObjectNav
+    from policies.learned.models import PREVIOUS_ACTION
+
+    nav = PPOObjectNav(_untrained_ppo(tmp_path, previous_action=True), seed=1)
+    ctx = dataclasses.replace(
+        _ctx(0, 0.0),
+        rgb=np.zeros((256, 256, 3), np.uint8),
+        depth=np.full((256, 256), 3.0, np.float32),
+    )
+    assert nav.observation(ctx, 0)[PREVIOUS_ACTION].tolist() == [0, 0, 0]  # nothing moved yet
+    moves = [nav.act(ctx, 0) for _ in range(6)]
+    seen = nav.observation(ctx, 0)
+    assert nav.net.observation_space.contains(seen)
+    assert seen[PREVIOUS_ACTION].tolist() == np.eye(3)[moves[-1]].tolist()
+    nav.reset()  # pick-drop starts a new approach
+    assert nav.observation(ctx, 0)[PREVIOUS_ACTION].tolist() == [0, 0, 0]

@@ -143,3 +143,27 @@ def test_bad_imitation_settings_are_named():
         on.ObjectNavTrainSettings(imitation_frames=-1)
     with pytest.raises(ValueError, match="imitation_rounds"):
         on.ObjectNavTrainSettings(imitation_rounds=0)
+
+
+def test_previous_action_is_the_last_move_and_zero_after_a_reset():
+    from policies.learned.models import PREVIOUS_ACTION
+
+    settings = on.ObjectNavTrainSettings(**TINY)
+    env = on.make_env(on._episodes("val_mini", 1, 0, houses=1), settings, seed=0)
+    try:
+        obs, _ = env.reset()
+        assert env.observation_space.contains(obs) and obs[PREVIOUS_ACTION].tolist() == [0, 0, 0]
+        for move in (TURN_LEFT, FORWARD, TURN_RIGHT):
+            obs, *_ = env.step(move)
+            assert obs[PREVIOUS_ACTION].tolist() == np.eye(3)[move].tolist()
+        obs, _ = env.reset()
+        assert obs[PREVIOUS_ACTION].tolist() == [0, 0, 0]
+    finally:
+        env.close()
+    plain = on.make_env(
+        on._episodes("val_mini", 1, 0, houses=1),
+        on.ObjectNavTrainSettings(**{**TINY, "previous_action": False}),
+        seed=0,
+    )
+    assert PREVIOUS_ACTION not in plain.observation_space.spaces
+    plain.close()
