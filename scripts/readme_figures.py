@@ -278,7 +278,12 @@ def _budget(agent: str) -> str:
     nav = _card("objectnav")
     if nav is not None:
         total = nav["steps"] + (nav.get("init") or {}).get("steps", 0)
-        parts.append(f"object-nav {total:,} env steps (PPO)")
+        imitated = int(nav.get("settings", {}).get("imitation_frames", 0))
+        parts.append(
+            f"object-nav {imitated:,} env steps of DAgger, then {total:,} of PPO"
+            if imitated
+            else f"object-nav {total:,} env steps (PPO)"
+        )
     if agent == "htp-gcn" and (gcn := _card("gcn")) is not None:
         parts.append(f"GCN {gcn['steps']:,} env steps (Q-learning)")
     if agent == "htp-cnn" and (cnn := _card("exploration")) is not None:
@@ -382,7 +387,12 @@ def models_block(_: dict) -> str:
                 f"{d['val_argmax']['success']:.3f}, {d['val_argmax']['spl']:.3f}) on {v['episodes']} val starts "
                 f"1-5 m away | {s['per_house']} starts in each house "
                 f"of {s['train']} | "
-                f"{d['steps']:,} env steps (PPO), {d['minutes']} min"
+                + (
+                    f"{s['imitation_frames']:,} env steps of DAgger from a geodesic expert, then "
+                    if s.get("imitation_frames")
+                    else ""
+                )
+                + f"{d['steps']:,} env steps (PPO), {d['minutes']} min"
                 + (f", after an exported policy of {d['init']['steps']:,}" if d.get("init") else "")
                 + " | "
                 f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"

@@ -69,9 +69,9 @@ class ObjectNavTrainSettings:
     # ``imitation_rounds`` rounds, on the train episodes (0: PPO alone, as the paper trains).
     imitation_frames: int = 0
     imitation_rounds: int = 4
-    # The policy also sees its last move (`PreviousAction`); False: RGB-D and the object alone (the policies
-    # shipped before it).
-    previous_action: bool = True
+    # The policy also sees its last move (`PreviousAction`); off by default, as the shipped policy was trained
+    # (RGB-D and the object alone).
+    previous_action: bool = False
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -487,7 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--previous-action",
         action=argparse.BooleanOptionalAction,
         default=d.previous_action,
-        help="the policy also sees its last move (--no-previous-action: RGB-D and the object alone)",
+        help="the policy also sees its last move (default: RGB-D and the object alone, as the shipped policy)",
     )
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")

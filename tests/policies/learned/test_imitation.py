@@ -32,6 +32,7 @@ TINY = dict(
     eval_every=10_000,
     imitation_frames=192,
     imitation_rounds=2,
+    previous_action=True,
 )
 
 
