@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -218,6 +219,21 @@ def _concat(parts: list[dict]) -> dict:
     }
 
 
+@contextmanager
+def collecting_threads():
+    """One torch thread in the learner while the env workers step, every core again afterwards (as
+    `sb3_run.phase_threads` does for PPO): with two threads on two busy cores the policy's forward passes
+    spun, and a round collected 15 env steps/s instead of 120-170 while an evaluation shared the machine."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
 def rows(out: Path) -> list[dict]:
     path = Path(out) / "imitation.jsonl"
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()] if path.exists() else []
@@ -242,12 +258,15 @@ def imitate(
         t0 = time.monotonic()
         rng = np.random.default_rng([seed, i])
         beta = _beta(i)
-        with tqdm(
-            total=sizes[i],
-            desc=f"collect round {i + 1}/{settings.rounds} (beta {beta:g})",
-            unit="step",
-            disable=not progress,
-        ) as bar:
+        with (
+            tqdm(
+                total=sizes[i],
+                desc=f"collect round {i + 1}/{settings.rounds} (beta {beta:g})",
+                unit="step",
+                disable=not progress,
+            ) as bar,
+            collecting_threads(),
+        ):
             data = collect_round(model, vec_env, sizes[i], beta, gamma, rng, bar)
         _save_round(folder, i, data)
         parts.append({k: data[k] for k in ("obs", "expert", "returns")})

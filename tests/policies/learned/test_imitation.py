@@ -168,3 +168,14 @@ def test_previous_action_is_the_last_move_and_zero_after_a_reset():
     )
     assert PREVIOUS_ACTION not in plain.observation_space.spaces
     plain.close()
+
+
+def test_collection_runs_one_torch_thread_and_restores():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        with imitation.collecting_threads():
+            assert torch.get_num_threads() == 1
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(threads)
