@@ -222,8 +222,8 @@ def _concat(parts: list[dict]) -> dict:
 @contextmanager
 def collecting_threads():
     """One torch thread in the learner while the env workers step, every core again afterwards (as
-    `sb3_run.phase_threads` does for PPO): with two threads on two busy cores the policy's forward passes
-    spun, and a round collected 15 env steps/s instead of 120-170 while an evaluation shared the machine."""
+    `sb3_run.phase_threads` does for PPO): two threads on two busy cores spin in the policy's forward
+    passes while the workers wait (docs/design.md, "Imitation before PPO")."""
     import torch
 
     threads = torch.get_num_threads()

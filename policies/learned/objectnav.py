@@ -174,7 +174,7 @@ class PreviousAction(gym.ObservationWrapper):
     """Adds the one-hot of the last move (`policies.learned.models.PREVIOUS_ACTION`; zeros after a reset)
     to a discrete-move env's observations, as HTP's `PPOObjectNav` feeds it. A memoryless policy that knows
     its last turn need not undo it: without it, the imitated policy's most probable moves alternated left
-    and right on the spot (val success 0.03 against 0.44 sampling, `docs/design.md`)."""
+    and right on the spot (docs/design.md, "Imitation before PPO")."""
 
     def __init__(self, env) -> None:
         from gymnasium import spaces
