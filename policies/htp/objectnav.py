@@ -196,11 +196,9 @@ class PPOObjectNav(Module):
         rgb, depth = sb3_images(ctx.rgb, ctx.depth, r)
         obs = {"robot/rgb": rgb, "robot/depth": depth, "objectgoal": goal}
         if self.net.previous_action:
-            from policies.learned.models import PREVIOUS_ACTION
+            from policies.learned.models import PREVIOUS_ACTION, previous_action
 
-            obs[PREVIOUS_ACTION] = np.zeros(self.net.actions, np.float32)
-            if self._last is not None:
-                obs[PREVIOUS_ACTION][self._last] = 1.0
+            obs[PREVIOUS_ACTION] = previous_action(self._last, self.net.actions)
         return obs
 
     def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:

@@ -186,12 +186,11 @@ class _RawFloor:
         spent = {"forward": 0.0, "turn": 0.0}
         count = {"forward": 0, "turn": 0}
         self.depth_span = 0.0
+        physics = self.probe.unwrapped.dm_env.physics
         for i in range(n):
             kind = "forward" if i % 3 == 0 else "turn"
             state = self.states[i % len(self.states)]
-            spent[kind] += _time_raw_replay(
-                self.raw, self.data, state, self.substeps[kind], self.probe.unwrapped.dm_env.physics
-            )[0]
+            spent[kind] += _time_raw_replay(self.raw, self.data, state, self.substeps[kind], physics)[0]
             count[kind] += 1
             self.depth_span = max(self.depth_span, float(np.ptp(self.raw.depth_m)))
         return {k: 1e3 * spent[k] / max(count[k], 1) for k in spent}

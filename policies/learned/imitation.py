@@ -36,6 +36,7 @@ from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
 
 EXPERT_KEY = "expert_action"
 FOLDER = "imitation"
+ROWS = "imitation.jsonl"
 
 
 def expert_move(
@@ -66,9 +67,14 @@ def expert_move(
 
 class ExpertLabels(gym.Wrapper):
     """Adds the expert's move for the current state (`expert_move`) to the info of every reset and step of
-    an ObjectNav Gymnasium env (`mjhot.gym.DmEnvToGym` over ObjectNav, one house or several)."""
+    an ObjectNav Gymnasium env (`mjhot.gym.DmEnvToGym` over ObjectNav, one house or several), while
+    ``labelling`` (the trainer turns it off for PPO, which reads no label: a label costs about 4% of a step)."""
+
+    labelling = True
 
     def _label(self, info: dict) -> dict:
+        if not self.labelling:
+            return info
         inner = self.env.unwrapped.dm_env
         task, physics = inner.task, inner.physics
         field = task.geodesics.field(task.episode.target_xy)
@@ -101,7 +107,7 @@ def _round_frames(settings: ImitationSettings) -> list[int]:
 
 
 def _beta(round_index: int) -> float:
-    return 1.0 if round_index == 0 else 0.5**round_index
+    return 0.5**round_index
 
 
 def collect_round(
@@ -235,7 +241,7 @@ def collecting_threads():
 
 
 def rows(out: Path) -> list[dict]:
-    path = Path(out) / "imitation.jsonl"
+    path = Path(out) / ROWS
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()] if path.exists() else []
 
 
@@ -289,7 +295,7 @@ def imitate(
             "val": validate(model),
             "minutes": round((time.monotonic() - t0) / 60, 2),
         }
-        with (Path(out) / "imitation.jsonl").open("a") as f:
+        with (Path(out) / ROWS).open("a") as f:
             f.write(json.dumps(row) + "\n")
         done.append(row)
     return done

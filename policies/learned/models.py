@@ -136,6 +136,14 @@ class AutoEncoder(nn.Module):
 PREVIOUS_ACTION = "prev_action"  # one-hot of the policy's last move in this approach (zeros at its start)
 
 
+def previous_action(last: int | None, actions: int) -> np.ndarray:
+    """The `PREVIOUS_ACTION` observation: the one-hot of ``last`` over ``actions`` moves, zeros for None."""
+    out = np.zeros(actions, np.float32)
+    if last is not None:
+        out[last] = 1.0
+    return out
+
+
 class ObjectNavActor(nn.Module):
     """The object-navigation policy `mjhot train objectnav` trains, as shipped: SB3's
     `MultiInputActorCriticPolicy` (a NatureCNN per image, the vectors through a flatten, shared MLP heads)

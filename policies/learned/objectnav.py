@@ -198,10 +198,9 @@ class PreviousAction(gym.ObservationWrapper):
         return super().step(action)
 
     def observation(self, observation: dict) -> dict:
-        one_hot = np.zeros(self._n, np.float32)
-        if self._last is not None:
-            one_hot[self._last] = 1.0
-        return {**observation, self._key: one_hot}
+        from policies.learned.models import previous_action
+
+        return {**observation, self._key: previous_action(self._last, self._n)}
 
 
 def vec_env(episodes: list, settings: ObjectNavTrainSettings):
@@ -308,6 +307,8 @@ def train(
                 warm_start(model, settings.init, out)
             if settings.imitation_frames:
                 imitate(model, env, settings, out, val_eps, progress)
+        if settings.imitation_frames:  # the expert's labels are for the rounds alone: PPO's steps skip them
+            env.set_attr("labelling", False)
         start, finished = sb3_run.learn(
             model,
             settings,

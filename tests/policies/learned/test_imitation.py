@@ -14,26 +14,18 @@ from mjhot.grid import OccupancyGrid
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
 from policies.learned import imitation
 from policies.learned import objectnav as on
+from tests.policies.learned.test_objectnav_training import TINY as PPO_TINY
 
 TURN = math.radians(30)
-TINY = dict(
-    steps=32,
-    train="train_mini",
-    val="val_mini",
-    houses=1,
-    per_house=3,
-    val_per_house=1,
-    max_steps=16,
-    resolution=40,
-    workers=1,
-    n_steps=32,
-    batch=16,
-    checkpoint_every=32,
-    eval_every=10_000,
-    imitation_frames=192,
-    imitation_rounds=2,
-    previous_action=True,
-)
+# The object-nav trainer's tiny run, with half its PPO steps, one val episode and two DAgger rounds.
+TINY = {
+    **PPO_TINY,
+    "steps": 32,
+    "val_per_house": 1,
+    "imitation_frames": 192,
+    "imitation_rounds": 2,
+    "previous_action": True,
+}
 
 
 def _field(wall: bool):
@@ -69,6 +61,19 @@ def test_expert_goes_around_a_wall():
         if math.hypot(pose[0] - 5.0, pose[1] - 3.0) < 0.3:
             break
     assert math.hypot(pose[0] - 5.0, pose[1] - 3.0) < 0.3
+
+
+def test_labels_stop_when_labelling_is_off():
+    settings = on.ObjectNavTrainSettings(**TINY)
+    env = on.make_env(on._episodes("val_mini", 1, 0, houses=1), settings, seed=0, expert=True)
+    try:
+        _, info = env.reset()
+        assert imitation.EXPERT_KEY in info
+        env.labelling = False  # as the trainer sets it on its workers before PPO (VecEnv.set_attr)
+        _, _, _, _, info = env.step(FORWARD)
+        assert imitation.EXPERT_KEY not in info
+    finally:
+        env.close()
 
 
 def test_expert_labels_solve_an_objectnav_episode():
