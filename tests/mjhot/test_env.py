@@ -1,18 +1,24 @@
 """`HouseSwitchingEnvironment`: houses kept open are reused, not rebuilt, and give the same episodes as
 rebuilt ones; bad settings are named."""
 
+import dataclasses
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from mjhot.env import HouseSwitchingEnvironment
+from mjhot.episodes.dataset import load_dataset
 from mjhot.robot import CameraConfig
 from mjhot.tasks.objectnav import make_objectnav_env, objectnav_episodes
 
 
 def _episodes():
-    eps = objectnav_episodes("val_mini", per_house=2, seed=0)
-    houses = list(dict.fromkeys((e.house_size, e.house_seed) for e in eps if e.house_size == "small"))[:2]
-    return [e for e in eps if (e.house_size, e.house_seed) in houses]
+    """Two ObjectNav episodes in each of two small val houses (only those two houses are built)."""
+    ds = load_dataset("val_mini")
+    houses = list(dict.fromkeys((e.house_size, e.house_seed) for e in ds.episodes if e.house_size == "small"))[:2]
+    ds = dataclasses.replace(ds, episodes=[e for e in ds.episodes if (e.house_size, e.house_seed) in houses])
+    return objectnav_episodes(ds, per_house=2, seed=0)
 
 
 def _run(keep: int, episodes: list, monkeypatch) -> tuple[list, int]:
@@ -52,5 +58,6 @@ def test_kept_houses_are_reused_and_replay_the_same(monkeypatch):
 
 
 def test_bad_keep_houses_is_named():
+    episode = SimpleNamespace(house_size="small", house_seed=0)
     with pytest.raises(ValueError, match="keep_houses"):
-        HouseSwitchingEnvironment(_episodes(), lambda house, eps: None, keep_houses=0)
+        HouseSwitchingEnvironment([episode], lambda house, eps: None, keep_houses=0)
