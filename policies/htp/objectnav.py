@@ -162,9 +162,10 @@ class PPOObjectNav(Module):
     """The paper's object navigation: the PPO policy `mjhot train objectnav` trains (checkpoint
     ``objectnav``, `policies.learned.store`), fed the frame as its training env feeds it (`mjhot.gym`:
     RGB and depth channel-first, depth as uint8 over 0..10 m, at the policy's resolution) and the target's
-    one-hot (and, for a policy trained with it, the one-hot of its last move since the approach began). It
-    never gives up: pick-drop's step budget t_p ends a failed approach. Actions are sampled
-    from the policy with this module's generator (``deterministic``: the most probable action)."""
+    one-hot (and, for a policy trained with it, the one-hot of its last move since the approach began; a
+    recurrent policy carries its state from the approach's start). It never gives up: pick-drop's step
+    budget t_p ends a failed approach. Actions are sampled from the policy with this module's generator
+    (``deterministic``: the most probable action)."""
 
     name = "ppo"
 
@@ -178,9 +179,11 @@ class PPOObjectNav(Module):
         self.net, self.card = store.load("objectnav", checkpoint)
         self.deterministic = bool(deterministic)
         self._last: int | None = None  # this approach's last move, for a policy that sees it
+        self._state = None  # a recurrent policy's state over this approach (None: its start)
 
     def reset(self) -> None:
-        self._last = None  # a new approach (pick-drop's start): as after the training env's reset
+        # A new approach (pick-drop's start): as after the training env's reset.
+        self._last, self._state = None, None
 
     def observation(self, ctx: StepContext, target: int) -> dict[str, np.ndarray]:
         from mjhot.gym import sb3_images
@@ -202,7 +205,7 @@ class PPOObjectNav(Module):
         return obs
 
     def act(self, ctx: StepContext, target: int, hint: np.ndarray | None = None) -> int | None:
-        p = self.net.probabilities(self.observation(ctx, target))
+        p, self._state = self.net.step(self.observation(ctx, target), self._state)
         action = int(np.argmax(p)) if self.deterministic else int(self.rng.choice(len(p), p=p / p.sum()))
         self._last = action
         return action

@@ -208,6 +208,8 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     runs = card.get("runs", [])
     imitated = card.get("imitation") or []
     houses = f" (its first {s['houses']} houses)" if s["houses"] else ""
+    lstm = s.get("lstm_hidden", 0)
+    algorithm = f"sb3-contrib RecurrentPPO (an LSTM of {lstm} units)" if lstm else "SB3 PPO"
     lines = [
         '# The object-navigation policy (`object_nav="ppo"`)',
         "",
@@ -217,7 +219,8 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1)",
-        f"- Training: SB3 PPO, {card['steps']:,} env steps, {s['workers']} workers x {s['n_steps']} steps a rollout, "
+        f"- Training: {algorithm}, "
+        f"{card['steps']:,} env steps, {s['workers']} workers x {s['n_steps']} steps a rollout, "
         f"mini-batch {s['batch']}, {s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy "
         f"{s['ent_coef']}; {card['minutes']} minutes over {len(runs)} invocation(s) on "
         f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
@@ -235,7 +238,8 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
             [
                 f"- Imitation before PPO: DAgger from the geodesic expert (`policies.learned.imitation`: privileged, "
                 f"train houses only), {s['imitation_frames']:,} expert-labelled env steps over "
-                f"{s['imitation_rounds']} rounds ({sum(r['minutes'] for r in imitated):.1f} minutes); PPO starts "
+                f"{s['imitation_rounds']} rounds ({sum(r['minutes'] for r in imitated):.1f} minutes; images "
+                f"shifted by up to {s.get('imitation_shift', 0)} px in the fit); PPO starts "
                 f"from the policy of the last round; {s['imitation_frames'] + card['steps']:,} env steps in all"
             ]
             if imitated

@@ -14,6 +14,12 @@ trains the policy on all of it: cross-entropy of the policy's action distributio
 and the value head against the discounted return of eq. (2) the rollout received (so the critic PPO starts
 from is not random: a random critic's advantages would undo the imitation in PPO's first updates).
 
+A recurrent policy (RecurrentPPO's LSTM policy) carries its state through a round's episodes while it
+collects, whoever drives, and is fitted on stretches of ``sequence`` consecutive frames of one env (its state
+reset where an episode starts, and at the start of each stretch), so it learns from what it saw before a frame,
+not the frame alone: out of sight of the object, which way the expert goes depends on the map, and one frame
+does not tell it.
+
 Resumable: each round's frames (``imitation/round_<i>.npz``) and the policy after it (``imitation/policy.pt``)
 are written before the next round starts; ``imitation.jsonl`` holds one row per round (frames, beta, loss,
 agreement with the expert, val success). A rerun picks up after the last finished round.
@@ -27,12 +33,16 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
 
 from mjhot.geodesic import GeodesicField
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
+
+if TYPE_CHECKING:
+    import torch
 
 EXPERT_KEY = "expert_action"
 FOLDER = "imitation"
@@ -99,6 +109,10 @@ class ImitationSettings:
     batch: int = 256
     lr: float = 5e-4
     value_weight: float = 0.5
+    sequence: int = 32  # frames per fitted stretch, for a recurrent policy (a batch holds batch // sequence)
+    # Each fitted image moved by up to this many pixels (edges repeated; RGB and depth together, one offset per
+    # stretch): without it the policy learnt its train frames and lost the expert on val (docs/design.md).
+    shift: int = 4
 
 
 def _round_frames(settings: ImitationSettings) -> list[int]:
@@ -119,6 +133,12 @@ def collect_round(
     import torch
 
     n = vec_env.num_envs
+    policy = model.policy
+    recurrent = is_recurrent(policy)
+    if recurrent:
+        lstm = policy.lstm_actor
+        zeros = torch.zeros(lstm.num_layers, n, lstm.hidden_size, device=policy.device)
+        state = (zeros, zeros)
     inner = vec_env.unwrapped  # the reset infos live on the innermost VecEnv, not on VecMonitor
     obs = vec_env.reset()
     labels = np.array([info[EXPERT_KEY] for info in inner.reset_infos], dtype=np.int64)
@@ -128,18 +148,26 @@ def collect_round(
     expert = np.empty((steps, n), dtype=np.int64)
     rewards = np.empty((steps, n), dtype=np.float32)
     dones = np.empty((steps, n), dtype=bool)
+    starts = np.empty((steps, n), dtype=bool)
+    start = np.ones(n, dtype=bool)
     successes = []
     for t in range(steps):
         for k in keys:
             store[k][t] = obs[k]
-        expert[t] = labels
+        expert[t], starts[t] = labels, start
         with torch.no_grad():
-            tensors, _ = model.policy.obs_to_tensor(obs)
-            probs = model.policy.get_distribution(tensors).distribution.probs.cpu().numpy()
+            tensors, _ = policy.obs_to_tensor(obs)
+            if recurrent:  # the state follows every frame, whoever drives
+                flags = torch.as_tensor(start, dtype=torch.float32, device=policy.device)
+                dist, state = policy.get_distribution(tensors, state, flags)
+            else:
+                dist = policy.get_distribution(tensors)
+            probs = dist.distribution.probs.cpu().numpy()
         sampled = np.array([rng.choice(p.size, p=p / p.sum()) for p in probs])
         actions = np.where(rng.random(n) < beta, labels, sampled)
         obs, reward, done, infos = vec_env.step(actions)
         rewards[t], dones[t] = reward, done
+        start = np.asarray(done, dtype=bool)
         labels = np.empty(n, dtype=np.int64)
         for i, info in enumerate(infos):
             # A finished episode's next observation is the new episode's first: its label is the reset's.
@@ -158,33 +186,120 @@ def collect_round(
         "obs": flat,
         "expert": expert.reshape(-1)[:frames],
         "returns": returns.reshape(-1)[:frames],
+        "start": starts.reshape(-1)[:frames],  # frame t * envs + i is env i's t-th
+        "envs": n,
         "episodes": len(successes),
         "success": float(np.mean(successes)) if successes else float("nan"),
     }
 
 
+def is_recurrent(policy) -> bool:
+    """Whether ``policy`` is sb3-contrib's recurrent actor-critic (an LSTM between features and heads)."""
+    return hasattr(policy, "lstm_actor")
+
+
+def sequences(data: dict, length: int) -> np.ndarray:
+    """(stretches, ``length``) frame indices into ``data`` (all rounds, `_concat`): consecutive frames of one
+    env of one round (frame t * envs + i of a round is env i's t-th), the last incomplete stretch of each
+    dropped."""
+    out, offset = [], 0
+    for frames, envs in zip(data["frames"], data["envs"], strict=True):
+        for i in range(envs):
+            stream = offset + np.arange(i, frames, envs)
+            whole = len(stream) // length * length
+            if whole:
+                out.append(stream[:whole].reshape(-1, length))
+        offset += frames
+    return np.concatenate(out) if out else np.empty((0, length), dtype=np.int64)
+
+
+def fit_batches(data: dict, settings: ImitationSettings, recurrent: bool) -> int:
+    """The mini-batches `fit` runs on ``data``, for its progress bar."""
+    if recurrent:
+        per = max(settings.batch // settings.sequence, 1)
+        return settings.epochs * math.ceil(len(sequences(data, settings.sequence)) / per)
+    return settings.epochs * math.ceil(len(data["expert"]) / settings.batch)
+
+
+IMAGE_KEYS = ("robot/rgb", "robot/depth")
+
+
+def random_shift(images: torch.Tensor, offsets: torch.Tensor, pad: int) -> torch.Tensor:
+    """``images`` (N, C, H, W) each moved by ``offsets`` (N, 2: rows, columns, in 0..2 ``pad``) within a border
+    of ``pad`` repeated edge pixels (DrQ's random shift, Kostrikov et al. 2020), in the images' dtype."""
+    import torch
+    import torch.nn.functional as F
+
+    n, c, h, w = images.shape
+    padded = F.pad(images.float(), (pad, pad, pad, pad), mode="replicate")
+    rows = offsets[:, 0, None] + torch.arange(h, device=images.device)
+    cols = offsets[:, 1, None] + torch.arange(w, device=images.device)
+    batch = torch.arange(n, device=images.device)[:, None, None, None]
+    channel = torch.arange(c, device=images.device)[None, :, None, None]
+    return padded[batch, channel, rows[:, None, :, None], cols[:, None, None, :]].to(images.dtype)
+
+
+def _heads(policy, obs, starts, n_seq: int):
+    """Action logits and values of ``policy`` on a batch of observations: one frame each for a feed-forward
+    policy; for a recurrent one ``n_seq`` stretches laid end to end, each from a zero state and reset at its
+    episode starts (what sb3-contrib's ``evaluate_actions`` does, returning the logits it does not)."""
+    import torch
+
+    features = policy.extract_features(obs)
+    if not is_recurrent(policy):
+        latent_pi, latent_vf = policy.mlp_extractor(features)
+        return policy.action_net(latent_pi), policy.value_net(latent_vf).flatten()
+    pi_features, vf_features = (features, features) if policy.share_features_extractor else features
+    lstm = policy.lstm_actor
+    zeros = torch.zeros(lstm.num_layers, n_seq, lstm.hidden_size, device=policy.device)
+    # `_process_sequence` is sb3-contrib's (pinned in constraints.txt): stretch-major frames, episode resets.
+    latent_pi, _ = policy._process_sequence(pi_features, (zeros, zeros), starts, lstm)
+    if policy.lstm_critic is not None:
+        latent_vf, _ = policy._process_sequence(vf_features, (zeros, zeros), starts, policy.lstm_critic)
+    elif policy.shared_lstm:
+        latent_vf = latent_pi.detach()
+    else:
+        latent_vf = policy.critic(vf_features)
+    logits = policy.action_net(policy.mlp_extractor.forward_actor(latent_pi))
+    return logits, policy.value_net(policy.mlp_extractor.forward_critic(latent_vf)).flatten()
+
+
 def fit(model, data: dict, settings: ImitationSettings, rng: np.random.Generator, progress=None) -> dict:
     """``settings.epochs`` passes of cross-entropy (policy vs the expert's move) plus ``value_weight`` x the
-    value's squared error against the returns, over ``data`` (all rounds so far) in shuffled mini-batches."""
+    value's squared error against the returns, over ``data`` (all rounds so far) in shuffled mini-batches:
+    of frames for a feed-forward policy, of ``settings.sequence``-frame stretches (`sequences`) for a
+    recurrent one; each image moved by up to ``settings.shift`` pixels (`random_shift`)."""
     import torch
     import torch.nn.functional as F
 
     policy = model.policy
+    recurrent = is_recurrent(policy)
     policy.set_training_mode(True)
     optimiser = torch.optim.Adam(policy.parameters(), lr=settings.lr)
-    n = len(data["expert"])
+    if recurrent:
+        units, per = sequences(data, settings.sequence), max(settings.batch // settings.sequence, 1)
+    else:
+        units, per = np.arange(len(data["expert"]))[:, None], settings.batch
     losses, agree = [], []
     for _ in range(settings.epochs):
-        order = rng.permutation(n)
-        for lo in range(0, n, settings.batch):
-            idx = np.sort(order[lo : lo + settings.batch])
+        order = rng.permutation(len(units))
+        for lo in range(0, len(units), per):
+            chosen = units[order[lo : lo + per]]
+            idx = chosen.reshape(-1) if recurrent else np.sort(chosen.reshape(-1))
             obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in data["obs"].items()})
+            if settings.shift:  # one offset per unit (a frame, or a whole stretch), the same for RGB and depth
+                offsets = rng.integers(0, 2 * settings.shift + 1, size=(len(chosen), 2))
+                offsets = torch.as_tensor(np.repeat(offsets, chosen.shape[1], axis=0), device=policy.device)
+                for k in IMAGE_KEYS:
+                    obs[k] = random_shift(obs[k], offsets, settings.shift)
             target = torch.as_tensor(data["expert"][idx], device=policy.device)
             returns = torch.as_tensor(data["returns"][idx], device=policy.device)
-            features = policy.extract_features(obs)
-            latent_pi, latent_vf = policy.mlp_extractor(features)
-            logits = policy.action_net(latent_pi)
-            value = policy.value_net(latent_vf).flatten()
+            starts = None
+            if recurrent:
+                flags = data["start"][chosen].astype(np.float32)
+                flags[:, 0] = 1.0  # each stretch starts from a zero state
+                starts = torch.as_tensor(flags.reshape(-1), device=policy.device)
+            logits, value = _heads(policy, obs, starts, len(chosen))
             ce = F.cross_entropy(logits, target)
             loss = ce + settings.value_weight * F.mse_loss(value, returns)
             optimiser.zero_grad()
@@ -203,7 +318,12 @@ def fit(model, data: dict, settings: ImitationSettings, rng: np.random.Generator
 def _save_round(folder: Path, i: int, data: dict) -> None:
     tmp = folder / f"round_{i}.tmp.npz"
     np.savez_compressed(
-        tmp, expert=data["expert"], returns=data["returns"], **{f"obs:{k}": v for k, v in data["obs"].items()}
+        tmp,
+        expert=data["expert"],
+        returns=data["returns"],
+        start=data["start"],
+        envs=np.int64(data["envs"]),
+        **{f"obs:{k}": v for k, v in data["obs"].items()},
     )
     tmp.replace(folder / f"round_{i}.npz")
 
@@ -213,14 +333,21 @@ def _load_round(folder: Path, i: int) -> dict:
         return {
             "expert": z["expert"],
             "returns": z["returns"],
+            # Rounds saved before the recurrent fit (no stream layout) serve a feed-forward fit alone.
+            "start": z["start"] if "start" in z.files else np.zeros(len(z["expert"]), dtype=bool),
+            "envs": int(z["envs"]) if "envs" in z.files else 1,
             "obs": {k[4:]: z[k] for k in z.files if k.startswith("obs:")},
         }
 
 
 def _concat(parts: list[dict]) -> dict:
+    """All rounds' frames end to end; ``frames`` and ``envs`` per round say where each env's stream is."""
     return {
         "expert": np.concatenate([p["expert"] for p in parts]),
         "returns": np.concatenate([p["returns"] for p in parts]),
+        "start": np.concatenate([p["start"] for p in parts]),
+        "frames": [len(p["expert"]) for p in parts],
+        "envs": [p["envs"] for p in parts],
         "obs": {k: np.concatenate([p["obs"][k] for p in parts]) for k in parts[0]["obs"]},
     }
 
@@ -275,9 +402,9 @@ def imitate(
         ):
             data = collect_round(model, vec_env, sizes[i], beta, gamma, rng, bar)
         _save_round(folder, i, data)
-        parts.append({k: data[k] for k in ("obs", "expert", "returns")})
+        parts.append({k: data[k] for k in ("obs", "expert", "returns", "start", "envs")})
         every = _concat(parts)
-        batches = settings.epochs * math.ceil(len(every["expert"]) / settings.batch)
+        batches = fit_batches(every, settings, is_recurrent(model.policy))
         with tqdm(
             total=batches, desc=f"imitate round {i + 1}/{settings.rounds}", unit="batch", disable=not progress
         ) as bar:

@@ -146,19 +146,27 @@ def previous_action(last: int | None, actions: int) -> np.ndarray:
 
 class ObjectNavActor(nn.Module):
     """The object-navigation policy `mjhot train objectnav` trains, as shipped: SB3's
-    `MultiInputActorCriticPolicy` (a NatureCNN per image, the vectors through a flatten, shared MLP heads)
-    over the observation space of the training env (`mjhot.gym`: ``robot/rgb`` (3, R, R) uint8,
-    ``robot/depth`` (1, R, R) uint8 over 0..10 m, ``objectgoal`` one-hot over the K + 2 objects, and with
-    ``previous_action`` the one-hot of its last move, `PREVIOUS_ACTION`), rebuilt from these plain arguments so
-    a checkpoint needs no pickled spaces."""
+    `MultiInputActorCriticPolicy` (a NatureCNN per image, the vectors through a flatten, shared MLP heads), or
+    with ``lstm_hidden`` > 0 sb3-contrib's recurrent one (the same features through an LSTM of that many units
+    for the actor and another for the critic, as `RecurrentPPO`'s ``MultiInputLstmPolicy`` builds it), over
+    the observation space of the training env (`mjhot.gym`: ``robot/rgb`` (3, R, R) uint8, ``robot/depth``
+    (1, R, R) uint8 over 0..10 m, ``objectgoal`` one-hot over the K + 2 objects, and with ``previous_action``
+    the one-hot of its last move, `PREVIOUS_ACTION`), rebuilt from these plain arguments so a checkpoint needs
+    no pickled spaces. `step` is the one way to act for both kinds: it carries the recurrent state."""
 
-    def __init__(self, resolution: int = 64, objects: int = 6, actions: int = 3, previous_action: bool = False) -> None:
+    def __init__(
+        self,
+        resolution: int = 64,
+        objects: int = 6,
+        actions: int = 3,
+        previous_action: bool = False,
+        lstm_hidden: int = 0,
+    ) -> None:
         super().__init__()
         from gymnasium import spaces
-        from stable_baselines3.common.policies import MultiInputActorCriticPolicy
 
         self.resolution, self.objects, self.actions = int(resolution), int(objects), int(actions)
-        self.previous_action = bool(previous_action)
+        self.previous_action, self.lstm_hidden = bool(previous_action), int(lstm_hidden)
         r = self.resolution
         keys = {
             "objectgoal": spaces.Box(0.0, 1.0, (self.objects,), np.float32),
@@ -168,19 +176,70 @@ class ObjectNavActor(nn.Module):
         if self.previous_action:
             keys[PREVIOUS_ACTION] = spaces.Box(0.0, 1.0, (self.actions,), np.float32)
         self.observation_space = spaces.Dict(keys)
-        self.policy = MultiInputActorCriticPolicy(
-            self.observation_space, spaces.Discrete(self.actions), lr_schedule=lambda _: 0.0
-        )
+        if self.lstm_hidden:
+            from sb3_contrib.common.recurrent.policies import RecurrentMultiInputActorCriticPolicy
+
+            self.policy = RecurrentMultiInputActorCriticPolicy(
+                self.observation_space,
+                spaces.Discrete(self.actions),
+                lr_schedule=lambda _: 0.0,
+                **objectnav_lstm_kwargs(self.lstm_hidden),
+            )
+        else:
+            from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+
+            self.policy = MultiInputActorCriticPolicy(
+                self.observation_space, spaces.Discrete(self.actions), lr_schedule=lambda _: 0.0
+            )
+
+    @property
+    def recurrent(self) -> bool:
+        return self.lstm_hidden > 0
 
     def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
-        """Action logits, (B, actions), from a batch of observations as tensors (images still uint8)."""
+        """Action logits, (B, actions), from a batch of observations as tensors (images still uint8), each the
+        first of its episode for a recurrent policy."""
+        if self.recurrent:
+            n = next(iter(obs.values())).shape[0]
+            zeros = torch.zeros(self.policy.lstm_actor.num_layers, n, self.lstm_hidden)
+            dist, _ = self.policy.get_distribution(obs, (zeros, zeros), torch.ones(n))
+            return dist.distribution.logits
         return self.policy.get_distribution(obs).distribution.logits
 
+    def step(self, obs: dict[str, np.ndarray], state=None) -> tuple[np.ndarray, object]:
+        """The action probabilities for one observation as the env gives it and the state for the next one
+        (`policy_step`)."""
+        return policy_step(self.policy, obs, state)
+
     def probabilities(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """The action probabilities for one observation as the env gives it (numpy arrays, no batch axis)."""
-        with torch.no_grad():
-            tensors, _ = self.policy.obs_to_tensor(obs)
-            return self.policy.get_distribution(tensors).distribution.probs[0].numpy()
+        """The action probabilities for one observation of a feed-forward policy (a recurrent one needs its
+        state: `step`)."""
+        if self.recurrent:
+            raise TypeError("a recurrent object-nav policy carries a state between frames: call step(obs, state)")
+        return self.step(obs)[0]
+
+
+def policy_step(policy, obs: dict[str, np.ndarray], state=None) -> tuple[np.ndarray, object]:
+    """One step of an SB3 actor-critic ``policy`` (feed-forward, or sb3-contrib's recurrent one) on one
+    observation (numpy arrays, no batch axis): the action probabilities and the state to pass with the next
+    observation of the episode. ``state`` None starts an episode; a feed-forward policy's state stays None."""
+    with torch.no_grad():
+        tensors, _ = policy.obs_to_tensor(obs)
+        if not hasattr(policy, "lstm_actor"):
+            return policy.get_distribution(tensors).distribution.probs[0].cpu().numpy(), None
+        start = torch.ones(1, device=policy.device) if state is None else torch.zeros(1, device=policy.device)
+        if state is None:
+            lstm = policy.lstm_actor
+            zeros = torch.zeros(lstm.num_layers, 1, lstm.hidden_size, device=policy.device)
+            state = (zeros, zeros)
+        dist, state = policy.get_distribution(tensors, state, start)
+        return dist.distribution.probs[0].cpu().numpy(), state
+
+
+def objectnav_lstm_kwargs(lstm_hidden: int) -> dict:
+    """The recurrent object-nav policy's LSTM settings, one home for the trainer's RecurrentPPO and the
+    shipped `ObjectNavActor`: one layer of ``lstm_hidden`` units, a separate LSTM for the critic."""
+    return {"lstm_hidden_size": int(lstm_hidden), "n_lstm_layers": 1, "shared_lstm": False, "enable_critic_lstm": True}
 
 
 class FlatActor(nn.Module):

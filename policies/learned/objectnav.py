@@ -69,9 +69,14 @@ class ObjectNavTrainSettings:
     # ``imitation_rounds`` rounds, on the train episodes (0: PPO alone, as the paper trains).
     imitation_frames: int = 0
     imitation_rounds: int = 4
+    imitation_shift: int = 4  # px each fitted image is moved by at most (`imitation.random_shift`; 0: none)
     # The policy also sees its last move (`PreviousAction`); off by default, as the shipped policy was trained
     # (RGB-D and the object alone).
     previous_action: bool = False
+    # An LSTM of this many units between the features and the heads (sb3-contrib's RecurrentPPO; the DAgger
+    # rounds then fit whole stretches of episodes); 0: the feed-forward policy the shipped one is.
+    lstm_hidden: int = 0
+    lstm_sequence: int = 32  # the DAgger fit's sequence length (frames), for a recurrent policy
 
     # What may differ between a run and its resumption (the budget and the schedule of side work).
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -84,6 +89,10 @@ class ObjectNavTrainSettings:
             )
         if self.imitation_frames < 0:
             raise ValueError(f"imitation_frames must be 0 (no imitation) or positive, got {self.imitation_frames}")
+        if self.imitation_shift < 0:
+            raise ValueError(f"imitation_shift must be 0 (no shift) or a number of pixels, got {self.imitation_shift}")
+        if self.lstm_hidden < 0:
+            raise ValueError(f"lstm_hidden must be 0 (a feed-forward policy) or positive, got {self.lstm_hidden}")
         for name in (
             "steps",
             "per_house",
@@ -94,6 +103,7 @@ class ObjectNavTrainSettings:
             "batch",
             "epochs",
             "imitation_rounds",
+            "lstm_sequence",
         ):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
@@ -217,27 +227,37 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     return sb3_run.vec_env(factories)
 
 
-def _probabilities(model):
-    """The action probabilities of one observation under ``model``: an `ObjectNavActor` or SB3's PPO."""
-    if hasattr(model, "probabilities"):
-        return model.probabilities
-    import torch
+def _stepper(model):
+    """``(obs, state) -> (probabilities, state)`` for one observation under ``model``: an `ObjectNavActor`, or
+    SB3's PPO / sb3-contrib's RecurrentPPO during training (`policies.learned.models.policy_step`)."""
+    from policies.learned.models import policy_step
 
-    def probabilities(obs: dict) -> np.ndarray:
-        with torch.no_grad():
-            tensors, _ = model.policy.obs_to_tensor(obs)
-            return model.policy.get_distribution(tensors).distribution.probs[0].cpu().numpy()
+    if hasattr(model, "step") and hasattr(model, "lstm_hidden"):
+        return model.step
+    return lambda obs, state: policy_step(model.policy, obs, state)
 
-    return probabilities
+
+def algorithm(settings: ObjectNavTrainSettings):
+    """The SB3 algorithm class and its policy for ``settings``: PPO with SB3's multi-input policy, or with
+    ``lstm_hidden`` sb3-contrib's RecurrentPPO with its LSTM policy."""
+    if settings.lstm_hidden:
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO, "MultiInputLstmPolicy"
+    from stable_baselines3 import PPO
+
+    return PPO, "MultiInputPolicy"
 
 
 def make_ppo(env, settings: ObjectNavTrainSettings, tensorboard_log: str | None = None):
-    """A fresh SB3 PPO with ``settings``' hyper-parameters on ``env`` (the trainer's and the benchmark's)."""
-    from stable_baselines3 import PPO
-
+    """A fresh SB3 PPO (RecurrentPPO with ``lstm_hidden``) with ``settings``' hyper-parameters on ``env`` (the
+    trainer's and the benchmark's)."""
+    from policies.learned.models import objectnav_lstm_kwargs
     from policies.learned.sb3_run import make_model
 
-    return make_model(PPO, "MultiInputPolicy", env, settings, tensorboard_log)
+    cls, policy = algorithm(settings)
+    extra = {"policy_kwargs": objectnav_lstm_kwargs(settings.lstm_hidden)} if settings.lstm_hidden else {}
+    return make_model(cls, policy, env, settings, tensorboard_log, **extra)
 
 
 def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
@@ -246,12 +266,8 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
     default, or (``sample_seed=None``) its most probable action."""
     from mjhot.env import HouseSwitchingEnvironment
 
-    probabilities = _probabilities(model)
+    step = _stepper(model)
     rng = None if sample_seed is None else np.random.default_rng(sample_seed)
-
-    def act(obs: dict) -> int:
-        p = probabilities(obs)
-        return int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
 
     env = make_env(episodes, settings, seed=settings.seed)
     inner = env.unwrapped.dm_env
@@ -260,9 +276,11 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
         for ep in episodes:  # grouped by house, so a house is built once
             (inner if isinstance(inner, HouseSwitchingEnvironment) else inner.task).set_next_episode(ep)
             obs, _ = env.reset()
-            done = False
+            done, state = False, None
             while not done:
-                obs, _, terminated, truncated, _ = env.step(act(obs))
+                p, state = step(obs, state)
+                action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
+                obs, _, terminated, truncated, _ = env.step(action)
                 done = terminated or truncated
             rows.append(inner.task.episode_metrics())
     finally:
@@ -288,8 +306,6 @@ def train(
     progress: bool = True,
 ) -> dict:
     """Train (or resume) into ``out``; returns a summary (see the module docstring)."""
-    from stable_baselines3 import PPO
-
     from policies.learned import sb3_run
 
     out = open_run(out, settings, "objectnav", fresh)
@@ -300,7 +316,7 @@ def train(
     env = vec_env(train_eps, settings)
     try:
         if ckpt.exists() and not fresh:
-            model = PPO.load(ckpt, env=env, device=settings.device)
+            model = algorithm(settings)[0].load(ckpt, env=env, device=settings.device)
         else:
             model = make_ppo(env, settings, tensorboard_log=str(out / "tb"))
             if settings.init:
@@ -344,7 +360,12 @@ def imitate(model, env, settings: ObjectNavTrainSettings, out: Path, val_eps: li
     return imitation.imitate(
         model,
         env,
-        imitation.ImitationSettings(frames=settings.imitation_frames, rounds=settings.imitation_rounds),
+        imitation.ImitationSettings(
+            frames=settings.imitation_frames,
+            rounds=settings.imitation_rounds,
+            sequence=settings.lstm_sequence,
+            shift=settings.imitation_shift,
+        ),
         out,
         gamma=settings.gamma,
         seed=settings.seed,
@@ -363,6 +384,12 @@ def warm_start(model, init: str, out: Path) -> dict:
 
     path = store.checkpoint_path("objectnav") if init == "shipped" else Path(init)
     actor, card = store.load("objectnav", path)
+    lstm = model.policy.lstm_actor.hidden_size if hasattr(model.policy, "lstm_actor") else 0
+    if actor.lstm_hidden != lstm:
+        raise ValueError(
+            f"--init {path}: its policy has an LSTM of {actor.lstm_hidden} units (0: none), this run's "
+            f"--lstm-hidden is {lstm}; train with the checkpoint's"
+        )
     if actor.observation_space != model.observation_space:
         raise ValueError(
             f"--init {path}: its policy sees {actor.observation_space}, this run's env gives "
@@ -386,7 +413,6 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     """Ship the finished run in ``out``: the policy alone (`ObjectNavActor`, float16, no optimiser state) into
     the package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it)."""
     import torch
-    from stable_baselines3 import PPO
 
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import sb3_run, store
@@ -394,13 +420,16 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     from policies.learned.models import PREVIOUS_ACTION, ObjectNavActor
 
     out = Path(out)
-    settings, model = sb3_run.finished_run(out, PPO, "objectnav")
+    saved = json.loads((out / "settings.json").read_text()) if (out / "settings.json").exists() else {}
+    cls = algorithm(ObjectNavTrainSettings(**saved))[0] if saved else algorithm(CPU_DEFAULTS)[0]
+    settings, model = sb3_run.finished_run(out, cls, "objectnav")
     space = model.observation_space
     kwargs = {
         "resolution": int(space["robot/rgb"].shape[-1]),
         "objects": int(space["objectgoal"].shape[0]),
         "actions": int(model.action_space.n),
         "previous_action": PREVIOUS_ACTION in space.spaces,
+        "lstm_hidden": int(settings.get("lstm_hidden", 0)),
     }
     actor, shipped = sb3_run.shipped_actor(ObjectNavActor, kwargs, model)
     val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
@@ -422,7 +451,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     times = []
     for _ in range(30):
         t0 = time.perf_counter()
-        actor.probabilities(probe)
+        actor.step(probe)
         times.append(time.perf_counter() - t0)
     card = {
         "command": command,
@@ -485,10 +514,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--imitation-rounds", type=int, default=d.imitation_rounds)
     p.add_argument(
+        "--imitation-shift",
+        type=int,
+        default=d.imitation_shift,
+        help="move each image the imitation fits by up to this many px (0: none)",
+    )
+    p.add_argument(
         "--previous-action",
         action=argparse.BooleanOptionalAction,
         default=d.previous_action,
         help="the policy also sees its last move (default: RGB-D and the object alone, as the shipped policy)",
+    )
+    p.add_argument(
+        "--lstm-hidden",
+        type=int,
+        default=d.lstm_hidden,
+        help="a recurrent policy (RecurrentPPO) with an LSTM of this many units (0: feed-forward, as shipped)",
+    )
+    p.add_argument(
+        "--lstm-sequence", type=int, default=d.lstm_sequence, help="DAgger fit sequence length for --lstm-hidden"
     )
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")

@@ -54,15 +54,21 @@ def test_turns_in_one_direction_go_on_until_the_target_is_centred() -> None:
     assert nav.act(_ctx(1, -60.0), K) == TURN_RIGHT
 
 
-def _untrained_ppo(tmp_path, objects: int = K + 2, previous_action: bool = False) -> str:
+def _untrained_ppo(tmp_path, objects: int = K + 2, previous_action: bool = False, lstm_hidden: int = 0) -> str:
     import torch
 
     from policies.learned import store
     from policies.learned.models import ObjectNavActor
 
     torch.manual_seed(0)
-    kwargs = {"resolution": 40, "objects": objects, "actions": 3, "previous_action": previous_action}
-    path = tmp_path / f"objectnav_{objects}_{previous_action}.pt"
+    kwargs = {
+        "resolution": 40,
+        "objects": objects,
+        "actions": 3,
+        "previous_action": previous_action,
+        "lstm_hidden": lstm_hidden,
+    }
+    path = tmp_path / f"objectnav_{objects}_{previous_action}_{lstm_hidden}.pt"
     store.save(path, store.pack("objectnav", ObjectNavActor(**kwargs), kwargs, {}))
     return str(path)
 
@@ -116,3 +122,29 @@ def test_a_policy_that_sees_its_last_move_gets_it_from_this_approach(tmp_path) -
     assert seen[PREVIOUS_ACTION].tolist() == np.eye(3)[moves[-1]].tolist()
     nav.reset()  # pick-drop starts a new approach
     assert nav.observation(ctx, 0)[PREVIOUS_ACTION].tolist() == [0, 0, 0]
+
+
+def test_a_recurrent_policy_carries_its_state_over_an_approach(tmp_path) -> None:
+    from policies.htp.objectnav import PPOObjectNav
+
+    path = _untrained_ppo(tmp_path, lstm_hidden=8)
+    nav = PPOObjectNav(path, deterministic=True)
+    rng = np.random.default_rng(0)
+    frames = [
+        dataclasses.replace(
+            _ctx(0, 0.0),
+            rgb=rng.integers(0, 255, (256, 256, 3), dtype=np.uint8),
+            depth=rng.uniform(0.1, 12.0, (256, 256)).astype(np.float32),
+        )
+        for _ in range(5)
+    ]
+    # Step by step with the state carried, the module's probabilities are the actor's over the same frames.
+    state = None
+    for ctx in frames:
+        nav.act(ctx, 0)
+        _, state = nav.net.step(nav.observation(ctx, 0), state)
+        assert nav._state is not None and np.allclose(nav._state[0].numpy(), state[0].numpy())
+    nav.reset()  # a new approach starts from the zero state
+    assert nav._state is None
+    first, _ = nav.net.step(nav.observation(frames[0], 0), None)
+    assert nav.act(frames[0], 0) == int(np.argmax(first))

@@ -184,3 +184,87 @@ def test_collection_runs_one_torch_thread_and_restores():
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(threads)
+
+
+def test_sequences_are_one_envs_consecutive_frames():
+    # Two rounds: 10 frames of 2 envs (frame t * 2 + i is env i's t-th), then 6 frames of 3 envs.
+    data = {"frames": [10, 6], "envs": [2, 3]}
+    got = imitation.sequences(data, 2)
+    assert got.tolist() == [[0, 2], [4, 6], [1, 3], [5, 7], [10, 13], [11, 14], [12, 15]]
+    assert imitation.sequences(data, 6).shape == (0, 6)
+
+
+def test_recurrent_run_fits_stretches_and_ships_a_policy_that_carries_its_state(tmp_path):
+    """A tiny run with an LSTM policy: the DAgger rounds record each env's stream, the fit lowers the
+    cross-entropy on its stretches, and the shipped actor stepping frame by frame gives the probabilities the
+    fit computed over the whole stretch (one state carried, not each frame alone)."""
+    from policies.learned import store
+    from policies.learned.models import policy_step
+
+    settings = on.ObjectNavTrainSettings(**{**TINY, "lstm_hidden": 16, "lstm_sequence": 8})
+    on.train(settings, tmp_path, progress=False)
+    data = imitation._concat([imitation._load_round(tmp_path / "imitation", i) for i in range(2)])
+    assert data["envs"] == [1, 1] and data["start"][0] and data["start"].sum() >= 2
+    stretches = imitation.sequences(data, 8)
+    assert stretches.shape == (24, 8)
+
+    env = _one_env(settings)
+    model, fresh = on.make_ppo(env, settings), on.make_ppo(env, settings)
+    env.close()
+    model.policy.load_state_dict(torch.load(tmp_path / "imitation" / "policy.pt"))
+    idx = stretches.reshape(-1)
+    flags = data["start"][stretches].astype(np.float32)
+    flags[:, 0] = 1.0
+    target = torch.as_tensor(data["expert"][idx])
+    with torch.no_grad():
+        ce = {}
+        for name, m in (("fitted", model), ("fresh", fresh)):
+            obs, _ = m.policy.obs_to_tensor({k: v[idx] for k, v in data["obs"].items()})
+            logits, _ = imitation._heads(m.policy, obs, torch.as_tensor(flags.reshape(-1)), len(stretches))
+            ce[name] = torch.nn.functional.cross_entropy(logits, target)
+    assert ce["fitted"] < ce["fresh"]
+
+    on.export(tmp_path, "mjhot train objectnav --lstm-hidden 16", None, dest=tmp_path / "objectnav.pt")
+    actor, card = store.load("objectnav", tmp_path / "objectnav.pt")
+    assert actor.recurrent and actor.lstm_hidden == 16 and card["settings"]["lstm_hidden"] == 16
+    with pytest.raises(TypeError, match="step"):
+        actor.probabilities({k: v[0] for k, v in data["obs"].items()})
+    # One stretch from an episode start, fed frame by frame, against the same stretch fitted at once.
+    first = int(np.flatnonzero(data["start"][stretches[:, 0]])[0])
+    frames = stretches[first]
+    one = {k: v[frames] for k, v in data["obs"].items()}
+    starts = torch.as_tensor(data["start"][frames].astype(np.float32))
+    starts[0] = 1.0
+    with torch.no_grad():
+        obs, _ = actor.policy.obs_to_tensor(one)
+        whole = torch.softmax(imitation._heads(actor.policy, obs, starts, 1)[0], dim=1).numpy()
+    state, stepped, alone = None, [], []
+    for t, i in enumerate(frames):
+        frame = {k: v[i] for k, v in data["obs"].items()}
+        if t and data["start"][i]:
+            state = None  # a new episode inside the stretch
+        p, state = actor.step(frame, state)
+        stepped.append(p)
+        alone.append(policy_step(actor.policy, frame, None)[0])
+    np.testing.assert_allclose(np.array(stepped), whole, atol=1e-5)
+    assert not np.allclose(np.array(stepped)[1:], np.array(alone)[1:], atol=1e-4)  # the state matters
+
+
+def test_bad_lstm_settings_are_named():
+    with pytest.raises(ValueError, match="lstm_hidden"):
+        on.ObjectNavTrainSettings(lstm_hidden=-1)
+    with pytest.raises(ValueError, match="lstm_sequence"):
+        on.ObjectNavTrainSettings(lstm_hidden=16, lstm_sequence=0)
+
+
+def test_random_shift_moves_images_and_repeats_the_edges():
+    images = torch.arange(2 * 1 * 4 * 4, dtype=torch.uint8).reshape(2, 1, 4, 4)
+    offsets = torch.tensor([[2, 2], [0, 4]])  # the first unmoved; the second's content 2 px down and 2 px left
+    out = imitation.random_shift(images, offsets, pad=2)
+    assert out.dtype == torch.uint8 and out.shape == images.shape
+    assert torch.equal(out[0], images[0])
+    second = images[1, 0]
+    # Rows 0-2 show row 0 (the repeated edge), row 3 row 1; columns 0-3 show columns 2, 3, 3, 3.
+    assert out[1, 0, 0].tolist() == [second[0, 2], second[0, 3], second[0, 3], second[0, 3]]
+    assert torch.equal(out[1, 0, 2], out[1, 0, 0])
+    assert out[1, 0, 3].tolist() == [second[1, 2], second[1, 3], second[1, 3], second[1, 3]]
