@@ -46,6 +46,9 @@ class ObjectNavTrainSettings:
     val: str = "val_mini"
     per_house: int = 20  # train episodes per house
     val_per_house: int = 2
+    # Sampling seeds each val figure averages (seed, seed + 1, ...): over 36 starts one seed's success spread
+    # 0.47-0.69 for one policy (docs/design.md, "Imitation before PPO").
+    val_seeds: int = 1
     houses: int = 0  # only the first N houses of each dataset (0: all), for quick runs
     resolution: int = 64  # camera width = height (px)
     max_steps: int = 200  # per episode (ObjectNavConfig); starts are 1-5 m away
@@ -97,6 +100,7 @@ class ObjectNavTrainSettings:
             "steps",
             "per_house",
             "val_per_house",
+            "val_seeds",
             "max_steps",
             "workers",
             "n_steps",
@@ -293,9 +297,20 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
     }
 
 
+def evaluate_sampled(model, episodes: list, settings: ObjectNavTrainSettings) -> dict:
+    """`evaluate_policy` sampling with ``settings.val_seeds`` seeds (``settings.seed``, + 1, ...), averaged; with
+    more than one, the row also lists each seed's success."""
+    rows = [evaluate_policy(model, episodes, settings, settings.seed + i) for i in range(settings.val_seeds)]
+    if len(rows) == 1:
+        return rows[0]
+    mean = {k: float(np.mean([r[k] for r in rows])) for k in ("success", "spl", "mean_steps")}
+    by_seed = [r["success"] for r in rows]
+    return {"episodes": rows[0]["episodes"], **mean, "seeds": len(rows), "success_by_seed": by_seed}
+
+
 def record_val(model, episodes: list, settings: ObjectNavTrainSettings, out: Path, logger=None) -> dict:
     """Evaluate on the val episodes, append the row to ``out/val.jsonl`` (and to TensorBoard via ``logger``)."""
-    return append_val(out, model.num_timesteps, evaluate_policy(model, episodes, settings, settings.seed), logger)
+    return append_val(out, model.num_timesteps, evaluate_sampled(model, episodes, settings), logger)
 
 
 def train(
@@ -369,7 +384,7 @@ def imitate(model, env, settings: ObjectNavTrainSettings, out: Path, val_eps: li
         out,
         gamma=settings.gamma,
         seed=settings.seed,
-        validate=lambda m: evaluate_policy(m, val_eps, settings, settings.seed),
+        validate=lambda m: evaluate_sampled(m, val_eps, settings),
         progress=progress,
     )
 
@@ -437,7 +452,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     run = ObjectNavTrainSettings(**settings)
     val_eps = _episodes(run.val, run.val_per_house, run.seed + 1, run.houses)
     steps = {"steps": int(model.num_timesteps)}
-    sampled = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=run.seed)}
+    sampled = {**steps, **evaluate_sampled(shipped, val_eps, run)}
     argmax = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=None)}
     r = kwargs["resolution"]
     probe = {
@@ -490,6 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val", default=d.val, help="Long-HOT dataset (val split) for the periodic evaluation")
     p.add_argument("--per-house", type=int, default=d.per_house)
     p.add_argument("--val-per-house", type=int, default=d.val_per_house)
+    p.add_argument("--val-seeds", type=int, default=d.val_seeds, help="sampling seeds each val figure averages")
     p.add_argument("--houses", type=int, default=d.houses, help="only the first N houses of each dataset (0: all)")
     p.add_argument("--resolution", type=int, default=d.resolution, help="camera width = height, px")
     p.add_argument("--max-steps", type=int, default=d.max_steps, help="episode step limit")

@@ -94,3 +94,17 @@ def test_bad_settings_are_named():
         on.ObjectNavTrainSettings(resolution=32)
     with pytest.raises(ValueError, match="test-split dataset"):
         on._episodes("standard", 1, 0, houses=1)
+
+
+def test_val_figures_average_their_sampling_seeds():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    settings = on.ObjectNavTrainSettings(**{**TINY, "val_seeds": 2})
+    episodes = on._episodes("val_mini", 1, 0, houses=1)
+    model = on.make_ppo(DummyVecEnv([lambda: on.make_env(episodes, settings, seed=0)]), settings)
+    row = on.evaluate_sampled(model, episodes, settings)
+    each = [on.evaluate_policy(model, episodes, settings, s)["success"] for s in (0, 1)]
+    assert row["seeds"] == 2 and row["success_by_seed"] == each and row["success"] == np.mean(each)
+    assert "seeds" not in on.evaluate_sampled(model, episodes, on.ObjectNavTrainSettings(**TINY))
+    with pytest.raises(ValueError, match="val_seeds"):
+        on.ObjectNavTrainSettings(val_seeds=0)
