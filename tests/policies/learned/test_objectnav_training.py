@@ -96,15 +96,19 @@ def test_bad_settings_are_named():
         on._episodes("standard", 1, 0, houses=1)
 
 
-def test_val_figures_average_their_sampling_seeds():
-    from stable_baselines3.common.vec_env import DummyVecEnv
+def test_val_figures_average_their_sampling_seeds(monkeypatch):
+    # evaluate_policy itself runs episodes (the tests above); here only what evaluate_sampled makes of its rows.
+    calls = []
 
-    settings = on.ObjectNavTrainSettings(**{**TINY, "val_seeds": 2})
-    episodes = on._episodes("val_mini", 1, 0, houses=1)
-    model = on.make_ppo(DummyVecEnv([lambda: on.make_env(episodes, settings, seed=0)]), settings)
-    row = on.evaluate_sampled(model, episodes, settings)
-    each = [on.evaluate_policy(model, episodes, settings, s)["success"] for s in (0, 1)]
-    assert row["seeds"] == 2 and row["success_by_seed"] == each and row["success"] == np.mean(each)
-    assert "seeds" not in on.evaluate_sampled(model, episodes, on.ObjectNavTrainSettings(**TINY))
+    def by_seed(model, episodes, settings, seed):
+        calls.append(seed)
+        return {"episodes": 2, "success": seed / 10, "spl": seed / 20, "mean_steps": 10.0 * seed}
+
+    monkeypatch.setattr(on, "evaluate_policy", by_seed)
+    row = on.evaluate_sampled(None, [], on.ObjectNavTrainSettings(**{**TINY, "seed": 3, "val_seeds": 2}))
+    assert calls == [3, 4] and row["seeds"] == 2 and row["success_by_seed"] == [0.3, 0.4]
+    assert row["success"] == pytest.approx(0.35) and row["mean_steps"] == pytest.approx(35.0)
+    one = on.evaluate_sampled(None, [], on.ObjectNavTrainSettings(**TINY))
+    assert "seeds" not in one and one["success"] == 0.0
     with pytest.raises(ValueError, match="val_seeds"):
         on.ObjectNavTrainSettings(val_seeds=0)
