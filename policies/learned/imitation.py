@@ -40,6 +40,7 @@ import numpy as np
 
 from mjhot.geodesic import GeodesicField
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
+from policies.learned.models import is_recurrent, zero_state
 
 if TYPE_CHECKING:
     import torch
@@ -135,10 +136,7 @@ def collect_round(
     n = vec_env.num_envs
     policy = model.policy
     recurrent = is_recurrent(policy)
-    if recurrent:
-        lstm = policy.lstm_actor
-        zeros = torch.zeros(lstm.num_layers, n, lstm.hidden_size, device=policy.device)
-        state = (zeros, zeros)
+    state = zero_state(policy, n) if recurrent else None
     inner = vec_env.unwrapped  # the reset infos live on the innermost VecEnv, not on VecMonitor
     obs = vec_env.reset()
     labels = np.array([info[EXPERT_KEY] for info in inner.reset_infos], dtype=np.int64)
@@ -193,11 +191,6 @@ def collect_round(
     }
 
 
-def is_recurrent(policy) -> bool:
-    """Whether ``policy`` is sb3-contrib's recurrent actor-critic (an LSTM between features and heads)."""
-    return hasattr(policy, "lstm_actor")
-
-
 def sequences(data: dict, length: int) -> np.ndarray:
     """(stretches, ``length``) frame indices into ``data`` (all rounds, `_concat`): consecutive frames of one
     env of one round (frame t * envs + i of a round is env i's t-th), the last incomplete stretch of each
@@ -213,12 +206,18 @@ def sequences(data: dict, length: int) -> np.ndarray:
     return np.concatenate(out) if out else np.empty((0, length), dtype=np.int64)
 
 
+def _units(data: dict, settings: ImitationSettings, recurrent: bool) -> tuple[np.ndarray, int]:
+    """What `fit` shuffles, (units, frames a unit): stretches of ``settings.sequence`` frames for a recurrent
+    policy, single frames otherwise; and how many units a mini-batch holds."""
+    if recurrent:
+        return sequences(data, settings.sequence), max(settings.batch // settings.sequence, 1)
+    return np.arange(len(data["expert"]))[:, None], settings.batch
+
+
 def fit_batches(data: dict, settings: ImitationSettings, recurrent: bool) -> int:
     """The mini-batches `fit` runs on ``data``, for its progress bar."""
-    if recurrent:
-        per = max(settings.batch // settings.sequence, 1)
-        return settings.epochs * math.ceil(len(sequences(data, settings.sequence)) / per)
-    return settings.epochs * math.ceil(len(data["expert"]) / settings.batch)
+    units, per = _units(data, settings, recurrent)
+    return settings.epochs * math.ceil(len(units) / per)
 
 
 IMAGE_KEYS = ("robot/rgb", "robot/depth")
@@ -243,19 +242,16 @@ def _heads(policy, obs, starts, n_seq: int):
     """Action logits and values of ``policy`` on a batch of observations: one frame each for a feed-forward
     policy; for a recurrent one ``n_seq`` stretches laid end to end, each from a zero state and reset at its
     episode starts (what sb3-contrib's ``evaluate_actions`` does, returning the logits it does not)."""
-    import torch
-
     features = policy.extract_features(obs)
     if not is_recurrent(policy):
         latent_pi, latent_vf = policy.mlp_extractor(features)
         return policy.action_net(latent_pi), policy.value_net(latent_vf).flatten()
     pi_features, vf_features = (features, features) if policy.share_features_extractor else features
-    lstm = policy.lstm_actor
-    zeros = torch.zeros(lstm.num_layers, n_seq, lstm.hidden_size, device=policy.device)
+    zeros = zero_state(policy, n_seq)
     # `_process_sequence` is sb3-contrib's (pinned in constraints.txt): stretch-major frames, episode resets.
-    latent_pi, _ = policy._process_sequence(pi_features, (zeros, zeros), starts, lstm)
+    latent_pi, _ = policy._process_sequence(pi_features, zeros, starts, policy.lstm_actor)
     if policy.lstm_critic is not None:
-        latent_vf, _ = policy._process_sequence(vf_features, (zeros, zeros), starts, policy.lstm_critic)
+        latent_vf, _ = policy._process_sequence(vf_features, zeros, starts, policy.lstm_critic)
     elif policy.shared_lstm:
         latent_vf = latent_pi.detach()
     else:
@@ -276,10 +272,7 @@ def fit(model, data: dict, settings: ImitationSettings, rng: np.random.Generator
     recurrent = is_recurrent(policy)
     policy.set_training_mode(True)
     optimiser = torch.optim.Adam(policy.parameters(), lr=settings.lr)
-    if recurrent:
-        units, per = sequences(data, settings.sequence), max(settings.batch // settings.sequence, 1)
-    else:
-        units, per = np.arange(len(data["expert"]))[:, None], settings.batch
+    units, per = _units(data, settings, recurrent)
     losses, agree = [], []
     for _ in range(settings.epochs):
         order = rng.permutation(len(units))

@@ -201,8 +201,7 @@ class ObjectNavActor(nn.Module):
         first of its episode for a recurrent policy."""
         if self.recurrent:
             n = next(iter(obs.values())).shape[0]
-            zeros = torch.zeros(self.policy.lstm_actor.num_layers, n, self.lstm_hidden)
-            dist, _ = self.policy.get_distribution(obs, (zeros, zeros), torch.ones(n))
+            dist, _ = self.policy.get_distribution(obs, zero_state(self.policy, n), torch.ones(n))
             return dist.distribution.logits
         return self.policy.get_distribution(obs).distribution.logits
 
@@ -219,20 +218,28 @@ class ObjectNavActor(nn.Module):
         return self.step(obs)[0]
 
 
+def is_recurrent(policy) -> bool:
+    """Whether ``policy`` is sb3-contrib's recurrent actor-critic (an LSTM between features and heads)."""
+    return hasattr(policy, "lstm_actor")
+
+
+def zero_state(policy, n: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """The (hidden, cell) state an episode of a recurrent ``policy`` starts from, for ``n`` envs or stretches."""
+    lstm = policy.lstm_actor
+    zeros = torch.zeros(lstm.num_layers, n, lstm.hidden_size, device=policy.device)
+    return zeros, zeros
+
+
 def policy_step(policy, obs: dict[str, np.ndarray], state=None) -> tuple[np.ndarray, object]:
     """One step of an SB3 actor-critic ``policy`` (feed-forward, or sb3-contrib's recurrent one) on one
     observation (numpy arrays, no batch axis): the action probabilities and the state to pass with the next
     observation of the episode. ``state`` None starts an episode; a feed-forward policy's state stays None."""
     with torch.no_grad():
         tensors, _ = policy.obs_to_tensor(obs)
-        if not hasattr(policy, "lstm_actor"):
+        if not is_recurrent(policy):
             return policy.get_distribution(tensors).distribution.probs[0].cpu().numpy(), None
         start = torch.ones(1, device=policy.device) if state is None else torch.zeros(1, device=policy.device)
-        if state is None:
-            lstm = policy.lstm_actor
-            zeros = torch.zeros(lstm.num_layers, 1, lstm.hidden_size, device=policy.device)
-            state = (zeros, zeros)
-        dist, state = policy.get_distribution(tensors, state, start)
+        dist, state = policy.get_distribution(tensors, zero_state(policy, 1) if state is None else state, start)
         return dist.distribution.probs[0].cpu().numpy(), state
 
 
@@ -267,19 +274,15 @@ class FlatActor(nn.Module):
 
 
 def recurrent_step(policy, obs: dict[str, np.ndarray], state, episode_start: np.ndarray, rng=None):
-    """One step of sb3-contrib's recurrent policy on one observation (numpy arrays, no batch axis): the
-    action and the LSTM state after it. ``rng`` (a `np.random.Generator`) samples the action from the
-    policy's distribution, as the paper's habitat-baselines evaluation does; None takes the most probable
-    one. SB3's own ``predict`` samples with torch's global generator, which no seed of ours reaches."""
+    """One step of sb3-contrib's recurrent policy on one observation (numpy arrays, no batch axis) with its
+    state as numpy arrays (`policy_step` with an explicit episode start): the action and the LSTM state after
+    it. ``rng`` (a `np.random.Generator`) samples the action from the policy's distribution, as the paper's
+    habitat-baselines evaluation does; None takes the most probable one. SB3's own ``predict`` samples with
+    torch's global generator, which no seed of ours reaches."""
     policy.set_training_mode(False)
-    tensors, _ = policy.obs_to_tensor(obs)
-    if state is None:
-        zeros = np.zeros(policy.lstm_hidden_state_shape, np.float32)
-        state = (zeros, zeros)
-    with torch.no_grad():
-        lstm = (torch.as_tensor(state[0], dtype=torch.float32), torch.as_tensor(state[1], dtype=torch.float32))
-        starts = torch.as_tensor(np.asarray(episode_start, np.float32).reshape(-1))
-        dist, lstm = policy.get_distribution(tensors, lstm, starts)
-        p = dist.distribution.probs[0].double().numpy()
+    start = state is None or bool(np.asarray(episode_start).any())  # a start zeroes the state it is given
+    carried = None if start else tuple(torch.as_tensor(x, dtype=torch.float32) for x in state)
+    p, lstm = policy_step(policy, obs, carried)
+    p = p.astype(np.float64)
     action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
     return action, (lstm[0].numpy(), lstm[1].numpy())

@@ -231,16 +231,6 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
     return sb3_run.vec_env(factories)
 
 
-def _stepper(model):
-    """``(obs, state) -> (probabilities, state)`` for one observation under ``model``: an `ObjectNavActor`, or
-    SB3's PPO / sb3-contrib's RecurrentPPO during training (`policies.learned.models.policy_step`)."""
-    from policies.learned.models import policy_step
-
-    if hasattr(model, "step") and hasattr(model, "lstm_hidden"):
-        return model.step
-    return lambda obs, state: policy_step(model.policy, obs, state)
-
-
 def algorithm(settings: ObjectNavTrainSettings):
     """The SB3 algorithm class and its policy for ``settings``: PPO with SB3's multi-input policy, or with
     ``lstm_hidden`` sb3-contrib's RecurrentPPO with its LSTM policy."""
@@ -269,8 +259,8 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
     its actions sampled from a generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by
     default, or (``sample_seed=None``) its most probable action."""
     from mjhot.env import HouseSwitchingEnvironment
+    from policies.learned.models import policy_step
 
-    step = _stepper(model)
     rng = None if sample_seed is None else np.random.default_rng(sample_seed)
 
     env = make_env(episodes, settings, seed=settings.seed)
@@ -282,7 +272,7 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
             obs, _ = env.reset()
             done, state = False, None
             while not done:
-                p, state = step(obs, state)
+                p, state = policy_step(model.policy, obs, state)
                 action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
                 obs, _, terminated, truncated, _ = env.step(action)
                 done = terminated or truncated
@@ -399,7 +389,9 @@ def warm_start(model, init: str, out: Path) -> dict:
 
     path = store.checkpoint_path("objectnav") if init == "shipped" else Path(init)
     actor, card = store.load("objectnav", path)
-    lstm = model.policy.lstm_actor.hidden_size if hasattr(model.policy, "lstm_actor") else 0
+    from policies.learned.models import is_recurrent
+
+    lstm = model.policy.lstm_actor.hidden_size if is_recurrent(model.policy) else 0
     if actor.lstm_hidden != lstm:
         raise ValueError(
             f"--init {path}: its policy has an LSTM of {actor.lstm_hidden} units (0: none), this run's "
