@@ -238,18 +238,20 @@ def make_objectnav_gym(
     sampling_seed: int = 0,
     order: str = "random",
     images: bool = True,
+    starts: str = "any",
     **config: Any,
 ) -> DmEnvToGym:
     """ObjectNav (`mjhot.tasks.objectnav`) as a Gymnasium env: ``episodes``, or ``per_house`` sampled in each
-    house of the Long-HOT ``dataset`` (from ``sampling_seed``). ``config`` fields go to `ObjectNavConfig`,
-    except ``camera`` and ``sensors``, which go to the robot. ``images``: SB3 images."""
+    house of the Long-HOT ``dataset`` (from ``sampling_seed``, with ``starts`` "any" or "in_view").
+    ``config`` fields go to `ObjectNavConfig`, except ``camera`` and ``sensors``, which go to the robot.
+    ``images``: SB3 images."""
     from mjhot.tasks.objectnav import ObjectNavConfig, make_objectnav_env, objectnav_episodes
 
     camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     cfg = ObjectNavConfig(**config)
     if episodes is None:
-        episodes = objectnav_episodes(dataset, per_house=per_house, seed=sampling_seed)
+        episodes = objectnav_episodes(dataset, per_house=per_house, seed=sampling_seed, starts=starts)
     env = make_objectnav_env(episodes, config=cfg, camera=camera, sensors=sensors, seed=seed, order=order)
     return DmEnvToGym(env, keys=keys, info_fn=_objectnav_info, images=images)
 

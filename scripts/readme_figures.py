@@ -342,6 +342,9 @@ def ablations_block(_: dict) -> str:
     return _table(rows)
 
 
+OBJECTNAV_STARTS = {"any": "any heading", "in_view": "the object in view"}
+
+
 def models_block(_: dict) -> str:
     """The shipped learned modules: their val quality (the colour module beside F_O on the same frames),
     training budget and size, from docs/models/<module>.json (written by `mjhot train --export`)."""
@@ -352,7 +355,7 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder", "objectnav", "gcn", *BASELINE_NAMES):
+    for name in ("closeness", "exploration", "autoencoder", "objectnav", "objectnav_inview", "gcn", *BASELINE_NAMES):
         d = found.get(name)
         if d is None:
             continue
@@ -379,20 +382,30 @@ def models_block(_: dict) -> str:
                 f"{d['minutes']} min | {d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
             )
             continue
-        if name == "objectnav":
+        if name.startswith("objectnav"):
             s = d["settings"]
+            starts = s.get("starts", "any")
+            seeds = d["val_sampled"].get("seeds", 1)
+            others = [
+                f"; from {OBJECTNAV_STARTS[k]} starts {r['success']:.3f}"
+                for k, r in (d.get("val_sampled_by_starts") or {}).items()
+                if k != starts
+            ]
             lines.append(
                 f"| [{name}](docs/models/{name}.md) | success {d['val_sampled']['success']:.3f}, SPL "
-                f"{d['val_sampled']['spl']:.3f} sampling its actions (most probable action: "
+                f"{d['val_sampled']['spl']:.3f} sampling its actions"
+                + (f" (mean of {seeds} seeds)" if seeds > 1 else "")
+                + f" (most probable action: "
                 f"{d['val_argmax']['success']:.3f}, {d['val_argmax']['spl']:.3f}) on {v['episodes']} val starts "
-                f"1-5 m away | {s['per_house']} starts in each house "
+                f"1-5 m away, {OBJECTNAV_STARTS[starts]}{''.join(others)} | {s['per_house']} starts in each house "
                 f"of {s['train']} | "
                 + (
-                    f"{s['imitation_frames']:,} env steps of DAgger from a geodesic expert, then "
+                    f"{s['imitation_frames']:,} env steps of DAgger from a geodesic expert"
+                    + (", then " if d["steps"] else f" ({sum(r['minutes'] for r in d['imitation']):.1f} min), no PPO")
                     if s.get("imitation_frames")
                     else ""
                 )
-                + f"{d['steps']:,} env steps (PPO), {d['minutes']} min"
+                + (f"{d['steps']:,} env steps (PPO), {d['minutes']} min" if d["steps"] else "")
                 + (f", after an exported policy of {d['init']['steps']:,}" if d.get("init") else "")
                 + " | "
                 f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"

@@ -22,7 +22,12 @@ MultiON has none, so it is kept small). Discount 0 on a success, 1 otherwise (th
 Episodes are data (`ObjectNavEpisode`: the scene, the object, a start pose, the geodesic start-object
 distance). `sample_objectnav_episodes(house, scenes, n, seed)` draws them: a scene, an object, then a start
 among reachable cell centres whose geodesic distance to the object lies in [``min_distance``,
-``max_distance``] and whose straight-line distance is over R (no episode starts solved), with a uniform yaw.
+``max_distance``] and whose straight-line distance is over R (no episode starts solved), with a uniform yaw
+(``starts="any"``). ``starts="in_view"`` draws the starts HTP hands over from: the object in line of sight
+from the camera height (the reach rule's rays, walls and furniture blocking) and the yaw within
+``view_half_angle`` of the bearing to it, so it is in the picture. Pick-drop passes control to object-nav
+once the target is in view with a high closeness, or after turning to the node-direction that saw it
+(`policies.htp.pickdrop`); ``"any"`` also asks for a search, which that hand-over does not.
 """
 
 from __future__ import annotations
@@ -47,6 +52,9 @@ from mjhot.tasks.scene import PropScene, check_scene, object_shape, sees_object
 
 NUM_ACTIONS = len(Move)
 MAX_SAMPLING_TRIES = 200
+STARTS = ("any", "in_view")  # how an episode's start relates to its object (module docstring)
+# The camera's half field of view is 45 deg; 35 keeps a prop's body, not only its centre, in the picture.
+VIEW_HALF_ANGLE = 35.0
 
 
 def object_xy(scene: Episode, index: int) -> tuple[float, float]:
@@ -181,14 +189,23 @@ def sample_objectnav_episodes(
     max_distance: float = 5.0,
     clear_of: float = PICK_RADIUS,
     prefix: str | None = None,
+    starts: str = "any",
+    view_half_angle: float = VIEW_HALF_ANGLE,
+    eye_height: float | None = None,
 ) -> list[ObjectNavEpisode]:
     """``n`` episodes over ``scenes`` (Long-HOT episodes of ``house``), a pure function of the arguments
     (see the module docstring). ``clear_of``: the least straight-line start-object distance (the success
-    distance, so no episode starts solved). Ids read ``{prefix}-{i:03d}``."""
+    distance, so no episode starts solved). ``starts``: "any" or "in_view" (in line of sight from
+    ``eye_height``, default the robot camera's mount height, and within ``view_half_angle`` degrees of the
+    heading). Ids read ``{prefix}-{i:03d}``."""
     if not (isinstance(n, int) and n >= 0):
         raise ValueError(f"n must be a non-negative integer, got {n!r}")
     if not 0 <= min_distance < max_distance:
         raise ValueError(f"need 0 <= min_distance < max_distance, got {min_distance}, {max_distance}")
+    if starts not in STARTS:
+        raise ValueError(f"starts must be one of {STARTS}, got {starts!r}")
+    if not 0.0 < view_half_angle <= 180.0:
+        raise ValueError(f"view_half_angle must be in (0, 180] degrees, got {view_half_angle!r}")
     if n and not scenes:
         raise ValueError("no scenes to sample ObjectNav episodes from")
     for scene in scenes:
@@ -197,6 +214,7 @@ def sample_objectnav_episodes(
     cells = np.argwhere(house.reachable)
     points = house.grid.cell_to_world(cells)
     prefix = prefix or f"objectnav-{house.size_class}-{house.seed}-s{seed}"
+    sight = _HouseSight(house, eye_height) if starts == "in_view" and n else None
     out: list[ObjectNavEpisode] = []
     tries = 0
     while len(out) < n:
@@ -214,10 +232,45 @@ def sample_objectnav_episodes(
         ring = np.flatnonzero((d >= min_distance) & (d <= max_distance) & (straight > clear_of))
         if ring.size == 0:
             continue
-        i = int(ring[rng.integers(ring.size)])
-        start = (float(points[i, 0]), float(points[i, 1]), float(rng.uniform(-math.pi, math.pi)))
+        if sight is None:
+            i = int(ring[rng.integers(ring.size)])
+        else:  # the ring's points in a random order, the first in sight: uniform over those in sight
+            shape = object_shape(target, scene.k)
+            i = next((int(j) for j in rng.permutation(ring) if sight.sees(points[j], goal, shape)), -1)
+            if i < 0:
+                continue
+        if sight is None:
+            yaw = float(rng.uniform(-math.pi, math.pi))
+        else:  # the object within view_half_angle of the heading
+            bearing = math.atan2(goal[1] - points[i, 1], goal[0] - points[i, 0])
+            off = math.radians(view_half_angle)
+            yaw = float(math.remainder(bearing + rng.uniform(-off, off), 2 * math.pi))
+        start = (float(points[i, 0]), float(points[i, 1]), yaw)
         out.append(ObjectNavEpisode(f"{prefix}-{len(out):03d}", scene, target, start, float(d[i])))
     return out
+
+
+class _HouseSight:
+    """The reach rule's line-of-sight rays (`mjhot.tasks.sight`) in ``house`` alone, without an episode's
+    props (they are not of the solid group that blocks a view): for sampling in-view starts."""
+
+    def __init__(self, house: House, eye_height: float | None = None) -> None:
+        import mujoco
+
+        from mjhot.house.appearance import FLAT
+        from mjhot.robot.body import CameraConfig
+
+        self.model = mujoco.MjModel.from_xml_string(house.to_xml(visuals=FLAT))
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+        self.eye_height = CameraConfig().mount_height if eye_height is None else float(eye_height)
+
+    def sees(self, point: np.ndarray, xy: tuple[float, float], shape: tuple[float, float]) -> bool:
+        """Whether the prop of ``shape`` at ``xy`` is in sight from the eye above ``point`` (x, y)."""
+        from mjhot.tasks.sight import prop_points, sees_any
+
+        eye = np.array([point[0], point[1], self.eye_height])
+        return sees_any(self.model, self.data, eye, prop_points((float(point[0]), float(point[1])), xy, *shape))
 
 
 class ObjectNav(ReachTask):

@@ -193,7 +193,7 @@ def write_card(name: str, card: dict, checkpoint: Path, path: Path) -> None:
 def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     """The card of the PPO object-navigation policy (`policies.learned.objectnav.export`)."""
     path = Path(path)
-    curve_png = path.with_name("objectnav_curve.png")
+    curve_png = path.with_name(f"{path.stem}_curve.png")  # beside its card: a candidate has its own
     train, val = card["train_curve"], card["val_curve"]
     series, xs = {}, {}
     if train:
@@ -239,18 +239,24 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
                 f"- Imitation before PPO: DAgger from the geodesic expert (`policies.learned.imitation`: privileged, "
                 f"train houses only), {s['imitation_frames']:,} expert-labelled env steps over "
                 f"{s['imitation_rounds']} rounds ({sum(r['minutes'] for r in imitated):.1f} minutes; images "
-                f"shifted by up to {s.get('imitation_shift', 0)} px in the fit); PPO starts "
-                f"from the policy of the last round; {s['imitation_frames'] + card['steps']:,} env steps in all"
+                f"shifted by up to {s.get('imitation_shift', 0)} px in the fit); "
+                + (
+                    f"PPO starts from the policy of the last round; {s['imitation_frames'] + card['steps']:,} env "
+                    "steps in all"
+                    if card["steps"]
+                    else "no PPO after it (`--steps 0`): the shipped policy is the last round's"
+                )
             ]
             if imitated
             else []
         ),
         f"- Train episodes: {s['per_house']} starts 1-5 m (geodesic) from an object in each house of `{s['train']}`"
-        f"{houses}; "
+        f"{houses}, {_STARTS_WORDS[s.get('starts', 'any')]}; "
         f"{s['resolution']} x {s['resolution']} px RGB-D; episodes end on success or after {s['max_steps']} steps",
-        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}`, once each, actions sampled from a seeded "
-        "generator (as HTP acts); at export the shipped weights twice more, sampling and taking the most probable "
-        "action",
+        f"- Val episodes: {s['val_per_house']} per house of `{s['val']}` (the same starts as the train episodes), "
+        f"{_seeds_words(s.get('val_seeds', 1))}, actions sampled from a seeded generator (as HTP acts); at export "
+        "the shipped weights again, sampling and taking the most probable action, and sampling from the other "
+        "kind of starts",
         f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
         f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
         "",
@@ -265,6 +271,11 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
                 ("sampled actions, the run's float32 weights (the curve below)", last),
                 ("sampled actions, the shipped float16 weights (HTP's default)", card["val_sampled"]),
                 ("the most probable action, the shipped weights", card["val_argmax"]),
+                *(
+                    (f"sampled actions, the shipped weights, val starts {_STARTS_WORDS[k]}", r)
+                    for k, r in (card.get("val_sampled_by_starts") or {}).items()
+                    if k != s.get("starts", "any")
+                ),
             )
         ],
         "",
@@ -298,8 +309,23 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_sampled", "val_argmax")
-    keys += ("settings", *(("init",) if card.get("init") else ()))
+    keys += (
+        *(("val_sampled_by_starts",) if card.get("val_sampled_by_starts") else ()),
+        *(("imitation",) if card.get("imitation") else ()),
+        "settings",
+        *(("init",) if card.get("init") else ()),
+    )
     _write_record(card, "objectnav", keys, checkpoint, path)
+
+
+_STARTS_WORDS = {
+    "any": "any heading",
+    "in_view": "the object in sight and in the picture (HTP's hand-over)",
+}
+
+
+def _seeds_words(seeds: int) -> str:
+    return "once each" if seeds == 1 else f"each figure the mean over {seeds} sampling seeds"
 
 
 def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:

@@ -3,9 +3,12 @@ stable-baselines3 PPO on `mjhot.tasks.objectnav`.
 
 Episodes: ``--per-house`` starts 1-5 m from one object of each scene of a Long-HOT dataset's houses (train
 split for training, val split for the periodic evaluation), sampled once in the main process from
-``--seed``. Environments: ``--workers`` `SubprocVecEnv` workers started with ``spawn`` (a forked renderer
-deadlocks), one torch thread each. Observations are SB3 images (`mjhot.gym`): RGB and depth as channel-first
-uint8 at ``--resolution``, and the one-hot object; `MultiInputPolicy` gives each image a NatureCNN.
+``--seed``; ``--starts in_view`` puts the object in sight and in the picture at every start (the starts
+HTP's pick-drop hands over from; `mjhot.tasks.objectnav`), ``any`` (the default) faces anywhere, and
+``--export`` measures the policy from both. Environments: ``--workers`` `SubprocVecEnv` workers started
+with ``spawn`` (a forked renderer deadlocks), one torch thread each. Observations are SB3 images
+(`mjhot.gym`): RGB and depth as channel-first uint8 at ``--resolution``, and the one-hot object;
+`MultiInputPolicy` gives each image a NatureCNN.
 
 With ``--imitation-frames N``, PPO starts from a policy that first imitated a privileged geodesic expert
 (DAgger, `policies.learned.imitation`) for N env steps on the same train episodes and workers.
@@ -50,6 +53,9 @@ class ObjectNavTrainSettings:
     # 0.47-0.69 for one policy (docs/design.md, "Imitation before PPO").
     val_seeds: int = 1
     houses: int = 0  # only the first N houses of each dataset (0: all), for quick runs
+    # The train and val episodes' starts (`mjhot.tasks.objectnav`, STARTS): "any" heading 1-5 m from the
+    # object, or "in_view", the object in sight and in the picture, as HTP's pick-drop hands over.
+    starts: str = "any"
     resolution: int = 64  # camera width = height (px)
     max_steps: int = 200  # per episode (ObjectNavConfig); starts are 1-5 m away
     workers: int = 4  # more envs than the 2 cores: the policy batch grows, the cores stay busy
@@ -94,10 +100,18 @@ class ObjectNavTrainSettings:
             raise ValueError(f"imitation_frames must be 0 (no imitation) or positive, got {self.imitation_frames}")
         if self.imitation_shift < 0:
             raise ValueError(f"imitation_shift must be 0 (no shift) or a number of pixels, got {self.imitation_shift}")
+        from mjhot.tasks.objectnav import STARTS
+
+        if self.starts not in STARTS:
+            raise ValueError(f"starts must be one of {STARTS}, got {self.starts!r}")
         if self.lstm_hidden < 0:
             raise ValueError(f"lstm_hidden must be 0 (a feed-forward policy) or positive, got {self.lstm_hidden}")
+        if self.steps < 0 or (self.steps == 0 and not self.imitation_frames):
+            raise ValueError(
+                f"steps must be a positive number of PPO env steps (0 only after --imitation-frames: the "
+                f"policy of the last DAgger round is then the result), got {self.steps}"
+            )
         for name in (
-            "steps",
             "per_house",
             "val_per_house",
             "val_seeds",
@@ -129,7 +143,7 @@ GPU_SETTINGS = replace(
 )
 
 
-def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0) -> list:
+def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0, starts: str = "any") -> list:
     from mjhot.episodes.dataset import load_dataset
     from mjhot.tasks.objectnav import objectnav_episodes
 
@@ -139,7 +153,12 @@ def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0) -> list:
     if houses:
         keep = list(dict.fromkeys(_house(e) for e in ds.episodes))[:houses]
         ds = replace(ds, episodes=[e for e in ds.episodes if _house(e) in keep])
-    return objectnav_episodes(ds, per_house=per_house, seed=seed)
+    return objectnav_episodes(ds, per_house=per_house, seed=seed, starts=starts)
+
+
+def val_episodes(settings: ObjectNavTrainSettings) -> list:
+    """The val episodes of ``settings`` (its val set, per-house count, starts; seed + 1)."""
+    return _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses, settings.starts)
 
 
 def _house(ep) -> tuple[str, int]:
@@ -254,10 +273,13 @@ def make_ppo(env, settings: ObjectNavTrainSettings, tensorboard_log: str | None 
     return make_model(cls, policy, env, settings, tensorboard_log, **extra)
 
 
-def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
-    """Success, SPL and steps on each of ``episodes`` once of ``model`` (SB3 PPO or an `ObjectNavActor`):
-    its actions sampled from a generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by
-    default, or (``sample_seed=None``) its most probable action."""
+def rollouts(
+    model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0, on_reset=None
+) -> list:
+    """Each of ``episodes`` once with ``model`` (SB3 PPO or an `ObjectNavActor`), its actions sampled from a
+    generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by default, or (``sample_seed=None``)
+    its most probable action: the `ObjectNavMetrics` of each, with ``on_reset(env, episode)``'s value (called
+    after each reset, the built world at its start) as ``(metrics, value)`` pairs when given."""
     from mjhot.env import HouseSwitchingEnvironment
     from policies.learned.models import policy_step
 
@@ -270,15 +292,23 @@ def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sam
         for ep in episodes:  # grouped by house, so a house is built once
             (inner if isinstance(inner, HouseSwitchingEnvironment) else inner.task).set_next_episode(ep)
             obs, _ = env.reset()
+            at_start = None if on_reset is None else on_reset(inner, ep)
             done, state = False, None
             while not done:
                 p, state = policy_step(model.policy, obs, state)
                 action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
                 obs, _, terminated, truncated, _ = env.step(action)
                 done = terminated or truncated
-            rows.append(inner.task.episode_metrics())
+            metrics = inner.task.episode_metrics()
+            rows.append(metrics if on_reset is None else (metrics, at_start))
     finally:
         env.close()
+    return rows
+
+
+def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
+    """Success, SPL and steps over `rollouts` of ``model`` on ``episodes``."""
+    rows = rollouts(model, episodes, settings, sample_seed)
     return {
         "episodes": len(rows),
         "success": float(np.mean([r.success for r in rows])),
@@ -316,8 +346,8 @@ def train(
     out = open_run(out, settings, "objectnav", fresh)
     ckpt = out / CHECKPOINT
     t0 = time.monotonic()
-    train_eps = _episodes(settings.train, settings.per_house, settings.seed, settings.houses)
-    val_eps = _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses)
+    train_eps = _episodes(settings.train, settings.per_house, settings.seed, settings.houses, settings.starts)
+    val_eps = val_episodes(settings)
     env = vec_env(train_eps, settings)
     try:
         if ckpt.exists() and not fresh:
@@ -422,6 +452,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     import torch
 
     from mjhot.bench.common import code_version, machine_info
+    from mjhot.tasks.objectnav import STARTS
     from policies.learned import sb3_run, store
     from policies.learned.imitation import rows as imitation_rows
     from policies.learned.models import PREVIOUS_ACTION, ObjectNavActor
@@ -442,9 +473,14 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
     # The shipped weights as HTP runs them (sampled actions), on the same val episodes as the curve's rows.
     run = ObjectNavTrainSettings(**settings)
-    val_eps = _episodes(run.val, run.val_per_house, run.seed + 1, run.houses)
+    val_eps = val_episodes(run)
     steps = {"steps": int(model.num_timesteps)}
     sampled = {**steps, **evaluate_sampled(shipped, val_eps, run)}
+    # The other kind of val starts too, so every card says how the policy does from both.
+    by_starts = {run.starts: sampled}
+    for other in STARTS:
+        if other != run.starts:
+            by_starts[other] = {**steps, **evaluate_sampled(shipped, val_episodes(replace(run, starts=other)), run)}
     argmax = {**steps, **evaluate_policy(shipped, val_eps, run, sample_seed=None)}
     r = kwargs["resolution"]
     probe = {
@@ -468,6 +504,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "cpu_inference_ms": round(float(np.median(times[5:])) * 1e3, 3),
         "val": val[-1],
         "val_sampled": sampled,
+        "val_sampled_by_starts": by_starts,
         "val_argmax": argmax,
         "val_curve": val,
         "train_curve": curve,
@@ -488,16 +525,29 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from mjhot.tasks.objectnav import STARTS
+
     p = argparse.ArgumentParser(
         prog="mjhot train objectnav", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     d = CPU_DEFAULTS
-    p.add_argument("--steps", type=int, default=d.steps, help="environment steps in all (a rerun resumes)")
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=d.steps,
+        help="PPO environment steps in all (a rerun resumes; 0 with --imitation-frames: DAgger alone)",
+    )
     p.add_argument("--train", default=d.train, help="Long-HOT dataset (train split) whose scenes to use")
     p.add_argument("--val", default=d.val, help="Long-HOT dataset (val split) for the periodic evaluation")
     p.add_argument("--per-house", type=int, default=d.per_house)
     p.add_argument("--val-per-house", type=int, default=d.val_per_house)
     p.add_argument("--val-seeds", type=int, default=d.val_seeds, help="sampling seeds each val figure averages")
+    p.add_argument(
+        "--starts",
+        choices=STARTS,
+        default=d.starts,
+        help="train and val starts: any heading 1-5 m from the object, or the object in view (HTP's hand-over)",
+    )
     p.add_argument("--houses", type=int, default=d.houses, help="only the first N houses of each dataset (0: all)")
     p.add_argument("--resolution", type=int, default=d.resolution, help="camera width = height, px")
     p.add_argument("--max-steps", type=int, default=d.max_steps, help="episode step limit")
@@ -547,6 +597,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
     p.add_argument("--export", action="store_true", help="ship the finished policy in the package, with its card")
     p.add_argument("--card", default="docs/models/objectnav.md", help="card path for --export")
+    p.add_argument(
+        "--checkpoint",
+        default="",
+        help="where --export writes the policy (default: the package's objectnav.pt, HTP's object_nav='ppo'); "
+        "another path ships a candidate that PPOObjectNav(checkpoint=...) loads",
+    )
     return p
 
 
@@ -559,7 +615,8 @@ def main(argv: list[str] | None = None) -> int:
         import shlex
 
         command = shlex.join(["mjhot", "train", "objectnav", *(sys.argv[1:] if argv is None else argv)])
-        summary["exported"] = str(export(args.out, command, Path(args.card)))
+        dest = Path(args.checkpoint) if args.checkpoint else None
+        summary["exported"] = str(export(args.out, command, Path(args.card), dest))
         summary["card"] = args.card
     print(json.dumps(summary, indent=2))
     if not summary["finished"]:

@@ -263,9 +263,16 @@ def side_callback(
     return Side()
 
 
+def cores() -> int:
+    """Torch threads for the heavy phases (policy updates, fits): ``OMP_NUM_THREADS`` where it is set (the
+    usual cap, e.g. for test workers sharing the cores), else one per core."""
+    cap = os.environ.get("OMP_NUM_THREADS", "").strip()
+    return max(1, int(cap)) if cap.isdigit() else max(1, os.cpu_count() or 1)
+
+
 def phase_threads(update_threads: int | None = None):
     """A callback giving the learner's process one torch thread while it collects rollouts and
-    ``update_threads`` (default: every core) for the policy updates, then the count it found.
+    ``update_threads`` (default: `cores`) for the policy updates, then the count it found.
 
     While the envs step, the learner only runs the policy's forward pass between their steps, and a second
     OpenMP thread there spins on the cores the env workers need; during an update every worker waits and the
@@ -273,7 +280,7 @@ def phase_threads(update_threads: int | None = None):
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
-    update = max(1, int(update_threads or os.cpu_count() or 1))
+    update = max(1, int(update_threads or cores()))
 
     class PhaseThreads(BaseCallback):
         def _on_training_start(self) -> None:

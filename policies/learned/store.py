@@ -35,6 +35,10 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
 PERCEPTION = ("closeness", "exploration", "autoencoder")
 BASELINES_SHIPPED = ("nomap", "oraclemap-occ", "oraclemap-occobj", "oraclemap-waypoints")
 SHIPPED = (*PERCEPTION, "objectnav", "gcn", *BASELINES_SHIPPED)
+# Checkpoints shipped beside a module's default, loaded only when named (`resolve`): file stem -> module.
+# objectnav_inview: trained on in-view starts (docs/models/objectnav_inview.md); the default stays until
+# every results row that runs object-nav is remade with it.
+CANDIDATES: dict[str, str] = {"objectnav_inview": "objectnav"}
 
 
 def rebuild_command(name: str) -> str:
@@ -77,9 +81,19 @@ def save(path: Path, packed: dict[str, Any]) -> None:
     tmp.replace(path)
 
 
+def resolve(name: str, path: str | Path | None = None) -> Path:
+    """The file of module ``name``: the shipped one, or ``path``, where a bare stem (no folder, no suffix,
+    e.g. "objectnav_inview") names a checkpoint in the package's checkpoints folder, whatever the cwd."""
+    if path is None:
+        return checkpoint_path(name)
+    path = Path(path)
+    return CHECKPOINT_DIR / f"{path}.pt" if path.parent == Path(".") and not path.suffix else path
+
+
 def load(name: str, path: str | Path | None = None) -> tuple[nn.Module, dict[str, Any]]:
-    """The module ``name`` in eval mode on the CPU, and its card; ``path`` overrides the shipped file."""
-    path = checkpoint_path(name) if path is None else Path(path)
+    """The module ``name`` in eval mode on the CPU, and its card; ``path`` overrides the shipped file
+    (`resolve`: a path, or a bare stem in the package's checkpoints folder)."""
+    path = resolve(name, path)
     fix = f"rebuild it with `{rebuild_command(name)}`"
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint for the learned {name} module at {path}: {fix}")

@@ -20,7 +20,6 @@ import argparse
 import hashlib
 import json
 import math
-import os
 import shlex
 import sys
 import time
@@ -269,7 +268,9 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
             f"{val_set.resolution} px: collect both with the same settings"
         )
     torch.manual_seed(settings.seed)
-    torch.set_num_threads(max(1, os.cpu_count() or 1))
+    from policies.learned.sb3_run import cores
+
+    torch.set_num_threads(cores())
     model, kwargs = build_model(settings.model, train_set)
     model.to(settings.device)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)

@@ -65,8 +65,8 @@ def _rows(out):
 
 def test_killed_evaluation_resumes_exactly(tmp_path):
     out = tmp_path / "run"
-    # Flat visuals and 300-step episodes (the oracle times out): the bookkeeping is under test, not the agent.
-    short = ("--agent", "oracle", "--episodes", "3", "--max-steps", "300", "--visuals", "flat")
+    # Flat visuals and 120-step episodes (the oracle times out): the bookkeeping is under test, not the agent.
+    short = ("--agent", "oracle", "--episodes", "3", "--max-steps", "120", "--visuals", "flat")
     proc = _run(out, *short, "--workers", "1")
     results = out / "results.jsonl"
     deadline = time.time() + 120

@@ -10,6 +10,7 @@ import pytest
 from mjhot.episodes.dataset import load_dataset
 from mjhot.house import generate_house
 from mjhot.tasks.objectnav import (
+    VIEW_HALF_ANGLE,
     ObjectNavConfig,
     ObjectNavEpisode,
     make_objectnav_env,
@@ -17,6 +18,7 @@ from mjhot.tasks.objectnav import (
     sample_objectnav_episodes,
 )
 from mjhot.tasks.rules import PICK_RADIUS
+from mjhot.tasks.scene import object_shape, sees_object
 
 from .test_longhot import _across_a_wall
 
@@ -45,6 +47,37 @@ def test_sampling_is_deterministic_in_range_and_round_trips(house, scenes):
     assert {ep.target for ep in sample_objectnav_episodes(house, scenes, 40, seed=0)} == set(range(scenes[0].k + 2))
 
 
+def _in_sight_and_view(env, ep) -> tuple[bool, float]:
+    """From the built world (props and robot in it): the object in sight from the start, and its bearing."""
+    task = env.task
+    x, y, yaw = ep.start
+    sees = sees_object(
+        env.physics, task.robot.camera_config.mount_height, (x, y), ep.target_xy, object_shape(ep.target, ep.scene.k)
+    )
+    bearing = math.degrees(math.remainder(math.atan2(ep.target_xy[1] - y, ep.target_xy[0] - x) - yaw, 2 * math.pi))
+    return sees, bearing
+
+
+def test_in_view_starts_see_their_object(house, scenes):
+    in_view = sample_objectnav_episodes(house, scenes, 8, seed=2, starts="in_view")
+    assert in_view == sample_objectnav_episodes(house, scenes, 8, seed=2, starts="in_view")
+    anywhere = sample_objectnav_episodes(house, scenes, 8, seed=2)
+    env = make_objectnav_env(in_view + anywhere, config=ObjectNavConfig(max_steps=5), order="sequential")
+    try:
+        seen = []
+        for ep in in_view + anywhere:
+            env.task.set_next_episode(ep)
+            env.reset()
+            seen.append(_in_sight_and_view(env, ep))
+    finally:
+        env.close()
+    for ep, (sees, bearing) in zip(in_view, seen[:8], strict=True):
+        assert 1.0 <= ep.geodesic_distance <= 5.0 and math.dist(ep.start[:2], ep.target_xy) > PICK_RADIUS
+        assert sees and abs(bearing) <= VIEW_HALF_ANGLE + 1e-6, (ep.episode_id, sees, bearing)
+    # Uniform headings put most objects out of the picture: the option is what puts them in it.
+    assert sum(s and abs(b) <= VIEW_HALF_ANGLE for s, b in seen[8:]) < 8
+
+
 def test_bad_input_is_named(house, scenes):
     with pytest.raises(ValueError, match="object index 6 is out of range for K = 4"):
         object_xy(scenes[0], 6)
@@ -53,6 +86,8 @@ def test_bad_input_is_named(house, scenes):
     ep = sample_objectnav_episodes(house, scenes, 1)[0]
     with pytest.raises(ValueError, match="not in the reachable free space"):
         make_objectnav_env([dataclasses.replace(ep, start=(-50.0, -50.0, 0.0))])
+    with pytest.raises(ValueError, match="starts must be one of"):
+        sample_objectnav_episodes(house, scenes, 1, starts="behind")
     with pytest.raises(ValueError, match="reach must be one of|unknown reach"):
         ObjectNavConfig(reach="telepathy")
 

@@ -130,11 +130,22 @@ def test_train_imitates_then_resumes(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="other settings"):
         on.train(on.ObjectNavTrainSettings(**{**TINY, "imitation_frames": 96}), tmp_path, progress=False)
 
+    # --steps 0: no PPO; the run's checkpoint is the last round's policy, validated at step 0.
+    (tmp_path / on.CHECKPOINT).unlink()
+    alone = on.train(on.ObjectNavTrainSettings(**{**TINY, "steps": 0}), tmp_path, progress=False)
+    assert alone["finished"] and alone["steps"] == 0 and alone["val"]["steps"] == 0
+    rounds = torch.load(tmp_path / "imitation" / "policy.pt")
+    saved = on.algorithm(settings)[0].load(tmp_path / on.CHECKPOINT, device="cpu").policy.state_dict()
+    assert all(torch.equal(v, rounds[k]) for k, v in saved.items())
+    with pytest.raises(ValueError, match="0 only after --imitation-frames"):
+        on.ObjectNavTrainSettings(**{**TINY, "steps": 0, "imitation_frames": 0})
+
     # The card names the imitation and its rounds.
     card = tmp_path / "card.md"
-    on.export(tmp_path, "mjhot train objectnav --imitation-frames 192", card, dest=tmp_path / "objectnav.pt")
+    on.export(tmp_path, "mjhot train objectnav --imitation-frames 192 --steps 0", card, dest=tmp_path / "objectnav.pt")
     text = card.read_text()
     assert "DAgger from the geodesic expert" in text and "| 2 | 0.5 | 192 |" in text
+    assert "no PPO after it" in text
 
 
 def _one_env(settings):

@@ -57,6 +57,10 @@ def test_train_resume_and_reload(tmp_path):
     assert any(k.startswith("policy.pi_features_extractor") for k in packed["aliases"])
     assert not set(packed["aliases"]) & set(packed["state_dict"])
     assert card["val_sampled"]["episodes"] == card["val_argmax"]["episodes"] == 2
+    # The card also says how the policy does from the other kind of starts (the object in view).
+    assert set(card["val_sampled_by_starts"]) == {"any", "in_view"}
+    assert card["val_sampled_by_starts"]["any"] == card["val_sampled"]
+    assert card["val_sampled_by_starts"]["in_view"]["episodes"] == 2
     assert (tmp_path / "card" / "objectnav_curve.png").stat().st_size > 1000
     episodes = on._episodes("val_mini", 1, 0, houses=1)
     env = on.make_env(episodes, on.ObjectNavTrainSettings(**TINY), seed=0)
@@ -94,6 +98,8 @@ def test_bad_settings_are_named():
         on.ObjectNavTrainSettings(resolution=32)
     with pytest.raises(ValueError, match="test-split dataset"):
         on._episodes("standard", 1, 0, houses=1)
+    with pytest.raises(ValueError, match="starts must be one of"):
+        on.ObjectNavTrainSettings(starts="behind")
 
 
 def test_val_figures_average_their_sampling_seeds(monkeypatch):

@@ -24,3 +24,14 @@ def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> No
     model.learn(64, callback=CallbackList([phase_threads(3), Spy()]))
     assert seen == {"collecting": {1}, "updating": {3}}
     assert torch.get_num_threads() == before
+
+
+def test_the_heavy_phases_take_omp_num_threads_as_their_cap(monkeypatch) -> None:
+    import os
+
+    from policies.learned.sb3_run import cores
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    assert cores() == 1
+    monkeypatch.delenv("OMP_NUM_THREADS")
+    assert cores() == max(1, os.cpu_count() or 1)

@@ -36,11 +36,22 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     assert (DOCS / f"{name}.md").exists() and (DOCS / f"{name}_curve.png").exists()
 
 
+@pytest.mark.parametrize("stem", sorted(store.CANDIDATES))
+def test_a_candidate_checkpoint_loads_by_its_stem_with_its_card(stem) -> None:
+    module = store.CANDIDATES[stem]
+    model, card = store.load(module, stem)  # a bare stem: the package's checkpoints folder, whatever the cwd
+    assert not model.training and card["command"].startswith(f"mjhot train {module}")
+    assert store.resolve(module, stem) == store.CHECKPOINT_DIR / f"{stem}.pt" != store.checkpoint_path(module)
+    record = json.loads((DOCS / f"{stem}.json").read_text())
+    assert record["val"] == card["val"] and record["steps"] == card["steps"]
+    assert (DOCS / f"{stem}.md").exists() and (DOCS / f"{stem}_curve.png").exists()
+
+
 def test_shipped_checkpoints_are_small() -> None:
     """HTP's learned perception within 20 MB together (its issue's budget); everything, the four baselines'
     recurrent policies (two LSTMs each, the map encoder's 2.7M-weight layer) included, within 45 MB, and no
     one checkpoint above 12 MB (an OracleMap policy is 10.7 MB in float16)."""
-    assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED)
+    assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED) | set(store.CANDIDATES)
     perception = sum(store.checkpoint_path(n).stat().st_size for n in store.PERCEPTION)
     assert perception < 20e6, f"the perception checkpoints take {perception / 1e6:.1f} MB (the budget is 20 MB)"
     total = sum(store.checkpoint_path(n).stat().st_size for n in store.SHIPPED)
