@@ -253,8 +253,22 @@ def results_block(_: dict) -> str:
     return _table(_by_set(_summaries("oracle_")))
 
 
+def _object_nav_checkpoint(d: dict) -> str:
+    """The object-nav checkpoint a run's HTP agent loaded: "objectnav" (the default) or the stem its
+    configuration names (``--agent-kwargs '{"config": {"object_nav": {"name": "ppo", "checkpoint": ...}}}'``)."""
+    spec = ((d.get("agent_kwargs") or {}).get("config") or {}).get("object_nav")
+    return str(spec.get("checkpoint") or "objectnav") if isinstance(spec, dict) else "objectnav"
+
+
+def _label(d: dict) -> str:
+    """A row's agent as the tables name it, with a candidate object-nav checkpoint when it ran one."""
+    name = BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"]))
+    nav = _object_nav_checkpoint(d)
+    return name if nav == "objectnav" else f"{name}, object-nav {nav}"
+
+
 def htp_block(_: dict) -> str:
-    return _table([(HTP_NAMES.get(n, n), d) for n, d in _by_set(_summaries("htp_"))])
+    return _table([(_label(d), d) for _, d in _by_set(_summaries("htp_"))])
 
 
 def _card(name: str) -> dict | None:
@@ -262,8 +276,9 @@ def _card(name: str) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def _budget(agent: str) -> str:
-    """What a row's agent was trained with, from the shipped checkpoints' cards."""
+def _budget(agent: str, object_nav: str = "objectnav") -> str:
+    """What a row's agent was trained with, from the shipped checkpoints' cards (``object_nav``: the card
+    of the object-nav checkpoint it ran)."""
     if agent == "oracle":
         return "none (ground truth)"
     if agent == "htp-nearest":
@@ -275,12 +290,16 @@ def _budget(agent: str) -> str:
         unit = "waypoints" if agent == "oraclemap-waypoints" else "env steps"
         return f"{card['steps']:,} {unit} (RecurrentPPO; the paper: ~40M)"
     parts = []
-    nav = _card("objectnav")
+    nav = _card(object_nav)
     if nav is not None:
         total = nav["steps"] + (nav.get("init") or {}).get("steps", 0)
         imitated = int(nav.get("settings", {}).get("imitation_frames", 0))
         parts.append(
-            f"object-nav {imitated:,} env steps of DAgger, then {total:,} of PPO"
+            (
+                f"object-nav {imitated:,} env steps of DAgger, then {total:,} of PPO"
+                if total
+                else f"object-nav {imitated:,} env steps of DAgger"
+            )
             if imitated
             else f"object-nav {total:,} env steps (PPO)"
         )
@@ -305,14 +324,14 @@ def baselines_block(_: dict) -> str:
     for name in sets:
         here = [d for d in [*base.values(), *others] if d["dataset"] == name and _world(d) == "realistic, distractors"]
         here.sort(key=lambda d: order.get(d["agent"], 99))
-        rows += [(BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"])), d) for d in here]
+        rows += [(_label(d), d) for d in here]
     lines = [
         "| agent | dataset | episodes | training budget | " + " | ".join(COLUMNS) + " |",
         "|---|---|---|---|" + "---|" * len(COLUMNS),
     ]
     for label, d in rows:
         vals = [format_cell(c, d[c]) for c in COLUMNS]
-        head = f"| {label} | {d['dataset']} | {d['episodes']} | {_budget(d['agent'])} | "
+        head = f"| {label} | {d['dataset']} | {d['episodes']} | {_budget(d['agent'], _object_nav_checkpoint(d))} | "
         lines.append(head + " | ".join(vals) + " |")
     lines.append("")
     lines += [f"- {_made(d)}" for _, d in rows]
@@ -324,7 +343,7 @@ def a1_block(_: dict) -> str:
     found = [d for d in _summaries("a1_").values() if d.get("config", {}).get("wrong_pickup_terminates")]
     order = {**{n: i for i, n in enumerate(BASELINE_NAMES)}, **{n: 10 + i for n, i in AGENT_ORDER.items()}}
     found.sort(key=lambda d: (d["dataset"], order.get(d["agent"], 99)))
-    return _table([(BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"])), d) for d in found])
+    return _table([(_label(d), d) for d in found])
 
 
 def ablations_block(_: dict) -> str:
@@ -342,7 +361,8 @@ def ablations_block(_: dict) -> str:
     return _table(rows)
 
 
-OBJECTNAV_STARTS = {"any": "any heading", "in_view": "the object in view"}
+# An object-nav card's kinds of val starts: (after "val starts 1-5 m away, ...", before "starts").
+OBJECTNAV_STARTS = {"any": ("facing any way", "any-heading"), "in_view": ("the object in view", "in-view")}
 
 
 def models_block(_: dict) -> str:
@@ -387,7 +407,7 @@ def models_block(_: dict) -> str:
             starts = s.get("starts", "any")
             seeds = d["val_sampled"].get("seeds", 1)
             others = [
-                f"; from {OBJECTNAV_STARTS[k]} starts {r['success']:.3f}"
+                f"; from {OBJECTNAV_STARTS[k][1]} starts {r['success']:.3f}, SPL {r['spl']:.3f}"
                 for k, r in (d.get("val_sampled_by_starts") or {}).items()
                 if k != starts
             ]
@@ -397,7 +417,7 @@ def models_block(_: dict) -> str:
                 + (f" (mean of {seeds} seeds)" if seeds > 1 else "")
                 + f" (most probable action: "
                 f"{d['val_argmax']['success']:.3f}, {d['val_argmax']['spl']:.3f}) on {v['episodes']} val starts "
-                f"1-5 m away, {OBJECTNAV_STARTS[starts]}{''.join(others)} | {s['per_house']} starts in each house "
+                f"1-5 m away, {OBJECTNAV_STARTS[starts][0]}{''.join(others)} | {s['per_house']} starts in each house "
                 f"of {s['train']} | "
                 + (
                     f"{s['imitation_frames']:,} env steps of DAgger from a geodesic expert"

@@ -210,8 +210,24 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     houses = f" (its first {s['houses']} houses)" if s["houses"] else ""
     lstm = s.get("lstm_hidden", 0)
     algorithm = f"sb3-contrib RecurrentPPO (an LSTM of {lstm} units)" if lstm else "SB3 PPO"
+    stem = checkpoint.stem
+    title = (
+        '# The object-navigation policy (`object_nav="ppo"`)'
+        if stem == "objectnav"
+        else f"# A candidate object-navigation policy, `{stem}` "
+        f'(`object_nav={{"name": "ppo", "checkpoint": "{stem}"}}`)'
+    )
+    training = (
+        f"- Training: {algorithm}, "
+        f"{card['steps']:,} env steps, {s['workers']} workers x {s['n_steps']} steps a rollout, "
+        f"mini-batch {s['batch']}, {s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy "
+        f"{s['ent_coef']}; {card['minutes']} minutes over {len(runs)} invocation(s) on "
+        f"{', '.join(sorted({r['device'] for r in runs})) or '?'}"
+        if card["steps"]
+        else f"- Training: DAgger alone (below), {s['workers']} env workers; no PPO step"
+    )
     lines = [
-        '# The object-navigation policy (`object_nav="ppo"`)',
+        title,
         "",
         "Written by `mjhot train objectnav --export` from the checkpoint's own card; do not edit by hand.",
         "",
@@ -219,11 +235,7 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1)",
-        f"- Training: {algorithm}, "
-        f"{card['steps']:,} env steps, {s['workers']} workers x {s['n_steps']} steps a rollout, "
-        f"mini-batch {s['batch']}, {s['epochs']} epochs an update, lr {s['lr']}, gamma {s['gamma']}, entropy "
-        f"{s['ent_coef']}; {card['minutes']} minutes over {len(runs)} invocation(s) on "
-        f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
+        training,
         *(
             [
                 f"- Started from an exported policy of {card['init']['steps']:,} env steps "
