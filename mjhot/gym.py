@@ -178,7 +178,10 @@ class DmEnvToGym(gym.Env):
         return np.asarray(self._last.observation[self._render_key])  # H, W, 3 as the camera gives it
 
     def close(self) -> None:
-        self._env.close()
+        # Idempotent, as Gymnasium asks: a second close would free the dm_control physics twice.
+        if not getattr(self, "_closed", False):
+            self._closed = True
+            self._env.close()
 
 
 def _longhot_info(env: dm_env.Environment) -> dict:

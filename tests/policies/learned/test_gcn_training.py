@@ -26,13 +26,13 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
     s = gt.Decision(x, edge_index, mask, 1 * g.d + 3)
     batch = [(s, 1.0, 0.0, None), (gt.Decision(x, edge_index, mask, 3 * g.d + 7), -0.5, 0.9, s)]
     optim = torch.optim.Adam(online.parameters(), lr=1e-2)
-    first = float(gt.td_loss(online, target, batch))
+    first = float(gt.td_loss(online, target, batch).detach())
     for _ in range(60):
         loss = gt.td_loss(online, target, batch)
         optim.zero_grad()
         loss.backward()
         optim.step()
-    assert float(loss) < 0.05 * first
+    assert float(loss.detach()) < 0.05 * first
 
 
 def test_train_resume_and_reload(tmp_path) -> None:
