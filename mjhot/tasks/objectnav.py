@@ -234,14 +234,13 @@ def sample_objectnav_episodes(
             continue
         if sight is None:
             i = int(ring[rng.integers(ring.size)])
-        else:  # the ring's points in a random order, the first in sight: uniform over those in sight
+            yaw = float(rng.uniform(-math.pi, math.pi))
+        else:  # the ring's points in a random order, the first in sight (uniform over those in sight), and
+            # a heading with the object within view_half_angle of it
             shape = object_shape(target, scene.k)
             i = next((int(j) for j in rng.permutation(ring) if sight.sees(points[j], goal, shape)), -1)
             if i < 0:
                 continue
-        if sight is None:
-            yaw = float(rng.uniform(-math.pi, math.pi))
-        else:  # the object within view_half_angle of the heading
             bearing = math.atan2(goal[1] - points[i, 1], goal[0] - points[i, 0])
             off = math.radians(view_half_angle)
             yaw = float(math.remainder(bearing + rng.uniform(-off, off), 2 * math.pi))
