@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -65,19 +64,13 @@ def load_policy(where: str):
 def start_view(inner, ep) -> dict:
     """What the robot has at the start of ``ep`` in the built world ``inner`` (a composer env)."""
     from mjhot.tasks.objectnav import VIEW_HALF_ANGLE
-    from mjhot.tasks.scene import object_shape, sees_object
 
-    task = inner.task
-    x, y, yaw = ep.start
-    gx, gy = ep.target_xy
-    shape = object_shape(ep.target, ep.scene.k)
-    sees = sees_object(inner.physics, task.robot.camera_config.mount_height, (x, y), (gx, gy), shape)
-    bearing = math.degrees(math.remainder(math.atan2(gy - y, gx - x) - yaw, 2 * math.pi))
+    in_sight, bearing_deg = inner.task.start_view(inner.physics)
     k = ep.scene.k
     return {
-        "in_sight": bool(sees),
-        "in_picture": abs(bearing) <= VIEW_HALF_ANGLE,
-        "bearing_deg": round(bearing, 1),
+        "in_sight": in_sight,
+        "in_picture": abs(bearing_deg) <= VIEW_HALF_ANGLE,
+        "bearing_deg": round(bearing_deg, 1),
         "size": ep.scene.house_size,
         "object": "target" if ep.target < k else ("container" if ep.target == k else "goal"),
     }
@@ -122,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.time()
     rows = []
     for i in range(args.seeds):
-        for metrics, view in on.rollouts(model, episodes, settings, settings.seed + i, on_reset=start_view):
+        for metrics, view in on.rollouts(model, episodes, settings, settings.seed + i, start_view):
             rows.append({"seed": settings.seed + i, **metrics.as_dict(), **view})
         print(f"seed {settings.seed + i}: {np.mean([r['success'] for r in rows[-len(episodes) :]]):.3f}", flush=True)
     report = {

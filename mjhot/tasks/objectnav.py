@@ -57,6 +57,11 @@ STARTS = ("any", "in_view")  # how an episode's start relates to its object (mod
 VIEW_HALF_ANGLE = 35.0
 
 
+def bearing(pose: Sequence[float], xy: Sequence[float]) -> float:
+    """The direction of ``xy`` from ``pose`` (x, y, yaw) relative to its heading, radians in [-pi, pi]."""
+    return math.remainder(math.atan2(xy[1] - pose[1], xy[0] - pose[0]) - pose[2], 2 * math.pi)
+
+
 def object_xy(scene: Episode, index: int) -> tuple[float, float]:
     """Where object ``index`` of ``scene`` stands at the start: a target (0..K-1), the container (K), the goal (K+1)."""
     k = scene.k
@@ -241,9 +246,9 @@ def sample_objectnav_episodes(
             i = next((int(j) for j in rng.permutation(ring) if sight.sees(points[j], goal, shape)), -1)
             if i < 0:
                 continue
-            bearing = math.atan2(goal[1] - points[i, 1], goal[0] - points[i, 0])
             off = math.radians(view_half_angle)
-            yaw = float(math.remainder(bearing + rng.uniform(-off, off), 2 * math.pi))
+            towards = bearing((points[i, 0], points[i, 1], 0.0), goal)
+            yaw = float(math.remainder(towards + rng.uniform(-off, off), 2 * math.pi))
         start = (float(points[i, 0]), float(points[i, 1]), yaw)
         out.append(ObjectNavEpisode(f"{prefix}-{len(out):03d}", scene, target, start, float(d[i])))
     return out
@@ -366,6 +371,14 @@ class ObjectNav(ReachTask):
             return True
         shape = object_shape(self._episode.target, self._k)
         return sees_object(physics, self._robot.camera_config.mount_height, xy, goal, shape)
+
+    def start_view(self, physics) -> tuple[bool, float]:
+        """What the robot has of its object at the episode's start: whether it is in sight from the camera
+        height (the reach rule's rays) and its bearing from the start heading (degrees)."""
+        start, goal = self._episode.start, self._episode.target_xy
+        shape = object_shape(self._episode.target, self._k)
+        sees = sees_object(physics, self._robot.camera_config.mount_height, start[:2], goal, shape)
+        return bool(sees), math.degrees(bearing(start, goal))
 
     # -- results --------------------------------------------------------------------------------------
     def episode_metrics(self) -> ObjectNavMetrics:

@@ -278,8 +278,8 @@ def rollouts(
 ) -> list:
     """Each of ``episodes`` once with ``model`` (SB3 PPO or an `ObjectNavActor`), its actions sampled from a
     generator seeded with ``sample_seed``, as HTP's `PPOObjectNav` acts by default, or (``sample_seed=None``)
-    its most probable action: the `ObjectNavMetrics` of each, with ``on_reset(env, episode)``'s value (called
-    after each reset, the built world at its start) as ``(metrics, value)`` pairs when given."""
+    its most probable action: ``(metrics, at_start)`` for each, its `ObjectNavMetrics` and
+    ``on_reset(env, episode)``'s value (called after each reset, the built world at its start; None without)."""
     from mjhot.env import HouseSwitchingEnvironment
     from policies.learned.models import policy_step
 
@@ -299,8 +299,7 @@ def rollouts(
                 action = int(np.argmax(p)) if rng is None else int(rng.choice(len(p), p=p / p.sum()))
                 obs, _, terminated, truncated, _ = env.step(action)
                 done = terminated or truncated
-            metrics = inner.task.episode_metrics()
-            rows.append(metrics if on_reset is None else (metrics, at_start))
+            rows.append((inner.task.episode_metrics(), at_start))
     finally:
         env.close()
     return rows
@@ -308,7 +307,7 @@ def rollouts(
 
 def evaluate_policy(model, episodes: list, settings: ObjectNavTrainSettings, sample_seed: int | None = 0) -> dict:
     """Success, SPL and steps over `rollouts` of ``model`` on ``episodes``."""
-    rows = rollouts(model, episodes, settings, sample_seed)
+    rows = [metrics for metrics, _ in rollouts(model, episodes, settings, sample_seed)]
     return {
         "episodes": len(rows),
         "success": float(np.mean([r.success for r in rows])),

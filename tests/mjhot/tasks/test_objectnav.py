@@ -18,7 +18,6 @@ from mjhot.tasks.objectnav import (
     sample_objectnav_episodes,
 )
 from mjhot.tasks.rules import PICK_RADIUS
-from mjhot.tasks.scene import object_shape, sees_object
 
 from .test_longhot import _across_a_wall
 
@@ -47,17 +46,6 @@ def test_sampling_is_deterministic_in_range_and_round_trips(house, scenes):
     assert {ep.target for ep in sample_objectnav_episodes(house, scenes, 40, seed=0)} == set(range(scenes[0].k + 2))
 
 
-def _in_sight_and_view(env, ep) -> tuple[bool, float]:
-    """From the built world (props and robot in it): the object in sight from the start, and its bearing."""
-    task = env.task
-    x, y, yaw = ep.start
-    sees = sees_object(
-        env.physics, task.robot.camera_config.mount_height, (x, y), ep.target_xy, object_shape(ep.target, ep.scene.k)
-    )
-    bearing = math.degrees(math.remainder(math.atan2(ep.target_xy[1] - y, ep.target_xy[0] - x) - yaw, 2 * math.pi))
-    return sees, bearing
-
-
 def test_in_view_starts_see_their_object(house, scenes):
     in_view = sample_objectnav_episodes(house, scenes, 8, seed=2, starts="in_view")
     assert in_view == sample_objectnav_episodes(house, scenes, 8, seed=2, starts="in_view")
@@ -68,7 +56,7 @@ def test_in_view_starts_see_their_object(house, scenes):
         for ep in in_view + anywhere:
             env.task.set_next_episode(ep)
             env.reset()
-            seen.append(_in_sight_and_view(env, ep))
+            seen.append(env.task.start_view(env.physics))  # in the built world: props and robot in it
     finally:
         env.close()
     for ep, (sees, bearing) in zip(in_view, seen[:8], strict=True):
