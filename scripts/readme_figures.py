@@ -27,8 +27,10 @@ from pathlib import Path
 
 from mjhot.bench.common import CODE_PATHS, MODELS_PATH, code_digest, model_digests, models_digest
 from mjhot.metrics import TABLE_COLUMNS, format_cell
+from policies.learned.store import default_stem
 
 ROOT = Path(__file__).resolve().parent.parent
+OBJECT_NAV = default_stem("objectnav")  # the object-nav checkpoint HTP loads unless a row's config names one
 
 
 def _commit(d: dict) -> str:
@@ -254,17 +256,17 @@ def results_block(_: dict) -> str:
 
 
 def _object_nav_checkpoint(d: dict) -> str:
-    """The object-nav checkpoint a run's HTP agent loaded: "objectnav" (the default) or the stem its
-    configuration names (``--agent-kwargs '{"config": {"object_nav": {"name": "ppo", "checkpoint": ...}}}'``)."""
+    """The object-nav checkpoint a run's HTP agent loaded: the default's stem or the stem its configuration
+    names (``--agent-kwargs '{"config": {"object_nav": {"name": "ppo", "checkpoint": ...}}}'``)."""
     spec = ((d.get("agent_kwargs") or {}).get("config") or {}).get("object_nav")
-    return str(spec.get("checkpoint") or "objectnav") if isinstance(spec, dict) else "objectnav"
+    return str(spec.get("checkpoint") or OBJECT_NAV) if isinstance(spec, dict) else OBJECT_NAV
 
 
 def _label(d: dict) -> str:
     """A row's agent as the tables name it, with a candidate object-nav checkpoint when it ran one."""
     name = BASELINE_NAMES.get(d["agent"], HTP_NAMES.get(d["agent"], d["agent"]))
     nav = _object_nav_checkpoint(d)
-    return name if nav == "objectnav" else f"{name}, object-nav {nav}"
+    return name if nav == OBJECT_NAV else f"{name}, object-nav {nav}"
 
 
 def htp_block(_: dict) -> str:
@@ -276,7 +278,7 @@ def _card(name: str) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def _budget(agent: str, object_nav: str = "objectnav") -> str:
+def _budget(agent: str, object_nav: str = OBJECT_NAV) -> str:
     """What a row's agent was trained with, from the shipped checkpoints' cards (``object_nav``: the card
     of the object-nav checkpoint it ran)."""
     if agent == "oracle":
@@ -710,8 +712,9 @@ def stale_sources(paths: list[Path]) -> list[str]:
         d = json.loads(path.read_text())
         rel = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
         if "checkpoint_sha" in d:  # a model card: it describes one checkpoint file
-            if d["checkpoint_sha"] != _file_sha(ROOT / MODELS_PATH / f"{d['module']}.pt"):
-                problems.append(f"{rel} describes another {d['module']}.pt than the one shipped (export it again)")
+            file = d.get("checkpoint", f"{d['module']}.pt")
+            if d["checkpoint_sha"] != _file_sha(ROOT / MODELS_PATH / file):
+                problems.append(f"{rel} describes another {file} than the one shipped (export it again)")
         elif _uses_models(d) and "models" in d:  # per checkpoint: one shipped since could not have been read
             changed = sorted(n for n, sha in d["models"].items() if shas.get(n) != sha)
             if changed:

@@ -192,6 +192,8 @@ def write_card(name: str, card: dict, checkpoint: Path, path: Path) -> None:
 
 def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     """The card of the PPO object-navigation policy (`policies.learned.objectnav.export`)."""
+    from policies.learned import store
+
     path = Path(path)
     curve_png = path.with_name(f"{path.stem}_curve.png")  # beside its card: a candidate has its own
     train, val = card["train_curve"], card["val_curve"]
@@ -213,7 +215,7 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
     stem = checkpoint.stem
     title = (
         '# The object-navigation policy (`object_nav="ppo"`)'
-        if stem == "objectnav"
+        if stem == store.default_stem("objectnav")
         else f"# A candidate object-navigation policy, `{stem}` "
         f'(`object_nav={{"name": "ppo", "checkpoint": "{stem}"}}`)'
     )
@@ -444,6 +446,7 @@ def _write_record(card: dict, module: str, keys: tuple[str, ...], checkpoint: Pa
     record = {k: card[k] for k in keys}
     record.update(
         module=module,
+        checkpoint=checkpoint.name,
         checkpoint_sha=hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:16],
         machine=card.get("machine", {}).get("machine"),
         when=card.get("machine", {}).get("when"),

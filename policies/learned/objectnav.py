@@ -4,14 +4,15 @@ stable-baselines3 PPO on `mjhot.tasks.objectnav`.
 Episodes: ``--per-house`` starts 1-5 m from one object of each scene of a Long-HOT dataset's houses (train
 split for training, val split for the periodic evaluation), sampled once in the main process from
 ``--seed``; ``--starts in_view`` puts the object in sight and in the picture at every start (the starts
-HTP's pick-drop hands over from; `mjhot.tasks.objectnav`), ``any`` (the default) faces anywhere, and
+HTP's pick-drop hands over from; `mjhot.tasks.objectnav`; the CPU default), ``any`` faces anywhere, and
 ``--export`` measures the policy from both. Environments: ``--workers`` `SubprocVecEnv` workers started
 with ``spawn`` (a forked renderer deadlocks), one torch thread each. Observations are SB3 images
 (`mjhot.gym`): RGB and depth as channel-first uint8 at ``--resolution``, and the one-hot object;
 `MultiInputPolicy` gives each image a NatureCNN.
 
 With ``--imitation-frames N``, PPO starts from a policy that first imitated a privileged geodesic expert
-(DAgger, `policies.learned.imitation`) for N env steps on the same train episodes and workers.
+(DAgger, `policies.learned.imitation`) for N env steps on the same train episodes and workers; with
+``--steps 0`` as well, the last DAgger round is the result.
 
 The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``checkpoint.zip`` (written every
 ``--checkpoint-every`` steps, on ``--max-minutes`` and at the end), TensorBoard logs (``tb/``) and
@@ -19,9 +20,13 @@ The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``che
 end). Rerunning the command resumes from the checkpoint (a larger ``--steps`` continues); other settings are
 refused unless ``--fresh``.
 
-The CPU default (`CPU_DEFAULTS`) is sized for one working session on 2 cores; the paper's scale (about 40M
-steps over 24 simulators, mini-batches of 4 rollouts and 2 epochs per update, MultiON's other
-hyper-parameters) is `GPU_SETTINGS`, for a GPU machine with many CPU cores.
+The CPU default (`CPU_DEFAULTS`, the command's defaults) is the recipe of the shipped policy, sized for one
+working session on 2 cores: in-view starts, 80,000 env steps of DAgger over 4 rounds, the previous move as an
+input, no PPO after it (PPO after DAgger lowered val success at this budget: docs/design.md, "Imitation before
+PPO", run E). `ObjectNavTrainSettings()`'s own defaults are the paper's recipe (PPO alone from any heading,
+RGB-D and the object), which `--starts any --imitation-frames 0 --no-previous-action --steps N` selects. The
+paper's scale (about 40M PPO steps over 24 simulators, mini-batches of 4 rollouts and 2 epochs per update,
+MultiON's other hyper-parameters) after the same DAgger is `GPU_SETTINGS`, for a GPU machine with many cores.
 """
 
 from __future__ import annotations
@@ -79,8 +84,8 @@ class ObjectNavTrainSettings:
     imitation_frames: int = 0
     imitation_rounds: int = 4
     imitation_shift: int = 4  # px each fitted image is moved by at most (`imitation.random_shift`; 0: none)
-    # The policy also sees its last move (`PreviousAction`); off by default, as the shipped policy was trained
-    # (RGB-D and the object alone).
+    # The policy also sees its last move (`PreviousAction`); off here (the paper's inputs: RGB-D and the
+    # object), on in CPU_DEFAULTS (the shipped policy).
     previous_action: bool = False
     # An LSTM of this many units between the features and the heads (sb3-contrib's RecurrentPPO; the DAgger
     # rounds then fit whole stretches of episodes); 0: the feed-forward policy the shipped one is.
@@ -127,7 +132,17 @@ class ObjectNavTrainSettings:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
 
 
-CPU_DEFAULTS = ObjectNavTrainSettings()
+# The shipped policy's recipe (docs/models/objectnav_inview.md): DAgger alone from in-view starts.
+CPU_DEFAULTS = replace(
+    ObjectNavTrainSettings(),
+    starts="in_view",
+    imitation_frames=80_000,
+    imitation_rounds=4,
+    per_house=50,
+    previous_action=True,
+    val_seeds=2,
+    steps=0,
+)
 # The paper's scale (section 4.1: ~40M steps, 24 simulators, 2 epochs, mini-batch 4 rollouts) on a GPU box.
 GPU_SETTINGS = replace(
     CPU_DEFAULTS,
@@ -525,6 +540,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
 def build_parser() -> argparse.ArgumentParser:
     from mjhot.tasks.objectnav import STARTS
+    from policies.learned import store
 
     p = argparse.ArgumentParser(
         prog="mjhot train objectnav", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -580,7 +596,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--previous-action",
         action=argparse.BooleanOptionalAction,
         default=d.previous_action,
-        help="the policy also sees its last move (default: RGB-D and the object alone, as the shipped policy)",
+        help="the policy also sees its last move (as the shipped policy; --no-previous-action: RGB-D and the "
+        "object alone)",
     )
     p.add_argument(
         "--lstm-hidden",
@@ -595,11 +612,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="runs/train/objectnav", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
     p.add_argument("--export", action="store_true", help="ship the finished policy in the package, with its card")
-    p.add_argument("--card", default="docs/models/objectnav.md", help="card path for --export")
+    default = store.default_stem("objectnav")
+    p.add_argument("--card", default=f"docs/models/{default}.md", help="card path for --export")
     p.add_argument(
         "--checkpoint",
         default="",
-        help="where --export writes the policy (default: the package's objectnav.pt, HTP's object_nav='ppo'); "
+        help=f"where --export writes the policy (default: the package's {default}.pt, HTP's object_nav='ppo'); "
         "another path ships a candidate that PPOObjectNav(checkpoint=...) loads",
     )
     return p

@@ -35,20 +35,24 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
 PERCEPTION = ("closeness", "exploration", "autoencoder")
 BASELINES_SHIPPED = ("nomap", "oraclemap-occ", "oraclemap-occobj", "oraclemap-waypoints")
 SHIPPED = (*PERCEPTION, "objectnav", "gcn", *BASELINES_SHIPPED)
-# Checkpoints shipped beside a module's default, loaded only when named (`resolve`): file stem -> module.
-# objectnav_inview: trained on in-view starts (docs/models/objectnav_inview.md); the default stays until
-# every results row that runs object-nav is remade with it.
-CANDIDATES: dict[str, str] = {"objectnav_inview": "objectnav"}
+# The file stem of a module's default checkpoint where it is not the module's name: the object-nav policy
+# is trained on in-view starts, HTP's hand-over (docs/models/objectnav_inview.md), and its file says so.
+DEFAULT_STEMS: dict[str, str] = {"objectnav": "objectnav_inview"}
 
 
 def rebuild_command(name: str) -> str:
     return f"mjhot train {name} --export"
 
 
-def checkpoint_path(name: str) -> Path:
+def default_stem(name: str) -> str:
+    """The file stem of module ``name``'s default checkpoint (and of its card in docs/models/)."""
     if name not in MODEL_CLASSES:
         raise ValueError(f"unknown learned module {name!r}: choose from {sorted(MODEL_CLASSES)}")
-    return CHECKPOINT_DIR / f"{name}.pt"
+    return DEFAULT_STEMS.get(name, name)
+
+
+def checkpoint_path(name: str) -> Path:
+    return CHECKPOINT_DIR / f"{default_stem(name)}.pt"
 
 
 def pack(name: str, model: nn.Module, kwargs: dict[str, Any], card: dict[str, Any]) -> dict[str, Any]:
@@ -83,7 +87,7 @@ def save(path: Path, packed: dict[str, Any]) -> None:
 
 def resolve(name: str, path: str | Path | None = None) -> Path:
     """The file of module ``name``: the shipped one, or ``path``, where a bare stem (no folder, no suffix,
-    e.g. "objectnav_inview") names a checkpoint in the package's checkpoints folder, whatever the cwd."""
+    e.g. "gcn") names a checkpoint in the package's checkpoints folder, whatever the cwd."""
     if path is None:
         return checkpoint_path(name)
     path = Path(path)

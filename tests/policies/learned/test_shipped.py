@@ -15,7 +15,8 @@ DOCS = Path(__file__).resolve().parents[3] / "docs" / "models"
 def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     model, card = store.load(name)
     assert not model.training
-    assert card["command"].startswith(f"mjhot train {name}") and card["steps"] > 0
+    # PPO steps, or DAgger rounds alone (the object-nav policy's recipe)
+    assert card["command"].startswith(f"mjhot train {name}") and (card["steps"] > 0 or card.get("imitation"))
     if name not in store.PERCEPTION:  # trained by RL on episodes of a train set, checked on a val set
         from mjhot.episodes.dataset import load_dataset
 
@@ -31,30 +32,30 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
             assert card["val"]["gcn"]["episodes"] == card["val"]["nearest_frontier"]["episodes"] > 0
     else:
         assert card["train_data"]["splits"] == ["train"] and card["val_data"]["splits"] == ["val"]
-    record = json.loads((DOCS / f"{name}.json").read_text())
-    assert record["val"] == card["val"] and record["steps"] == card["steps"]
-    assert (DOCS / f"{name}.md").exists() and (DOCS / f"{name}_curve.png").exists()
-
-
-@pytest.mark.parametrize("stem", sorted(store.CANDIDATES))
-def test_a_candidate_checkpoint_loads_by_its_stem_with_its_card(stem) -> None:
-    module = store.CANDIDATES[stem]
-    model, card = store.load(module, stem)  # a bare stem: the package's checkpoints folder, whatever the cwd
-    assert not model.training and card["command"].startswith(f"mjhot train {module}")
-    assert store.resolve(module, stem) == store.CHECKPOINT_DIR / f"{stem}.pt" != store.checkpoint_path(module)
+    stem = store.default_stem(name)  # the card is named as the checkpoint file is
     record = json.loads((DOCS / f"{stem}.json").read_text())
     assert record["val"] == card["val"] and record["steps"] == card["steps"]
+    assert record.get("checkpoint", f"{stem}.pt") == store.checkpoint_path(name).name
     assert (DOCS / f"{stem}.md").exists() and (DOCS / f"{stem}_curve.png").exists()
+    # a bare stem names a file in the package's checkpoints folder, whatever the cwd
+    assert store.resolve(name, stem) == store.checkpoint_path(name)
+
+
+def test_the_object_nav_default_is_the_in_view_policy() -> None:
+    """HTP's object_nav="ppo" loads the policy trained on the starts HTP hands over from (docs/models)."""
+    _, card = store.load("objectnav")
+    assert store.checkpoint_path("objectnav").name == "objectnav_inview.pt"
+    assert card["settings"]["starts"] == "in_view" and card["val_sampled"]["success"] >= 0.8
 
 
 def test_shipped_checkpoints_are_small() -> None:
     """HTP's learned perception within 20 MB together (its issue's budget); everything, the four baselines'
     recurrent policies (two LSTMs each, the map encoder's 2.7M-weight layer) included, within 45 MB, and no
     one checkpoint above 12 MB (an OracleMap policy is 10.7 MB in float16)."""
-    assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == set(store.SHIPPED) | set(store.CANDIDATES)
+    assert {p.stem for p in store.CHECKPOINT_DIR.glob("*.pt")} == {store.default_stem(n) for n in store.SHIPPED}
     perception = sum(store.checkpoint_path(n).stat().st_size for n in store.PERCEPTION)
     assert perception < 20e6, f"the perception checkpoints take {perception / 1e6:.1f} MB (the budget is 20 MB)"
     total = sum(store.checkpoint_path(n).stat().st_size for n in store.SHIPPED)
     assert total < 45e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 45 MB)"
     largest = max(store.SHIPPED, key=lambda n: store.checkpoint_path(n).stat().st_size)
-    assert store.checkpoint_path(largest).stat().st_size < 12e6, f"{largest}.pt is above 12 MB"
+    assert store.checkpoint_path(largest).stat().st_size < 12e6, f"{store.checkpoint_path(largest).name} is above 12 MB"
