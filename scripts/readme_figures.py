@@ -27,6 +27,7 @@ from pathlib import Path
 
 from mjhot.bench.common import CODE_PATHS, MODELS_PATH, code_digest, model_digests, models_digest
 from mjhot.metrics import TABLE_COLUMNS, format_cell
+from policies.htp.config import PRESETS
 from policies.learned.store import default_stem
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -196,13 +197,16 @@ HTP_NAMES = {
     "htp-cnn": "HTP-CNN",
     "htp-gcn": "HTP-GCN",
 }
-# The appendix A.1 ablations that need no learning, in the order of the paper's appendix Fig. 1.
+# The appendix A.1 ablations (HTP's presets of the same names), in the order of the paper's appendix Fig. 1,
+# as a row's label goes on after its variant's name.
 ABLATIONS = {
-    "no_graph": "HTP w/o graph",
-    "random_closeness": "HTP - random closeness scores",
-    "random_exploration": "HTP - random exploration scores",
-    "random_object_nav": "HTP - random object navigation (50%)",
+    "no_graph": " w/o graph",
+    "random_closeness": " - random closeness scores",
+    "random_exploration": " - random exploration scores",
+    "random_object_nav": " - random object navigation (50%)",
 }
+# The variants ablated (the preset an ablation starts from): the agent of the full variant's row, its name.
+ABLATION_BASES = {"nearest_frontier": ("htp-nearest", "HTP-NearestFrontier"), "gcn": ("htp-gcn", "HTP-GCN")}
 
 
 def _world(d: dict) -> str:
@@ -348,18 +352,47 @@ def a1_block(_: dict) -> str:
     return _table([(_label(d), d) for d in found])
 
 
+def _ablation_of(d: dict) -> tuple[str, str] | None:
+    """(the preset an ablation run starts from, the ablation it applies), from its configuration: a preset
+    name (``--config no_graph``: the colour HTP-NearestFrontier's) or a preset with one ablation's settings
+    over it (``{"preset": "gcn", "memory": "view"}``); None for a run that is no ablation."""
+    cfg = (d.get("agent_kwargs") or {}).get("config")
+    if isinstance(cfg, str):
+        return ("nearest_frontier", cfg) if cfg in ABLATIONS else None
+    if isinstance(cfg, dict):
+        rest = {k: v for k, v in cfg.items() if k != "preset"}
+        for name in ABLATIONS:
+            if rest == PRESETS[name]:
+                return str(cfg.get("preset", "nearest_frontier")), name
+    return None
+
+
 def ablations_block(_: dict) -> str:
-    """Per dataset: full HTP (htp_<set>.json), then each ablation found (ablation_*.json, told apart by the
-    preset in their agent_kwargs) in the paper's order."""
-    full = _summaries("htp_")
-    by_set: dict[str, dict[str, dict]] = {}
+    """Per dataset and HTP variant (the colour HTP-NearestFrontier, HTP-GCN as the paper ablates): the full
+    variant (its htp_*.json under the benchmark's look), then each ablation found (ablation_*.json, told
+    apart by their configuration) in the paper's order."""
+    full = {(d["agent"], d["dataset"]): d for d in _summaries("htp_").values() if _world(d) == "realistic, distractors"}
+    found: dict[tuple[str, str], dict[str, dict]] = {}
     for d in _summaries("ablation_").values():
-        by_set.setdefault(d["dataset"], {})[str(d.get("agent_kwargs", {}).get("config"))] = d
+        if (key := _ablation_of(d)) is not None:
+            found.setdefault((d["dataset"], key[0]), {})[key[1]] = d
+
+    def order(key: tuple[str, str]) -> tuple:
+        name, base = key
+        return (
+            SET_ORDER.index(name) if name in SET_ORDER else 99,
+            name,
+            list(ABLATION_BASES).index(base) if base in ABLATION_BASES else 9,
+            base,
+        )
+
     rows: list[tuple[str, dict]] = []
-    for name in sorted(by_set, key=lambda n: (SET_ORDER.index(n) if n in SET_ORDER else 99, n)):
-        if name in full:
-            rows.append(("HTP-NearestFrontier (full)", full[name]))
-        rows += [(label, by_set[name][key]) for key, label in ABLATIONS.items() if key in by_set[name]]
+    for name, base in sorted(found, key=order):
+        agent, label = ABLATION_BASES.get(base, (None, f"HTP ({base})"))
+        if (agent, name) in full:
+            rows.append((f"{label} (full)", full[(agent, name)]))
+        runs = found[(name, base)]
+        rows += [(label + words, runs[a]) for a, words in ABLATIONS.items() if a in runs]
     return _table(rows)
 
 
