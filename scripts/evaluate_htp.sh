@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # HTP-NearestFrontier (no ground truth inside the agent) and the paper's variants on the shipped test sets under the benchmark's look,
 # the same episodes under flat visuals, and on the val episodes (its thresholds were fitted on train and val:
-# scripts/calibrate_htp.py); then the appendix A.1 ablations, in the order of the paper's appendix Fig. 1, of
-# the colour HTP-NearestFrontier and of HTP-GCN (as the paper); then videos of two typical failures (scripts/failure_videos.py). HTP_STRIDE: every
-# S-th test episode (1 = all 200 per set; the sets are grouped by house, so a stride samples every house).
+# scripts/calibrate_htp.py); then the appendix A.1 ablations, in the order of the paper's appendix Fig. 1,
+# of the colour HTP-NearestFrontier and of HTP-GCN (as the paper); then videos of two typical failures
+# (scripts/failure_videos.py). HTP_STRIDE: every S-th test episode (1 = all 200 per set; the sets are grouped by house, so a stride samples every house).
 # Summaries go to docs/results/ for the README (python scripts/readme_figures.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,15 +43,12 @@ if [ "${ABLATIONS:-1}" != 0 ]; then
       --out "runs/htp_ablation_$preset"
     cp "runs/htp_ablation_$preset/summary.json" "docs/results/ablation_$preset.json"
   done
-  # The same four on HTP-GCN, as the paper ablates (appendix A.1): its preset with each ablation's setting.
+  # The same four on HTP-GCN, as the paper ablates (appendix A.1): its preset with each ablation preset's
+  # settings over it (read from policies.htp.PRESETS, their one home).
   for preset in no_graph random_closeness random_exploration random_object_nav; do
-    case "$preset" in
-      no_graph) over='"memory": "view"' ;;
-      random_closeness) over='"closeness": "random"' ;;
-      random_exploration) over='"scorer": "random"' ;;
-      random_object_nav) over='"random_object_nav": 0.5' ;;
-    esac
-    mjhot evaluate --agent htp --agent-kwargs "{\"config\": {\"preset\": \"gcn\", $over}}" --dataset standard \
+    kwargs=$(python -c "import json, sys; from policies.htp import PRESETS
+print(json.dumps({'config': {'preset': 'gcn', **PRESETS[sys.argv[1]]}}))" "$preset")
+    mjhot evaluate --agent htp --agent-kwargs "$kwargs" --dataset standard \
       --stride "$S" --workers "$W" --out "runs/ablation_gcn_$preset"
     cp "runs/ablation_gcn_$preset/summary.json" "docs/results/ablation_gcn_$preset.json"
   done

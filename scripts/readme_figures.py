@@ -410,7 +410,7 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder", "objectnav", "objectnav_inview", "gcn", *BASELINE_NAMES):
+    for name in ("closeness", "exploration", "autoencoder", OBJECT_NAV, "gcn", *BASELINE_NAMES):
         d = found.get(name)
         if d is None:
             continue
