@@ -229,20 +229,31 @@ def _plugin_benchmarks() -> dict[str, str]:
     return {ep.name: ep.value for ep in entry_points(group=BENCH_GROUP)}
 
 
-def _plugin_benchmark(name: str) -> dict:
-    """Benchmarks other packages register (e.g. `planners`), found by name, not imported by mjhot."""
+def _plugin_benchmark(name: str, options: dict | None = None) -> dict:
+    """Benchmarks other packages register (e.g. `planners`), found by name, not imported by mjhot; ``options``
+    (the command line's, e.g. ``agents``) go to the ones whose function takes them."""
+    import inspect
     from importlib.metadata import entry_points
 
     found = [ep for ep in entry_points(group=BENCH_GROUP) if ep.name == name]
     if not found:
         raise ValueError(f"unknown benchmark {name!r}: accepted are world, task, {', '.join(_plugin_benchmarks())}")
+    run = found[0].load()
+    options = dict(options or {})
+    taken = inspect.signature(run).parameters
+    refused = [k for k in options if k not in taken]
+    if refused:
+        flags = ", ".join("--" + k.rstrip("s") for k in refused)
+        raise ValueError(f"benchmark {name!r} takes no {flags}")
     from mjhot.bench.common import machine_info
 
-    return {"benchmark": name, **machine_info(), **found[0].load()()}
+    return {"benchmark": name, **machine_info(), **run(**options)}
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if args.agent and args.what in ("world", "task"):
+        raise ValueError(f"benchmark {args.what!r} takes no --agent")
     if args.what == "world":
         from mjhot.bench.world import run_world_benchmark, validate_houses
 
@@ -255,7 +266,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         result = run_task_benchmark(repeats=args.repeats, workers=min(args.workers, 2))
     else:
-        result = _plugin_benchmark(args.what)
+        result = _plugin_benchmark(args.what, {"agents": args.agent} if args.agent else None)
     result["command"] = shlex.join(["mjhot", *args.argv])
     text = json.dumps(result, indent=2)
     print(text)
@@ -398,6 +409,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--sizes", nargs="+", choices=sorted(SIZE_CLASSES), default=sorted(SIZE_CLASSES))
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
+    p.add_argument(
+        "--agent",
+        action="append",
+        default=None,
+        help="htp: time this registered HTP variant (repeatable; default: htp-nearest and the paper's three)",
+    )
     p.add_argument("--out", default=None, help="also write the JSON here")
     p.set_defaults(func=_cmd_bench)
     return parser

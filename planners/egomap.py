@@ -4,12 +4,15 @@ grid), shared by `policies.pointnav.PointNavAgent` and HTP (`policies.htp`)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from mjhot.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from mjhot.robot.body import BODY_BAND, CAMERA_FORWARD, RADIUS, CameraConfig
-from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate
+from planners.frontiers import frontier_mask, standable_cells
+from planners.mapping import CameraIntrinsics, DepthMapper, MapUpdate, cells_on
 from planners.path import Path
 
 
@@ -72,6 +75,8 @@ class EgoMap:
         )
         self.grid: OccupancyGrid | None = None
         self.explored_box: tuple[int, int, int, int] | None = None
+        self._touched: tuple[int, int, int, int] | None = None  # every cell written since reset lies in it
+        self._layers: dict[float, _Layers] = {}
 
     def reset(self, centre_xy: tuple[float, float]) -> None:
         n = int(math.ceil(self.size_m / self.resolution))
@@ -79,6 +84,40 @@ class EgoMap:
         origin = tuple(math.floor((c - n * res / 2) / res) * res for c in centre_xy)
         self.grid = OccupancyGrid.empty(origin, (n, n), res, UNKNOWN)  # type: ignore[arg-type]
         self.explored_box = None
+        self._touched = None
+        self._layers = {}
+
+    def layers(self, robot_radius: float = RADIUS) -> tuple[np.ndarray, np.ndarray]:
+        """The whole map's frontier cells (`planners.frontiers.frontier_mask`) and the cells the robot's
+        centre may occupy (`planners.frontiers.standable_cells` at ``robot_radius``, without the
+        reachability test): boolean arrays of the map's shape, the same as those functions give on the
+        map, kept up to date by recomputing only around the cells written since they were last asked for
+        (a frame changes the cells within ``max_depth`` of the camera; the map is far larger). Read-only; after
+        writing ``grid`` directly, call `invalidate`."""
+        grid = self.require()
+        key = float(robot_radius)
+        layer = self._layers.get(key)
+        if layer is None:  # an all-UNKNOWN map has neither: start empty, then bring in what was written
+            layer = self._layers[key] = _Layers(np.zeros(grid.shape, bool), np.zeros(grid.shape, bool), self._touched)
+        if layer.stale is not None:
+            _refresh(grid, layer.frontier, layer.stale, 1, frontier_mask)
+            k = max(int(math.floor(key / grid.resolution)), 0)
+            _refresh(grid, layer.standable, layer.stale, k, lambda g: standable_cells(g, key))
+            layer.stale = None
+        return layer.frontier, layer.standable
+
+    def invalidate(self, box: tuple[int, int, int, int] | None = None) -> None:
+        """Cells of ``grid`` were written directly, not by `integrate` or `mark_bump` (a test's or a user's
+        map): recompute the layers there next time (``box``: map rows r0:r1, columns c0:c1; None: the whole
+        map). `integrate` and `mark_bump` track what they write themselves."""
+        grid = self.require()
+        self._wrote((0, 0, *grid.shape) if box is None else box)
+
+    def _wrote(self, box: tuple[int, int, int, int]) -> None:
+        """Cells in ``box`` (map rows r0:r1, columns c0:c1) may have changed."""
+        self._touched = _union(self._touched, box)
+        for layer in self._layers.values():
+            layer.stale = _union(layer.stale, box)
 
     def require(self) -> OccupancyGrid:
         if self.grid is None:
@@ -121,52 +160,57 @@ class EgoMap:
         """Add one depth frame taken at base pose ``pose`` (x, y, yaw); ``ignore`` masks pixels to leave out."""
         cam = self.camera_pose(pose)
         view, box = self.window_around(np.array([cam[:2]]), self.max_depth + 2 * self.resolution)
-        d = np.array(depth, dtype=np.float64)
+        depth = np.asarray(depth)
+        if depth.shape != (self.camera.height, self.camera.width):
+            raise ValueError(
+                f"depth must be {self.camera.height}x{self.camera.width} for this map's camera, got {depth.shape}"
+            )
+        # DepthMapper reads every `stride`-th row and column; the occlusion cut needs every row of those
+        # columns (a column's nearest obstacle), and nothing reads the other columns.
+        k = self.stride
+        d = np.array(depth[:, ::k], dtype=np.float64)
         if ignore is not None and ignore.any():
-            d[ignore] = np.nan
+            d[ignore[:, ::k]] = np.nan
         z = cam[2] + self._rv[:, None] * d
         lo, hi = self.obstacle_band
         with np.errstate(invalid="ignore"):
             hit = np.isfinite(d) & (d > self.mapper.min_depth) & (d < self.max_depth) & (z >= lo) & (z <= hi)
         masked = d
         if self.occlusion_cut and hit.any():
-            t = d * self._scale[None, :]
+            t = d * self._scale[None, ::k]
             nearest = np.where(hit, t, np.inf).min(axis=0)
             with np.errstate(invalid="ignore"):
                 masked = np.where(t > nearest[None, :] + 1e-6, np.nan, d)
-        update = self.mapper.update(view, masked, cam)
-        self._mark_obstacles(view, d, hit, cam)
+        before = view.data.copy() if self._layers else None
+        update = self.mapper.update_sampled(view, masked[::k], cam)
+        self._mark_obstacles(view, d[::k], hit[::k], cam)
         self._grow_box(view, box)
+        # The mapper and the obstacles write inside the view only; the layers need only the cells that
+        # changed, a fraction of the view (the part of the field of view the last move revealed).
+        changed = _nonzero_box(view.data != before) if before is not None else (0, 0, *view.shape)
+        if changed is not None:
+            self._wrote(_shift(changed, box))
         return update
 
     def _mark_obstacles(
-        self, view: OccupancyGrid, depth: np.ndarray, hit: np.ndarray, cam: tuple[float, float, float, float]
+        self, view: OccupancyGrid, d: np.ndarray, hit: np.ndarray, cam: tuple[float, float, float, float]
     ) -> None:
-        """Obstacle returns (``hit``, every ``stride`` pixels as DepthMapper samples) mark their cells OCCUPIED."""
-        k = self.stride
-        d, hit = depth[::k, ::k], hit[::k, ::k]
+        """Obstacle returns (``hit``, on the pixels DepthMapper samples: ``d`` and ``hit`` are every
+        ``stride``-th row and column) mark their cells OCCUPIED."""
         if not hit.any():
             return
         x, y, _, yaw = cam
         dm = d[hit]
-        ru = np.broadcast_to(self._ru[::k][None, :], d.shape)[hit]
+        ru = np.broadcast_to(self._ru[:: self.stride][None, :], d.shape)[hit]
         c, s = math.cos(yaw), math.sin(yaw)
-        rc = view.world_to_cell(np.stack([x + dm * (c + ru * s), y + dm * (s - ru * c)], axis=-1))
-        rc = rc[view.in_bounds(rc)]
-        view.data[rc[:, 0], rc[:, 1]] = OCCUPIED
+        row, col = cells_on(view, x + dm * (c + ru * s), y + dm * (s - ru * c))
+        view.data[row, col] = OCCUPIED
         view.invalidate()
 
     def _grow_box(self, view: OccupancyGrid, box: tuple[int, int, int, int]) -> None:
-        known = view.data != UNKNOWN
-        rows = np.flatnonzero(known.any(axis=1))
-        if rows.size == 0:
-            return
-        cols = np.flatnonzero(known.any(axis=0))
-        new = (box[0] + int(rows[0]), box[1] + int(cols[0]), box[0] + int(rows[-1]) + 1, box[1] + int(cols[-1]) + 1)
-        old = self.explored_box
-        self.explored_box = (
-            new if old is None else (min(old[0], new[0]), min(old[1], new[1]), max(old[2], new[2]), max(old[3], new[3]))
-        )
+        known = _nonzero_box(view.data != UNKNOWN)
+        if known is not None:
+            self.explored_box = _union(self.explored_box, _shift(known, box))
 
     def path_blocked(self, path: Path, xy: np.ndarray, radius: float, points_ahead: int | None = None) -> bool:
         """Whether the map now shows an obstacle within ``radius`` (the clearance ``path`` was planned with)
@@ -203,6 +247,9 @@ class EgoMap:
         rc = rc[grid.in_bounds(rc)]
         grid.data[rc[:, 0], rc[:, 1]] = OCCUPIED
         grid.invalidate()
+        if rc.size:
+            lo, hi = rc.min(axis=0), rc.max(axis=0)
+            self._wrote((int(lo[0]), int(lo[1]), int(hi[0]) + 1, int(hi[1]) + 1))
         return int(rc.shape[0])
 
     def observed_agreement(self, truth: OccupancyGrid, lenient_boundary: bool = True) -> dict[str, float]:
@@ -244,3 +291,52 @@ class EgoMap:
             "occupied_agreement": float(agree[occ].mean()) if occ.any() else float("nan"),
             "off_truth_cells": int((~inside).sum()),
         }
+
+
+@dataclass
+class _Layers:
+    frontier: np.ndarray
+    standable: np.ndarray
+    stale: tuple[int, int, int, int] | None  # the cells written since the arrays were brought up to date
+
+
+def _nonzero_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """The bounding box (r0, c0, r1, c1), end exclusive, of ``mask``'s true cells; None if there are none."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return int(rows[0]), int(cols[0]), int(rows[-1]) + 1, int(cols[-1]) + 1
+
+
+def _shift(box: tuple[int, int, int, int], window: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    """``box`` in the cells of ``window`` (a box of the map) -> the same box in map cells."""
+    return box[0] + window[0], box[1] + window[1], box[2] + window[0], box[3] + window[1]
+
+
+def _union(a: tuple[int, int, int, int] | None, b: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    return b if a is None else (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+def _refresh(
+    grid: OccupancyGrid,
+    out: np.ndarray,
+    box: tuple[int, int, int, int],
+    reach: int,
+    layer: Callable[[OccupancyGrid], np.ndarray],
+) -> None:
+    """Recompute ``out`` = ``layer(grid)`` where it may have changed: a layer whose cells depend on the cells
+    within ``reach`` of them changes only within ``reach`` of ``box``, and is computed there from the cells
+    within ``2 * reach`` (the map's own edge bounds both, as it bounds ``layer`` on the whole map)."""
+    rows, cols = grid.shape
+    r0, c0, r1, c1 = box
+    i0, j0, i1, j1 = (
+        max(r0 - 2 * reach, 0),
+        max(c0 - 2 * reach, 0),
+        min(r1 + 2 * reach, rows),
+        min(c1 + 2 * reach, cols),
+    )
+    o0, p0, o1, p1 = max(r0 - reach, 0), max(c0 - reach, 0), min(r1 + reach, rows), min(c1 + reach, cols)
+    res = grid.resolution
+    window = OccupancyGrid(grid.data[i0:i1, j0:j1], (grid.origin[0] + j0 * res, grid.origin[1] + i0 * res), res)
+    out[o0:o1, p0:p1] = layer(window)[o0 - i0 : o1 - i0, p0 - j0 : p1 - j0]

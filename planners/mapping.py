@@ -29,6 +29,7 @@ The grid is updated in place and keeps its extent; returns off the grid are drop
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -117,10 +118,22 @@ class DepthMapper:
         depth = np.asarray(depth)
         if depth.shape != (h, w):
             raise ValueError(f"depth must have shape {(h, w)} for these intrinsics, got {depth.shape}")
+        return self.update_sampled(grid, depth[:: self.stride, :: self.stride], camera_pose)
+
+    def update_sampled(
+        self, grid: OccupancyGrid, depth: np.ndarray, camera_pose: tuple[float, float, float, float]
+    ) -> MapUpdate:
+        """:meth:`update` with the frame already sampled every ``stride`` rows and columns (a caller that
+        works on those pixels anyway saves the full frame's copy)."""
+        ru, rv, scale = self._ru, self._rv[:, None], self._scale
+        shape = (rv.shape[0], ru.shape[0])
+        if np.shape(depth) != shape:
+            raise ValueError(
+                f"sampled depth must have shape {shape} (every {self.stride} pixels), got {np.shape(depth)}"
+            )
         x, y, zc, yaw = (float(v) for v in camera_pose)
         lo, hi = self.obstacle_band
-        ru, rv, scale = self._ru, self._rv[:, None], self._scale
-        d = depth[:: self.stride, :: self.stride].astype(np.float64)
+        d = np.asarray(depth).astype(np.float64)
         valid = np.isfinite(d) & (d > self.min_depth)
         ret = valid & (d < self.max_depth)
         z = zc + rv * d
@@ -155,12 +168,11 @@ class DepthMapper:
             cols = np.broadcast_to(ru[None, :], d.shape)[mask]
             px = x + dm * (fwd[0] + cols * right[0])
             py = y + dm * (fwd[1] + cols * right[1])
-            rc = grid.world_to_cell(np.stack([px, py], axis=-1))
-            rc = rc[grid.in_bounds(rc)]
-            if value == FREE:
-                cells = grid.data[rc[:, 0], rc[:, 1]]
-                rc = rc[cells != OCCUPIED] if not self.clear_obstacles else rc
-            grid.data[rc[:, 0], rc[:, 1]] = value
+            r, c = cells_on(grid, px, py)
+            if value == FREE and not self.clear_obstacles:
+                keep = grid.data[r, c] != OCCUPIED
+                r, c = r[keep], c[keep]
+            grid.data[r, c] = value
         n_obstacle = int(obstacle.sum())
         if self.free_radius > 0:
             self._free_disc(grid, cam)
@@ -192,7 +204,8 @@ class DepthMapper:
 
     def _free_disc(self, grid: OccupancyGrid, cam: np.ndarray) -> None:
         k = int(np.ceil(self.free_radius / grid.resolution)) + 1
-        r0, c0 = (int(v) for v in grid.world_to_cell(cam))
+        r0 = math.floor((float(cam[1]) - grid.origin[1]) / grid.resolution)  # grid.world_to_cell, one point
+        c0 = math.floor((float(cam[0]) - grid.origin[0]) / grid.resolution)
         rows, cols = grid.shape
         rlo, rhi, clo, chi = max(r0 - k, 0), min(r0 + k + 1, rows), max(c0 - k, 0), min(c0 + k + 1, cols)
         if rlo >= rhi or clo >= chi:
@@ -202,6 +215,16 @@ class DepthMapper:
         dy = ys[rlo:rhi][:, None] - cam[1]
         sub = grid.data[rlo:rhi, clo:chi]
         sub[(dx**2 + dy**2 <= self.free_radius**2) & (sub == UNKNOWN)] = FREE
+
+
+def cells_on(grid: OccupancyGrid, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the world points (``px``, ``py``) that fall on ``grid`` (``grid.world_to_cell``
+    and ``grid.in_bounds`` without stacking the points: this runs on every return of every frame)."""
+    col = np.floor((px - grid.origin[0]) / grid.resolution).astype(np.int64)
+    row = np.floor((py - grid.origin[1]) / grid.resolution).astype(np.int64)
+    rows, cols = grid.shape
+    on = (row >= 0) & (row < rows) & (col >= 0) & (col < cols)
+    return row[on], col[on]
 
 
 def update_map(

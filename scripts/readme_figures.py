@@ -544,24 +544,35 @@ def objectnav_bench_block(data: dict) -> str:
 
 
 def htp_bench_block(data: dict) -> str:
-    a, e = data["agent_call_ms"], data["env_step_ms"]
-    st = data["stages_ms"]
-    stages = ", ".join(f"{k} {v['median']:.2f}" for k, v in st.items())
-    return "\n".join(
-        [
-            f"Measured by {_made(data, 'mjhot bench htp')}: "
-            f"HTP-NearestFrontier's decision time per step (the agent's call alone, no rendering) over "
-            f"{a['n']} steps in {data['setup']['houses']} large houses of `{data['setup']['dataset']}`.",
-            "",
-            "| per step | median (ms) | p90 (ms) | p99 (ms) | max (ms) |",
-            "|---|---|---|---|---|",
-            f"| HTP agent call | {a['median']:.1f} | {a['p90']:.1f} | {a['p99']:.1f} | {a['max']:.0f} |",
-            f"| env.step (physics + one RGB-D render) | {e['median']:.1f} | {e['p90']:.1f} | {e['p99']:.1f} | "
-            f"{e['max']:.0f} |",
-            "",
-            f"Agent / env median: {data['agent_over_env_median']:.2f}. Median per stage (ms): {stages}.",
-        ]
-    )
+    rows = data["agents"]
+    first = next(iter(rows.values()))
+    lines = [
+        f"Measured by {_made(data, 'mjhot bench htp')}: each HTP variant's decision time per step (the agent's "
+        f"call alone, no rendering) over {first['agent_call_ms']['n']} steps in {data['setup']['houses']} large "
+        f"houses of `{data['setup']['dataset']}`, beside env.step (physics + one RGB-D render) in the same run "
+        f"(target: agent / env at most {data['target']['agent_over_env_median_max']:g}).",
+        "",
+        "| variant | agent call median (ms) | p90 | p99 | env.step median (ms) | agent / env (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in rows.items():
+        a, e = r["agent_call_ms"], r["env_step_ms"]
+        lines.append(
+            f"| {name} | {a['median']:.1f} | {a['p90']:.1f} | {a['p99']:.1f} | {e['median']:.1f} | "
+            f"{r['agent_over_env_median']:.2f} |"
+        )
+    stages = list(first["stages_ms"])
+    lines += [
+        "",
+        "Median per stage (ms; the learned networks run in graph: F_O, F_A; and scoring: the exploration CNN, "
+        "the GCN):",
+        "",
+        "| variant | " + " | ".join(stages) + " |",
+        "|---|" + "---|" * len(stages),
+    ]
+    for name, r in rows.items():
+        lines.append(f"| {name} | " + " | ".join(f"{r['stages_ms'][k]['median']:.2f}" for k in stages) + " |")
+    return "\n".join(lines)
 
 
 def validate_block(_: dict) -> str:

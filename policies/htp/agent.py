@@ -237,7 +237,10 @@ class HTPAgent(AgentBase):
         clock.lap("graph")
 
         box = self.map.box_around(np.array([pose[:2]]), 0.5)
-        ctx.frontiers = self.tracker.update(self.map.window(box), box[:2], ctx.loc, pose, graph)
+        r0, c0, r1, c1 = box
+        frontier, standable = self.map.layers(self.tracker.robot_radius)
+        layers = (frontier[r0:r1, c0:c1], standable[r0:r1, c0:c1])
+        ctx.frontiers = self.tracker.update(self.map.window(box), box[:2], ctx.loc, pose, graph, layers)
         clock.lap("frontiers")
         graph.exploration = self.scorer.scores(ctx)
         clock.lap("scoring")

@@ -1,11 +1,13 @@
-"""HTP decision-time benchmark: ``python -m policies.htp.bench`` prints JSON (``mjhot bench htp`` once the
-entry point is registered).
+"""HTP decision-time benchmark: ``mjhot bench htp`` (or ``python -m policies.htp.bench``) prints JSON.
 
-`run_benchmark` runs HTP-NearestFrontier on the first episode of each of ``houses`` large houses of
-``large_default`` (side > 40 m) for up to ``steps`` steps, and times only the agent's ``__call__`` on the
-real observations: median / p90 / p99 / max per step, and the per-stage split (perception, mapping,
-graph, frontiers, scoring, acting) from the agent's profiler. Beside it, the cost of the same steps in the
-simulator alone (``env.step``: physics substeps plus one RGB-D render).
+`run_benchmark` runs each HTP variant named (by default HTP-NearestFrontier with the non-learned modules and
+the paper's three variants with the learned ones: `AGENTS`) on the first episode of each of ``houses`` large
+houses of ``large_default`` (side > 40 m) for up to ``steps`` steps, and times only the agent's ``__call__``
+on the real observations: median / p90 / p99 / max per step, and the per-stage split (perception, mapping,
+graph, frontiers, scoring, acting) from the agent's profiler; the learned networks run inside the graph
+stage (F_O's closeness, F_A's node feature) and the scoring stage (the exploration CNN, the GCN). Beside
+each, the cost of the same steps in the simulator alone (``env.step``: physics substeps plus one RGB-D
+render), measured in the same run.
 """
 
 from __future__ import annotations
@@ -30,23 +32,63 @@ def _ms(samples: list[float]) -> dict[str, float]:
     }
 
 
-def run_benchmark(dataset: str = "large_default", houses: int = 4, steps: int = 1000, seed: int = 0) -> dict:
-    from mjhot.env import make_longhot_env
-    from mjhot.episodes.dataset import load_dataset
-    from policies.htp.agent import HTPAgent
+# The variants timed by default: the colour / servo HTP and the paper's three (learned closeness, PPO object
+# navigation, and the nearest / CNN / GCN frontier scorer).
+AGENTS = ("htp-nearest", "htp-nearest-paper", "htp-cnn", "htp-gcn")
 
+
+def run_benchmark(
+    dataset: str = "large_default",
+    houses: int = 4,
+    steps: int = 1000,
+    seed: int = 0,
+    agents: tuple[str, ...] | list[str] = AGENTS,
+) -> dict:
+    from mjhot.agents import registered_agents
+    from mjhot.episodes.dataset import load_dataset
+
+    known = registered_agents()
+    for name in agents:
+        if name not in known or not known[name].startswith("policies.htp."):
+            htp = sorted(n for n, v in known.items() if v.startswith("policies.htp."))
+            raise ValueError(f"mjhot bench htp times HTP variants; {name!r} is not one: choose from {htp}")
     ds = load_dataset(dataset)
     firsts = []
     for e in ds.episodes:
         if all((e.house_size, e.house_seed) != (f.house_size, f.house_seed) for f in firsts):
             firsts.append(e)
+    firsts = firsts[:houses]
+    rows = {name: _time_agent(name, firsts, steps, seed) for name in agents}
+    first = next(iter(rows.values()))
+    return {
+        "benchmark": "htp",
+        "setup": {
+            "agents": {name: row.pop("description") for name, row in rows.items()},
+            "dataset": dataset,
+            "houses": len(firsts),
+            "max_steps_per_episode": steps,
+            "camera": first.pop("camera"),
+        },
+        "agents": {name: {k: v for k, v in row.items() if k != "camera"} for name, row in rows.items()},
+        "target": {"agent_over_env_median_max": 0.6, "agent_call_median_ms_max": 10.0},
+    }
+
+
+def _time_agent(name: str, episodes: list, steps: int, seed: int) -> dict:
+    from mjhot.agents import make_agent
+    from mjhot.env import make_longhot_env
+    from policies.htp.agent import HTPAgent
+
     agent_s: list[float] = []
     env_s: list[float] = []
     stages: dict[str, list[float]] = {}
-    episodes = []
-    for ep in firsts[:houses]:
+    played = []
+    agent: HTPAgent | None = None
+    info = None
+    for ep in episodes:
         env = make_longhot_env(episodes=[ep])
-        agent = HTPAgent(seed=seed)
+        agent = make_agent(name, {"seed": seed})
+        assert isinstance(agent, HTPAgent), f"{name} is not an HTPAgent"
         agent.profile = {}
         env.task.set_next_episode(ep)
         ts = env.reset()
@@ -69,7 +111,7 @@ def run_benchmark(dataset: str = "large_default", houses: int = 4, steps: int = 
             env.close()
         for k, v in agent.profile.items():
             stages.setdefault(k, []).extend(v)
-        episodes.append(
+        played.append(
             {
                 "episode_id": ep.episode_id,
                 "house": f"{ep.house_size}/{ep.house_seed}",
@@ -80,22 +122,22 @@ def run_benchmark(dataset: str = "large_default", houses: int = 4, steps: int = 
                 "agent_ms": _ms(agent_s[-n:]),
             }
         )
+    assert agent is not None and info is not None
+    cfg = agent.config
     return {
-        "benchmark": "htp",
-        "setup": {
-            "agent": "policies.htp.agent:HTPAgent() (HTP-NearestFrontier, A*, colour closeness, servo object-nav)",
-            "dataset": dataset,
-            "houses": houses,
-            "max_steps_per_episode": steps,
-            "camera": f"{info.camera.width}x{info.camera.height}, {info.camera.fovy:g} deg",
-        },
+        "description": f"{type(agent).__name__}: scorer {_slot(cfg.scorer)}, closeness {_slot(cfg.closeness)}, "
+        f"encoder {_slot(cfg.encoder)}, object_nav {_slot(cfg.object_nav)}, planner {_slot(cfg.planner)}",
+        "camera": f"{info.camera.width}x{info.camera.height}, {info.camera.fovy:g} deg",
         "agent_call_ms": _ms(agent_s),
         "env_step_ms": _ms(env_s),
         "agent_over_env_median": round(float(np.median(agent_s) / np.median(env_s)), 3),
         "stages_ms": {k: _ms(v) for k, v in stages.items()},
-        "episodes": episodes,
-        "target": {"agent_call_median_ms_max": 10.0},
+        "episodes": played,
     }
+
+
+def _slot(spec) -> str:
+    return spec if isinstance(spec, str) else str(spec["name"])
 
 
 def _box_cells(agent) -> int:

@@ -31,7 +31,6 @@ import skfmm
 
 from mjhot.geometry import bearing
 from mjhot.robot import RADIUS
-from planners.frontiers import standable_cells
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
 
@@ -69,7 +68,7 @@ class NearestFrontierScorer(Module):
         m = ctx.map
         box = m.box_around(np.array([ctx.pose[:2]]), 0.5)
         view = m.window(box)
-        standable = standable_cells(view, RADIUS)
+        standable = m.layers(RADIUS)[1][box[0] : box[2], box[1] : box[3]]  # standable_cells(view, RADIUS)
         c = self.coarse
         h, w = standable.shape
         hc, wc = -(-h // c), -(-w // c)

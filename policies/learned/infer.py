@@ -28,14 +28,30 @@ class FrameModel:
         self.resolution = int(data.get("resolution", getattr(self.model, "resolution", 128)))
 
     def _input(self, rgb: np.ndarray, depth: np.ndarray):
-        small_rgb, small_depth = frame_input(rgb, depth, self.resolution)
-        return self._torch.from_numpy(network_input(small_rgb, small_depth)[None])
+        global _last
+        rgb, depth = np.asarray(rgb), np.asarray(depth)
+        if (
+            _last is not None
+            and _last[2] == self.resolution
+            and np.array_equal(_last[0], rgb)
+            and np.array_equal(_last[1], depth, equal_nan=True)
+        ):
+            return _last[3]
+        x = self._torch.from_numpy(network_input(*frame_input(rgb, depth, self.resolution))[None])
+        _last = (rgb.copy(), depth.copy(), self.resolution, x)
+        return x
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
-        with self._torch.no_grad():
+        with self._torch.inference_mode():
             return self.model(self._input(rgb, depth))[0].numpy()
 
     def encode(self, rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
         """The auto-encoder's latent (F_A's node feature)."""
-        with self._torch.no_grad():
+        with self._torch.inference_mode():
             return self.model.encode(self._input(rgb, depth))[0].numpy()
+
+
+# The last frame (copies) and its network input (a (1, 4, R, R) tensor, which no module changes): HTP's
+# learned modules (F_O, the exploration CNN, F_A) read the same frame in one step, and its resize and
+# scaling cost ten times the comparison of the frames (compared by content: a renderer may reuse buffers).
+_last: tuple[np.ndarray, np.ndarray, int, object] | None = None

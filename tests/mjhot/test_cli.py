@@ -55,3 +55,12 @@ def test_evaluate_agent_configuration_errors_are_named(tmp_path, capsys):
     assert out.returncode != 0 and "unknown HTP preset 'gcn_frontier'" in out.stderr and "no_graph" in out.stderr
     out = _main(capsys, "evaluate", "--agent", "oracle", "--agent-kwargs", '{"speed": 2}', "--out", str(tmp_path))
     assert out.returncode != 0 and "unknown navigation options ['speed']" in out.stderr
+
+
+def test_bench_agent_choices_are_checked(capsys):
+    out = _main(capsys, "bench", "planners", "--agent", "htp-cnn")
+    assert out.returncode != 0 and "benchmark 'planners' takes no --agent" in out.stderr
+    out = _main(capsys, "bench", "world", "--agent", "htp-cnn")
+    assert out.returncode != 0 and "benchmark 'world' takes no --agent" in out.stderr
+    out = _main(capsys, "bench", "htp", "--agent", "oracle")
+    assert out.returncode != 0 and "'oracle' is not one: choose from" in out.stderr and "htp-gcn" in out.stderr

@@ -119,3 +119,113 @@ def test_path_blocked_sees_a_new_obstacle_ahead_only() -> None:
     assert not emap.path_blocked(path, np.zeros(3), 0.05)  # clear of a narrower body
     assert not emap.path_blocked(path, np.zeros(3), 0.2, points_ahead=20)  # 1 m ahead: not there yet
     assert not emap.path_blocked(path, np.array([3.0, 0.0, 0.0]), 0.2)  # already past it
+
+
+@pytest.fixture(scope="module")
+def walk(house):
+    """RGB-D frames (128 x 128) of scripted scans and moves from two starts in the medium house, with a
+    mask of pixels to leave out (a stand-in for props) on every third frame."""
+    camera = CameraConfig(128, 128)
+    eps = sample_pointnav_episodes(house, 2, seed=3)
+    env = make_pointnav_env(house, eps, camera=camera)
+    rng = np.random.default_rng(5)
+    frames = []
+    try:
+        for ep in eps:
+            env.task.set_next_episode(ep)
+            ts = env.reset()
+            for action in [1] * 6 + [0] * 4 + [2] * 3 + [0] * 4:
+                obs = ts.observation
+                ignore = rng.random((128, 128)) < 0.1 if len(frames) % 3 == 0 else None
+                frames.append((np.array(obs["robot/depth"]), np.array(obs["robot/pose"]), ignore))
+                ts = env.step(action)
+    finally:
+        env.close()
+    return camera, frames
+
+
+def _reference_integrate(emap: EgoMap, depth: np.ndarray, pose: np.ndarray, ignore: np.ndarray | None) -> None:
+    """EgoMap.integrate as first written: the occlusion cut on the whole frame, then DepthMapper.update on it."""
+    import math
+
+    cam = emap.camera_pose(pose)
+    view, box = emap.window_around(np.array([cam[:2]]), emap.max_depth + 2 * emap.resolution)
+    d = np.array(depth, dtype=np.float64)
+    if ignore is not None and ignore.any():
+        d[ignore] = np.nan
+    z = cam[2] + emap._rv[:, None] * d
+    lo, hi = emap.obstacle_band
+    with np.errstate(invalid="ignore"):
+        hit = np.isfinite(d) & (d > emap.mapper.min_depth) & (d < emap.max_depth) & (z >= lo) & (z <= hi)
+    masked = d
+    if hit.any():
+        t = d * emap._scale[None, :]
+        nearest = np.where(hit, t, np.inf).min(axis=0)
+        with np.errstate(invalid="ignore"):
+            masked = np.where(t > nearest[None, :] + 1e-6, np.nan, d)
+    emap.mapper.update(view, masked, cam)
+    k = emap.stride
+    ds, hs = d[::k, ::k], hit[::k, ::k]
+    if hs.any():
+        x, y, _, yaw = cam
+        dm, ru = ds[hs], np.broadcast_to(emap._ru[::k][None, :], ds.shape)[hs]
+        c, s = math.cos(yaw), math.sin(yaw)
+        rc = view.world_to_cell(np.stack([x + dm * (c + ru * s), y + dm * (s - ru * c)], axis=-1))
+        rc = rc[view.in_bounds(rc)]
+        view.data[rc[:, 0], rc[:, 1]] = OCCUPIED
+    emap._grow_box(view, box)
+
+
+def test_integrate_reads_only_the_pixels_the_mapper_samples(walk) -> None:
+    """The occlusion cut on the sampled columns gives, cell for cell, the map the whole-frame cut gave."""
+    camera, frames = walk
+    fast, ref = EgoMap(camera, size_m=30.0), EgoMap(camera, size_m=30.0)
+    start = tuple(frames[0][1][:2])
+    fast.reset(start)
+    ref.reset(start)
+    for depth, pose, ignore in frames:
+        fast.integrate(depth, pose, ignore=ignore)
+        _reference_integrate(ref, depth, pose, ignore)
+        np.testing.assert_array_equal(fast.grid.data, ref.grid.data)
+        assert fast.explored_box == ref.explored_box
+    assert (fast.grid.data == OCCUPIED).sum() > 500 and (fast.grid.data != UNKNOWN).sum() > 10000
+
+
+@pytest.mark.parametrize("first_asked", [0, 7])
+def test_layers_equal_the_whole_map_computation(walk, first_asked: int) -> None:
+    """EgoMap.layers, refreshed only where frames and bumps wrote (and first asked for after several frames),
+    equals frontier_mask and standable_cells on the whole map after every frame."""
+    from planners.frontiers import frontier_mask, standable_cells
+
+    camera, frames = walk
+    emap = EgoMap(camera, size_m=30.0)
+    emap.reset(tuple(frames[0][1][:2]))
+    for i, (depth, pose, ignore) in enumerate(frames):
+        emap.integrate(depth, pose, ignore=ignore)
+        if i % 5 == 4:
+            emap.mark_bump(pose)
+        if i < first_asked:
+            continue
+        for radius in (0.18, 0.3):
+            frontier, standable = emap.layers(radius)
+            np.testing.assert_array_equal(frontier, frontier_mask(emap.grid))
+            np.testing.assert_array_equal(standable, standable_cells(emap.grid, radius))
+    assert frontier.any() and standable.any()
+
+
+def test_cells_written_directly_reach_the_layers_once_invalidated() -> None:
+    from planners.frontiers import frontier_mask, standable_cells
+
+    emap = EgoMap(CameraConfig(32, 32), size_m=10.0)
+    emap.reset((0.0, 0.0))
+    emap.layers(0.2)
+    emap.grid.data[90:110, 90:130] = 0  # FREE: a room written by hand, not seen
+    assert not emap.layers(0.2)[0].any()  # untracked until the map hears of it
+    emap.invalidate((90, 90, 110, 130))
+    frontier, standable = emap.layers(0.2)
+    np.testing.assert_array_equal(frontier, frontier_mask(emap.grid))
+    np.testing.assert_array_equal(standable, standable_cells(emap.grid, 0.2))
+    assert frontier.sum() > 50
+    emap.grid.data[100, 100:120] = OCCUPIED
+    emap.invalidate()
+    np.testing.assert_array_equal(emap.layers(0.2)[1], standable_cells(emap.grid, 0.2))

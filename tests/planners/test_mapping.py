@@ -162,3 +162,17 @@ def test_missing_depth_is_neither_obstacle_nor_free() -> None:
     near = m.world_to_cell(np.array([[2.0 + dx, 3.0] for dx in np.arange(0.0, 1.0, 0.05)]))
     assert not (maps[0][near[:, 0], near[:, 1]] == OCCUPIED).any()  # nothing at the camera
     assert (maps[0][55:66, 100] == OCCUPIED).sum() >= 8  # the wall is still there
+
+
+def test_update_sampled_is_update_on_the_sampled_pixels() -> None:
+    grid = _hall()
+    grid.data[:, 100:102] = OCCUPIED
+    heights = heights_from_grid(grid)
+    pose = (2.0, 3.0, 0.5, 0.3)
+    depth = _render(heights, grid, pose)
+    mapper = DepthMapper(INTR, stride=3, free_radius=0.3)
+    a, b = make_map_grid((0.0, 0.0), (8.0, 6.0)), make_map_grid((0.0, 0.0), (8.0, 6.0))
+    assert mapper.update(a, depth, pose) == mapper.update_sampled(b, depth[::3, ::3], pose)
+    np.testing.assert_array_equal(a.data, b.data)
+    with pytest.raises(ValueError, match=r"sampled depth must have shape \(32, 32\) \(every 3 pixels\)"):
+        mapper.update_sampled(b, depth, pose)

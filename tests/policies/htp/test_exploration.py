@@ -31,6 +31,7 @@ def _room_map() -> EgoMap:
     gap_r = int(grid.world_to_cell(np.array([0.0, 1.2]))[0])
     grid.data[r0:gap_r, wall_c : wall_c + 2] = OCCUPIED
     amap.explored_box = (r0, c0, r1, c1)
+    amap.invalidate()  # cells written directly: the map's frontier and standable layers must hear of it
     return amap
 
 

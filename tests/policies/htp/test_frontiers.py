@@ -121,3 +121,80 @@ def test_the_fast_finder_agrees_with_the_planners_one() -> None:
     assert not f.reachable
     (g,) = find_frontiers_fast(walled, 10, 0.18, (3.2, 2.5))
     assert g.reachable
+
+
+def _reference_fast(grid: OccupancyGrid, min_size: int, radius: float, robot_xy, factor: int = 2) -> list:
+    """find_frontiers_fast as first written: the same clustering, then a loop over clusters choosing each
+    one's representative (the standable cell nearest its centroid, else the nearest cell)."""
+    import cv2
+
+    from planners.frontiers import Frontier, frontier_mask, standable_cells
+
+    mask = frontier_mask(grid)
+    rr, cc = np.nonzero(mask)
+    if rr.size == 0:
+        return []
+    f = factor
+    h, w = mask.shape
+    hc, wc = -(-h // f), -(-w // f)
+    coarse = np.zeros((hc, wc), dtype=np.uint8)
+    coarse[rr // f, cc // f] = 1
+    _, labels = cv2.connectedComponents(coarse, connectivity=8, ltype=cv2.CV_32S)
+    lab = labels[rr // f, cc // f]
+    keep = np.bincount(lab)[lab] >= min_size
+    rr, cc, lab = rr[keep], cc[keep], lab[keep]
+    standable = standable_cells(grid, radius)
+    ok = standable[rr, cc]
+    if robot_xy is not None:
+        pad = np.zeros((hc * f, wc * f), dtype=bool)
+        pad[:h, :w] = standable
+        pooled = pad.reshape(hc, f, wc, f).any(axis=(1, 3)).astype(np.uint8)
+        _, comp = cv2.connectedComponents(pooled, connectivity=4, ltype=cv2.CV_32S)
+        r, c = (int(v) // f for v in grid.world_to_cell(np.asarray(robot_xy, dtype=np.float64)))
+        mine = comp[r, c] if 0 <= r < hc and 0 <= c < wc else 0
+        ok &= (comp[rr // f, cc // f] == mine) & (mine > 0)
+    out = []
+    for label in np.unique(lab):
+        sel = lab == label
+        cells = np.stack([rr[sel], cc[sel]], axis=-1)
+        cen = cells.mean(axis=0)
+        d2 = ((cells - cen) ** 2).sum(axis=1)
+        good = ok[sel]
+        i = int(np.argmin(np.where(good, d2, np.inf))) if good.any() else int(np.argmin(d2))
+        out.append(
+            Frontier(cells, int(sel.sum()), grid.cell_to_world(cen), grid.cell_to_world(cells[i]), bool(good.any()))
+        )
+    out.sort(key=lambda fr: -fr.size)
+    return out
+
+
+def test_the_fast_finder_picks_what_a_loop_over_clusters_picks() -> None:
+    """On partly revealed offices (many frontiers of every shape), the vectorised representative choice, and
+    the same search on precomputed layers, give exactly the clusters a per-cluster loop gives."""
+    from planners.frontiers import frontier_mask, standable_cells
+    from planners.synthetic import office_grid
+    from policies.htp.frontiers import find_frontiers_fast
+
+    rng = np.random.default_rng(21)
+    truth = office_grid(rng, size=(16.0, 12.0), room_width=(3.5, 5.0), furniture=30)
+    free = np.argwhere(truth.data == FREE)
+    for trial in range(4):
+        seen = np.zeros(truth.shape, dtype=bool)
+        rows, cols = np.indices(truth.shape)
+        for r, c in free[rng.choice(len(free), 6 + 3 * trial, replace=False)]:
+            seen |= (rows - r) ** 2 + (cols - c) ** 2 < rng.integers(15, 50) ** 2
+        grid = OccupancyGrid(np.where(seen, truth.data, UNKNOWN).astype(np.int8), truth.origin, truth.resolution)
+        robot = grid.cell_to_world(free[rng.integers(len(free))])
+        for at in (robot, None):
+            ref = _reference_fast(grid, 10, 0.35, at)
+            layers = (frontier_mask(grid), standable_cells(grid, 0.35))
+            for fast in (
+                find_frontiers_fast(grid, 10, 0.35, at),
+                find_frontiers_fast(grid, 10, 0.35, at, layers=layers),
+            ):
+                assert len(fast) == len(ref) > 3
+                for a, b in zip(fast, ref, strict=True):
+                    assert a.size == b.size and a.reachable == b.reachable
+                    np.testing.assert_array_equal(np.sort(a.cells, axis=0), np.sort(b.cells, axis=0))
+                    np.testing.assert_array_equal(a.centroid, b.centroid)
+                    np.testing.assert_array_equal(a.representative, b.representative)
