@@ -100,11 +100,24 @@ class EgoMap:
         if layer is None:  # an all-UNKNOWN map has neither: start empty, then bring in what was written
             layer = self._layers[key] = _Layers(np.zeros(grid.shape, bool), np.zeros(grid.shape, bool), self._touched)
         if layer.stale is not None:
-            _refresh(grid, layer.frontier, layer.stale, 1, frontier_mask)
+            self._refresh(layer.frontier, layer.stale, 1, frontier_mask)
             k = max(int(math.floor(key / grid.resolution)), 0)
-            _refresh(grid, layer.standable, layer.stale, k, lambda g: standable_cells(g, key))
+            self._refresh(layer.standable, layer.stale, k, lambda g: standable_cells(g, key))
             layer.stale = None
-        return layer.frontier, layer.standable
+        return _read_only(layer.frontier), _read_only(layer.standable)
+
+    def _refresh(
+        self, out: np.ndarray, box: tuple[int, int, int, int], reach: int, layer: Callable[[OccupancyGrid], np.ndarray]
+    ) -> None:
+        """Recompute ``out`` = ``layer(grid)`` where it may have changed: a layer whose cells depend on the cells
+        within ``reach`` of them changes only within ``reach`` of ``box``, and is computed there from the cells
+        within ``2 * reach`` (the map's own edge bounds both, as it bounds ``layer`` on the whole map)."""
+        rows, cols = self.require().shape
+        r0, c0, r1, c1 = box
+        i0, j0 = max(r0 - 2 * reach, 0), max(c0 - 2 * reach, 0)
+        o0, p0, o1, p1 = max(r0 - reach, 0), max(c0 - reach, 0), min(r1 + reach, rows), min(c1 + reach, cols)
+        computed = layer(self.window((i0, j0, r1 + 2 * reach, c1 + 2 * reach)))
+        out[o0:o1, p0:p1] = computed[o0 - i0 : o1 - i0, p0 - j0 : p1 - j0]
 
     def invalidate(self, box: tuple[int, int, int, int] | None = None) -> None:
         """Cells of ``grid`` were written directly, not by `integrate` or `mark_bump` (a test's or a user's
@@ -318,25 +331,7 @@ def _union(a: tuple[int, int, int, int] | None, b: tuple[int, int, int, int]) ->
     return b if a is None else (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
 
 
-def _refresh(
-    grid: OccupancyGrid,
-    out: np.ndarray,
-    box: tuple[int, int, int, int],
-    reach: int,
-    layer: Callable[[OccupancyGrid], np.ndarray],
-) -> None:
-    """Recompute ``out`` = ``layer(grid)`` where it may have changed: a layer whose cells depend on the cells
-    within ``reach`` of them changes only within ``reach`` of ``box``, and is computed there from the cells
-    within ``2 * reach`` (the map's own edge bounds both, as it bounds ``layer`` on the whole map)."""
-    rows, cols = grid.shape
-    r0, c0, r1, c1 = box
-    i0, j0, i1, j1 = (
-        max(r0 - 2 * reach, 0),
-        max(c0 - 2 * reach, 0),
-        min(r1 + 2 * reach, rows),
-        min(c1 + 2 * reach, cols),
-    )
-    o0, p0, o1, p1 = max(r0 - reach, 0), max(c0 - reach, 0), min(r1 + reach, rows), min(c1 + reach, cols)
-    res = grid.resolution
-    window = OccupancyGrid(grid.data[i0:i1, j0:j1], (grid.origin[0] + j0 * res, grid.origin[1] + i0 * res), res)
-    out[o0:o1, p0:p1] = layer(window)[o0 - i0 : o1 - i0, p0 - j0 : p1 - j0]
+def _read_only(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
