@@ -113,7 +113,7 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
             self.moves += int(a.size)
             return True
 
-    env = vec_env(episodes, s)
+    env = _ppo_phase(vec_env(episodes, s), s)
     try:
         model = make_ppo(env, replace(s, device="cpu"))
         per_rollout = s.n_steps * workers
@@ -213,7 +213,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     rng = np.random.default_rng(seed)
     raw = _RawFloor(s, substeps, seed)
     try:
-        env = vec_env(_one_house(s, 20 * workers), s)
+        env = _ppo_phase(vec_env(_one_house(s, 20 * workers), s), s)
         try:
             # A single worker runs in-process (DummyVecEnv): its GL context is made current again after raw work.
             local = list(getattr(env.venv, "envs", []))
@@ -251,6 +251,14 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
         "forward_share": round(float(np.mean(shares)), 3),
         "raw_depth_span_min_m": round(float(min(spans)), 3),  # > 0: every bare block drew its frames
     }
+
+
+def _ppo_phase(env, settings):
+    """The trainer's vectorised env as PPO steps it: the expert's labels are for the imitation rounds alone
+    (`policies.learned.objectnav.train` turns them off before PPO's steps)."""
+    if settings.imitation_frames:
+        env.set_attr("labelling", False)
+    return env
 
 
 def _floor_steps_per_s(workers: int, forward_share: float, raw_ms: dict, cores: int) -> float:

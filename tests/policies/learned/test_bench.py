@@ -23,3 +23,23 @@ def test_objectnav_benchmark_small() -> None:
     assert ppo["workers"] == 1 and ppo["samples"] == 128 and 0 < ppo["rollout_over_raw_floor"] <= 1.5, ppo
     split = out["split"]
     assert split["per_sample_ms"] > split["physics_ms"] > 0 and split["render_ms"] > 0, split
+
+
+def test_the_benchmark_steps_the_env_as_ppo_does() -> None:
+    """CPU_DEFAULTS imitate first, so the trainer's workers carry the expert's labels; PPO's steps skip them,
+    and so do the benchmark's."""
+    from dataclasses import replace
+
+    from policies.learned.bench import _one_house, _ppo_phase
+    from policies.learned.imitation import EXPERT_KEY
+    from policies.learned.objectnav import CPU_DEFAULTS, vec_env
+
+    s = replace(CPU_DEFAULTS, workers=1)
+    assert s.imitation_frames > 0
+    env = _ppo_phase(vec_env(_one_house(s, 2), s), s)
+    try:
+        env.reset()
+        _, _, _, infos = env.step([0])
+        assert env.get_attr("labelling") == [False] and EXPERT_KEY not in infos[0]
+    finally:
+        env.close()
