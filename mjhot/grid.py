@@ -6,6 +6,7 @@ the lower-left corner of cell ``(0, 0)``. A cell's value is one of ``UNKNOWN``, 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -14,6 +15,9 @@ import numpy as np
 UNKNOWN: int = -1
 FREE: int = 0
 OCCUPIED: int = 1
+
+# Cell coordinates a single point's fast path handles (an int64 holds them; beyond, numpy's conversion does).
+_SCALAR_MAX = 2.0**62
 
 
 @dataclass
@@ -75,6 +79,11 @@ class OccupancyGrid:
     def world_to_cell(self, xy: np.ndarray | tuple[float, float]) -> np.ndarray:
         """``(..., 2)`` world ``(x, y)`` -> ``(..., 2)`` integer ``(row, col)``; may lie outside the grid."""
         xy = np.asarray(xy, dtype=np.float64)
+        if xy.shape == (2,):  # one point (the robot's, a goal's): scalar arithmetic, the same values
+            c = (float(xy[0]) - self.origin[0]) / self.resolution
+            r = (float(xy[1]) - self.origin[1]) / self.resolution
+            if abs(c) < _SCALAR_MAX and abs(r) < _SCALAR_MAX:  # also False for NaN: numpy's answer below
+                return np.array([math.floor(r), math.floor(c)], dtype=np.int64)
         col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
         row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
         return np.stack([row, col], axis=-1)
@@ -82,6 +91,11 @@ class OccupancyGrid:
     def cell_to_world(self, rc: np.ndarray | tuple[int, int]) -> np.ndarray:
         """``(..., 2)`` ``(row, col)`` -> ``(..., 2)`` world ``(x, y)`` of the cell centres."""
         rc = np.asarray(rc, dtype=np.float64)
+        if rc.shape == (2,):  # one cell: scalar arithmetic, the same values
+            r, c = float(rc[0]), float(rc[1])
+            return np.array(
+                [self.origin[0] + (c + 0.5) * self.resolution, self.origin[1] + (r + 0.5) * self.resolution]
+            )
         x = self.origin[0] + (rc[..., 1] + 0.5) * self.resolution
         y = self.origin[1] + (rc[..., 0] + 0.5) * self.resolution
         return np.stack([x, y], axis=-1)

@@ -149,10 +149,15 @@ class EgoMap:
         """The cell box covering ``points`` (world, (N, 2)), and with ``explored`` the explored box too,
         padded by ``pad`` metres and clipped to the map."""
         grid = self.require()
-        rc = grid.world_to_cell(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         k = int(math.ceil(pad / grid.resolution))
-        r0, c0 = int(rc[:, 0].min()), int(rc[:, 1].min())
-        r1, c1 = int(rc[:, 0].max()) + 1, int(rc[:, 1].max()) + 1
+        if pts.shape[0] == 1:  # the robot's position, every step: no reductions over one row
+            r0, c0 = (int(v) for v in grid.world_to_cell(pts[0]))
+            r1, c1 = r0 + 1, c0 + 1
+        else:
+            rc = grid.world_to_cell(pts)
+            r0, c0 = int(rc[:, 0].min()), int(rc[:, 1].min())
+            r1, c1 = int(rc[:, 0].max()) + 1, int(rc[:, 1].max()) + 1
         if explored and self.explored_box is not None:
             e = self.explored_box
             r0, c0, r1, c1 = min(r0, e[0]), min(c0, e[1]), max(r1, e[2]), max(c1, e[3])

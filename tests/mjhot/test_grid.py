@@ -74,3 +74,18 @@ def test_crop_egocentric_puts_the_heading_up():
 def test_bad_grids_are_rejected(kwargs, message):
     with pytest.raises(ValueError, match=message):
         OccupancyGrid(**kwargs)
+
+
+def test_one_point_converts_as_a_batch_of_points_does() -> None:
+    """world_to_cell and cell_to_world take a scalar path for a single point: the same values as the array path
+    (which a batch of one row takes), off the grid, at cell edges, and for NaN and huge coordinates too."""
+    g = OccupancyGrid.empty((-50.05, -49.95), (2000, 2000), 0.05, UNKNOWN)
+    rng = np.random.default_rng(3)
+    edges = [[-50.05 + 0.05 * 7, 1.0], [-0.0, 0.0], [1e30, 2.0], [-1e30, 2.0]]
+    with np.errstate(invalid="ignore"):  # NaN and 1e30 have no int64 cell: both paths give numpy's cast
+        for xy in [*rng.uniform(-60.0, 60.0, (500, 2)), *np.array([*edges, [np.nan, 1.0]])]:
+            one, batch = g.world_to_cell(xy), g.world_to_cell(xy[None])[0]
+            assert one.dtype == batch.dtype == np.int64 and (one == batch).all(), (xy, one, batch)
+    for rc in rng.integers(-100, 3000, (500, 2)):
+        one, batch = g.cell_to_world(rc), g.cell_to_world(rc[None])[0]
+        assert one.dtype == batch.dtype and (one == batch).all(), (rc, one, batch)
