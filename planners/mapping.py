@@ -29,7 +29,6 @@ The grid is updated in place and keeps its extent; returns off the grid are drop
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import cv2
@@ -204,8 +203,7 @@ class DepthMapper:
 
     def _free_disc(self, grid: OccupancyGrid, cam: np.ndarray) -> None:
         k = int(np.ceil(self.free_radius / grid.resolution)) + 1
-        r0 = math.floor((float(cam[1]) - grid.origin[1]) / grid.resolution)  # grid.world_to_cell, one point
-        c0 = math.floor((float(cam[0]) - grid.origin[0]) / grid.resolution)
+        r0, c0 = (int(v) for v in grid.world_to_cell(cam))
         rows, cols = grid.shape
         rlo, rhi, clo, chi = max(r0 - k, 0), min(r0 + k + 1, rows), max(c0 - k, 0), min(c0 + k + 1, cols)
         if rlo >= rhi or clo >= chi:

@@ -78,8 +78,7 @@ def find_frontiers_fast(
                 pooled |= pad[dr::f, dc::f]
         pooled = pooled.astype(np.uint8)
         _, comp = cv2.connectedComponents(pooled, connectivity=4, ltype=cv2.CV_32S)
-        r = math.floor((float(robot_xy[1]) - grid.origin[1]) / grid.resolution) // f  # grid.world_to_cell
-        c = math.floor((float(robot_xy[0]) - grid.origin[0]) / grid.resolution) // f
+        r, c = (int(v) // f for v in grid.world_to_cell(np.asarray(robot_xy, dtype=np.float64)))
         mine = comp[r, c] if 0 <= r < hc and 0 <= c < wc else 0
         ok &= (comp[rr // f, cc // f] == mine) & (mine > 0)
     order = np.argsort(lab, kind="stable")
