@@ -73,7 +73,7 @@ def bench_env(settings, steps: int, seed: int) -> dict:
         pack_s = []
         for _ in range(200):
             t0 = time.perf_counter()
-            env._obs(ts)
+            env.unwrapped._obs(ts)  # DmEnvToGym under the wrappers (PreviousAction, ExpertLabels)
             pack_s.append(time.perf_counter() - t0)
     finally:
         env.close()
