@@ -43,7 +43,10 @@ def run_benchmark(
     steps: int = 1000,
     seed: int = 0,
     agents: tuple[str, ...] | list[str] = AGENTS,
+    progress: bool = True,
 ) -> dict:
+    from tqdm import tqdm
+
     from mjhot.agents import registered_agents
     from mjhot.episodes.dataset import load_dataset
 
@@ -58,7 +61,9 @@ def run_benchmark(
         if all((e.house_size, e.house_seed) != (f.house_size, f.house_seed) for f in firsts):
             firsts.append(e)
     firsts = firsts[:houses]
-    rows = {name: _time_agent(name, firsts, steps, seed) for name in agents}
+    # At most this many steps (an episode may end sooner): the bar on stderr, the JSON on stdout.
+    with tqdm(total=len(agents) * len(firsts) * steps, unit="step", disable=not progress) as bar:
+        rows = {name: _time_agent(name, firsts, steps, seed, bar) for name in agents}
     first = next(iter(rows.values()))
     return {
         "benchmark": "htp",
@@ -74,7 +79,7 @@ def run_benchmark(
     }
 
 
-def _time_agent(name: str, episodes: list, steps: int, seed: int) -> dict:
+def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
     from mjhot.agents import make_agent
     from mjhot.env import make_longhot_env
     from policies.htp.agent import HTPAgent
@@ -86,6 +91,7 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int) -> dict:
     agent: HTPAgent | None = None
     info = None
     for ep in episodes:
+        bar.set_description(f"{name} in {ep.house_size}/{ep.house_seed}")
         env = make_longhot_env(episodes=[ep])
         agent = make_agent(name, {"seed": seed})
         assert isinstance(agent, HTPAgent), f"{name} is not an HTPAgent"
@@ -106,9 +112,11 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int) -> dict:
                 agent_s.append(t1 - t0)
                 env_s.append(t2 - t1)
                 n += 1
+                bar.update()
             m = env.task.episode_metrics()
         finally:
             env.close()
+        bar.update(steps - n)  # an episode that ended early: the bar counts the steps it did not need
         for k, v in agent.profile.items():
             stages.setdefault(k, []).extend(v)
         played.append(
