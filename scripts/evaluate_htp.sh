@@ -56,4 +56,9 @@ print(json.dumps({'config': {'preset': 'gcn', **PRESETS[sys.argv[1]]}}))" "$pres
   mjhot evaluate --agent htp --config no_graph --dataset large_default --stride "$S" --workers "$W" \
     --out runs/htp_ablation_large_default_no_graph
   cp runs/htp_ablation_large_default_no_graph/summary.json docs/results/ablation_large_default_no_graph.json
+  kwargs=$(python -c "import json; from policies.htp import PRESETS
+print(json.dumps({'config': {'preset': 'gcn', **PRESETS['no_graph']}}))")
+  mjhot evaluate --agent htp --agent-kwargs "$kwargs" --dataset large_default --stride "$S" --workers "$W" \
+    --out runs/ablation_gcn_large_default_no_graph
+  cp runs/ablation_gcn_large_default_no_graph/summary.json docs/results/ablation_gcn_large_default_no_graph.json
 fi
