@@ -45,10 +45,12 @@ if [ "${ABLATIONS:-1}" != 0 ]; then
   done
   # The same four on HTP-GCN, as the paper ablates (appendix A.1): its preset with each ablation preset's
   # settings over it (read from policies.htp.PRESETS, their one home).
+  gcn_kwargs() {
+    python -c "import json, sys; from policies.htp import PRESETS
+print(json.dumps({'config': {'preset': 'gcn', **PRESETS[sys.argv[1]]}}))" "$1"
+  }
   for preset in no_graph random_closeness random_exploration random_object_nav; do
-    kwargs=$(python -c "import json, sys; from policies.htp import PRESETS
-print(json.dumps({'config': {'preset': 'gcn', **PRESETS[sys.argv[1]]}}))" "$preset")
-    mjhot evaluate --agent htp --agent-kwargs "$kwargs" --dataset standard \
+    mjhot evaluate --agent htp --agent-kwargs "$(gcn_kwargs "$preset")" --dataset standard \
       --stride "$S" --workers "$W" --out "runs/ablation_gcn_$preset"
     cp "runs/ablation_gcn_$preset/summary.json" "docs/results/ablation_gcn_$preset.json"
   done
@@ -56,9 +58,7 @@ print(json.dumps({'config': {'preset': 'gcn', **PRESETS[sys.argv[1]]}}))" "$pres
   mjhot evaluate --agent htp --config no_graph --dataset large_default --stride "$S" --workers "$W" \
     --out runs/htp_ablation_large_default_no_graph
   cp runs/htp_ablation_large_default_no_graph/summary.json docs/results/ablation_large_default_no_graph.json
-  kwargs=$(python -c "import json; from policies.htp import PRESETS
-print(json.dumps({'config': {'preset': 'gcn', **PRESETS['no_graph']}}))")
-  mjhot evaluate --agent htp --agent-kwargs "$kwargs" --dataset large_default --stride "$S" --workers "$W" \
+  mjhot evaluate --agent htp --agent-kwargs "$(gcn_kwargs no_graph)" --dataset large_default --stride "$S" --workers "$W" \
     --out runs/ablation_gcn_large_default_no_graph
   cp runs/ablation_gcn_large_default_no_graph/summary.json docs/results/ablation_gcn_large_default_no_graph.json
 fi
