@@ -218,7 +218,7 @@ class GCNScorer(Module):
                 "directions it was trained with"
             )
         self.explored = bool(self.epsilon) and bool(self.rng.random() < self.epsilon)
-        q = self.rng.random(out.shape) if self.explored else self.net.q_values(g, ctx.t, ctx.max_steps)
+        q = self.rng.random(out.shape) if self.explored else self.net.q_values(g, ctx.t, ctx.max_steps, ctx.pose)
         out[g.frontier_mask] = q[g.frontier_mask]
         if self.last_choice is not None and self.last_choice[0] < g.num_nodes and np.isfinite(out[self.last_choice]):
             out[self.last_choice] += self.commit

@@ -465,10 +465,20 @@ def _moving_mean(values: list[float], window: int) -> list[float]:
     return list((c[1:] - c[lo]) / (np.arange(1, len(v) + 1) - lo))
 
 
+def _gcn_actor(settings: dict) -> str:
+    """What the GCN's actor ran, from its training settings (the first GCN's card predates both keys)."""
+    features = "F_A node features" + (" and distances to the frontiers" if settings.get("distances") else "")
+    others = {
+        "paper": "the learned closeness F_O and PPO object navigation, as HTP-GCN",
+        "colour": "colour closeness, servo object navigation",
+    }[settings.get("composition", "colour")]
+    return f"{features}, {others}"
+
+
 def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
     """The card of the GCN exploration scorer (`policies.learned.gcn_train.export`)."""
     path = Path(path)
-    curve_png = path.with_name("gcn_curve.png")
+    curve_png = path.with_name(f"{path.stem}_curve.png")
     train = card["train_curve"]
     window = 20
     steps = [r["steps"] for r in train]
@@ -496,7 +506,7 @@ def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"layers of {s['hidden']} and a two-layer head, one Q-value per node-direction",
         f"- CPU inference: {card['cpu_inference_ms']} ms per scorer call on a {card['graph_nodes']}-node graph "
         "(one thread)",
-        f"- Training: Q-learning in HTP (F_A node features, colour closeness, servo object navigation), "
+        f"- Training: Q-learning in HTP ({_gcn_actor(s)}), "
         f"{card['steps']:,} env steps, {card['updates']:,} updates of {s['batch']} graphs, {card['episodes']} "
         f"episodes of at most {s['episode_steps']} steps from `{s['dataset']}`; a decision every "
         f"{s['decide_every']} exploring steps, gamma {s['gamma']} per decision, replay {s['buffer']:,}, target "

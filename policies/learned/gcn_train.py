@@ -1,12 +1,16 @@
 """`mjhot train gcn`: the GCN exploration scorer (`policies.learned.gcn`) trained by Q-learning on the
 object-finding reward of the paper's section 4.1, eq. (1).
 
-The actor is HTP with F_A's node features (``encoder="autoencoder"``, the shipped checkpoint), the colour
-closeness and servo object navigation, and the GCN as its scorer, epsilon-greedy (epsilon decays linearly
-from ``epsilon_start`` to ``epsilon_end`` over ``epsilon_steps`` env steps). It plays Long-HOT episodes of a
-train-split dataset, each cut after ``episode_steps`` steps (finding the objects is the first part of an
-episode). Every ``decide_every`` steps in which HTP explores and a frontier exists, the graph, its frontier
-mask and the node-direction the scorer chose are a decision; between two decisions the reward sums:
+The actor is HTP with F_A's node features (``encoder="autoencoder"``, the shipped checkpoint) and the GCN as
+its scorer, epsilon-greedy (epsilon decays linearly from ``epsilon_start`` to ``epsilon_end`` over
+``epsilon_steps`` env steps). ``composition`` says what else it runs: ``"paper"`` (the default) HTP-GCN's own
+modules, the learned closeness F_O and the PPO object navigation (preset ``gcn``), so the scorer learns on the
+states it will be evaluated in; ``"colour"`` the colour closeness and servo object navigation (the first
+shipped GCN's). ``distances`` gives the network the distance features (`policies.learned.gcn`). It plays
+Long-HOT episodes of a train-split dataset, each cut after ``episode_steps`` steps (finding the objects is the
+first part of an episode). Every ``decide_every`` steps in which HTP explores and a frontier exists, the graph,
+its frontier mask and the node-direction the scorer chose are a decision; between two decisions the reward
+sums:
 
 - ``found_bonus`` for each of the K + 2 objects (targets, container, goal) seen for the first time in view and
   within 5 m (the simulator's segmentation render, `policies.learned.frames.true_view`: the closeness
@@ -39,6 +43,9 @@ import numpy as np
 
 CHECKPOINT = "checkpoint.pt"
 
+# What HTP runs besides its scorer while the GCN learns: HTP-GCN's modules, or the colour agent's.
+COMPOSITIONS: dict[str, dict] = {"paper": {"preset": "gcn"}, "colour": {}}
+
 
 @dataclass(frozen=True)
 class GCNTrainSettings:
@@ -64,6 +71,8 @@ class GCNTrainSettings:
     val_per_house: int = 2  # their first episodes
     seed: int = 0
     device: str = "cpu"
+    composition: str = "paper"  # a key of COMPOSITIONS
+    distances: bool = True
 
     RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 
@@ -73,6 +82,12 @@ class GCNTrainSettings:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
+        if self.composition not in COMPOSITIONS:
+            raise ValueError(f"unknown composition {self.composition!r}: choose from {sorted(COMPOSITIONS)}")
+
+    def agent_config(self, scorer: str = "nearest_frontier") -> dict:
+        """The HTP config of the actor (and of the val runs) with ``scorer``; the trainer puts its own GCN in."""
+        return {**COMPOSITIONS[self.composition], "encoder": "autoencoder", "scorer": scorer}
 
     def epsilon(self, step: int) -> float:
         frac = min(1.0, step / max(self.epsilon_steps, 1))
@@ -197,7 +212,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     from policies.htp.agent import HTPAgent
     from policies.htp.exploration import GCNScorer
     from policies.htp.fsm import Kind
-    from policies.learned.gcn import GCNQNet, graph_input
+    from policies.learned.gcn import GCNQNet
     from policies.learned.sb3_run import record_minutes
 
     out = Path(out)
@@ -217,10 +232,11 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         raise ValueError(f"{settings.dataset} is a test-split dataset: train on train houses only")
     torch.manual_seed(settings.seed)
     torch.set_num_threads(1)
-    agent = HTPAgent({"encoder": "autoencoder"}, seed=settings.seed)
+    agent = HTPAgent(settings.agent_config(), seed=settings.seed)
     feature_dim = int(agent.encoder.dim)
-    online = GCNQNet(feature_dim, agent.config.directions, settings.hidden).to(settings.device)
-    target = GCNQNet(feature_dim, agent.config.directions, settings.hidden).to(settings.device)
+    net_kwargs = _net_kwargs(settings, feature_dim, agent.config.directions)
+    online = GCNQNet(**net_kwargs).to(settings.device)
+    target = GCNQNet(**net_kwargs).to(settings.device)
     optim = torch.optim.Adam(online.parameters(), lr=settings.lr)
     state = {"steps": 0, "updates": 0, "episodes": 0}
     if ckpt_path.exists() and not fresh:
@@ -272,7 +288,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
                     and g.frontier_mask.any()
                 )
                 if decide:
-                    x, edge_index, mask = graph_input(g, agent.ctx.t, agent.max_steps)
+                    x, edge_index, mask = online.inputs(g, agent.ctx.t, agent.max_steps, agent.ctx.pose)
                     i, j = scorer.last_choice
                     now = Decision(x, edge_index, mask, int(i) * g.d + int(j))
                     if pending is not None:
@@ -340,7 +356,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         val = json.loads((out / "val.json").read_text())  # a rerun of a finished run: nothing new to measure
     elif finished:
         val = _val(settings, online, out)
-        _export_model(out / "model.pt", online, feature_dim, agent.config.directions, settings, state, val)
+        _export_model(out / "model.pt", online, net_kwargs, settings, state, val)
     return {
         "module": "gcn",
         "finished": finished,
@@ -354,8 +370,8 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
 
 
 def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
-    """Objects found per 1,000 steps on val houses: the GCN (greedy) beside HTP-NearestFrontier, the same
-    episodes and budget; written to ``out/val.json``."""
+    """Objects found per 1,000 steps on val houses: the GCN (greedy) beside HTP-NearestFrontier with the same
+    other modules (``settings.composition``), the same episodes and budget; written to ``out/val.json``."""
     from policies.htp.agent import HTPAgent
     from policies.htp.exploration import GCNScorer
 
@@ -366,18 +382,19 @@ def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
     episodes = val_episodes(settings.val, settings.val_episodes, settings.val_per_house)
 
     def gcn_agent():
-        agent = HTPAgent({"encoder": "autoencoder"}, seed=settings.seed)
+        agent = HTPAgent(settings.agent_config(), seed=settings.seed)
         agent.scorer = GCNScorer(net=online.eval(), seed=settings.seed)
         return agent
+
+    def nearest_agent():
+        return HTPAgent(settings.agent_config(), seed=settings.seed)
 
     val = {
         "dataset": settings.val,
         "episode_ids": [e.episode_id for e in episodes],
         "episode_steps": settings.episode_steps,
         "gcn": finding_rate(gcn_agent, episodes, settings.episode_steps, settings.seed),
-        "nearest_frontier": finding_rate(
-            lambda: HTPAgent(seed=settings.seed), episodes, settings.episode_steps, settings.seed
-        ),
+        "nearest_frontier": finding_rate(nearest_agent, episodes, settings.episode_steps, settings.seed),
     }
     (out / "val.json").write_text(json.dumps(val, indent=2) + "\n")
     return val
@@ -394,13 +411,15 @@ def _save(path: Path, online, target, optim, state: dict) -> None:
     tmp.replace(path)
 
 
-def _export_model(
-    path: Path, online, feature_dim: int, directions: int, settings, state: dict, val: dict | None
-) -> None:
+def _net_kwargs(settings: GCNTrainSettings, feature_dim: int, directions: int) -> dict:
+    kwargs = {"feature_dim": feature_dim, "directions": directions, "hidden": settings.hidden}
+    return {**kwargs, "distances": settings.distances}
+
+
+def _export_model(path: Path, online, kwargs: dict, settings, state: dict, val: dict | None) -> None:
     from mjhot.bench.common import code_version, machine_info
     from policies.learned import store
 
-    kwargs = {"feature_dim": feature_dim, "directions": directions, "hidden": settings.hidden}
     card = {
         "settings": asdict(settings),
         "steps": state["steps"],
@@ -438,11 +457,12 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         g.localise((2.5 * i, 0.0, 0.0), 10 * i)
     g.features[:] = np.random.default_rng(0).normal(size=g.features.shape)
     g.frontier_mask[:] = True
+    g.representative[:] = g.node_xy[:, None, :] + 1.0
     torch.set_num_threads(1)
     times = []
     for _ in range(40):
         t0 = time.perf_counter()
-        net.q_values(g, 400, 2500)
+        net.q_values(g, 400, 2500, (50.0, 1.0, 0.0))
         times.append(time.perf_counter() - t0)
     card.update(
         command=command,
@@ -454,6 +474,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     )
     dest = store.checkpoint_path("gcn") if dest is None else Path(dest)
     kwargs = {"feature_dim": net.feature_dim, "directions": net.directions, "hidden": net.hidden}
+    kwargs["distances"] = net.distances
     store.save(dest, store.pack("gcn", net, kwargs, card))
     if card_path is not None:
         from policies.learned.cards import write_gcn_card
@@ -468,12 +489,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     d = GCNTrainSettings()
     for name, value in asdict(d).items():
-        p.add_argument(f"--{name.replace('_', '-')}", type=type(value), default=value)
+        flag = f"--{name.replace('_', '-')}"
+        if isinstance(value, bool):
+            p.add_argument(flag, action=argparse.BooleanOptionalAction, default=value)
+        elif name == "composition":
+            p.add_argument(flag, choices=sorted(COMPOSITIONS), default=value, help="what HTP runs beside the GCN")
+        else:
+            p.add_argument(flag, type=type(value), default=value)
     p.add_argument("--max-minutes", type=float, default=85.0, help="checkpoint and stop after this long")
     p.add_argument("--out", default="runs/train/gcn", help="run folder; a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
     p.add_argument("--export", action="store_true", help="ship the finished network in the package, with its card")
     p.add_argument("--card", default="docs/models/gcn.md", help="card path for --export")
+    p.add_argument(
+        "--checkpoint",
+        default="",
+        help="where --export writes the network (default: the package's gcn.pt, HTP's scorer='gcn'); another path "
+        "ships a candidate that GCNScorer(checkpoint=...) loads",
+    )
     return p
 
 
@@ -486,5 +519,6 @@ def main(argv: list[str] | None = None) -> int:
         print("stopped after --max-minutes: run the same command to resume", file=sys.stderr)
     elif args.export:
         command = "mjhot train gcn " + " ".join(sys.argv[1:] if argv is None else argv)
-        print(f"exported {export(args.out, command.strip(), Path(args.card) if args.card else None)}")
+        dest = Path(args.checkpoint) if args.checkpoint else None
+        print(f"exported {export(args.out, command.strip(), Path(args.card) if args.card else None, dest)}")
     return 0

@@ -31,6 +31,25 @@ def test_graph_input_holds_features_age_mask_and_both_way_edges() -> None:
     assert {(0, 1), (1, 0), (1, 2), (2, 1), (2, 3), (3, 2)} == pairs
 
 
+def test_the_distance_features_measure_from_the_robot() -> None:
+    g = _graph()
+    g.representative[1, 3] = (3.0, 4.0)
+    g.representative[3, 0] = g.representative[3, 7] = (6.0, 13.0)
+    x, _, mask = graph_input(g, 40, 100, pose=(0.0, 0.0, 1.0))
+    plain, _, _ = graph_input(g, 40, 100)
+    assert x.shape == (4, input_dim(8, 12, distances=True)) == (4, plain.shape[1] + 12 + 1)
+    assert np.array_equal(x[:, : plain.shape[1]], plain)
+    to_frontier, to_node = x[:, plain.shape[1] : -1], x[:, -1]
+    assert np.isclose(to_frontier[1, 3], 0.5) and np.isclose(to_frontier[3, 7], np.hypot(6, 13) / 10)
+    assert np.all(to_frontier[~mask] == 0)  # no frontier, no distance (and no NaN)
+    assert np.allclose(to_node, np.array([0.0, 3.0, 6.0, np.hypot(6, 3)]) / 10)
+    net = GCNQNet(feature_dim=8, hidden=16, distances=True).eval()
+    with pytest.raises(ValueError, match="pose"):
+        net.q_values(g, 40, 100)
+    near, far = net.q_values(g, 40, 100, (0.0, 0.0, 0.0)), net.q_values(g, 40, 100, (6.0, 3.0, 0.0))
+    assert near.shape == (4, 12) and not np.allclose(near, far)
+
+
 def test_q_values_follow_the_graph() -> None:
     torch.manual_seed(0)
     net = GCNQNet(feature_dim=8, hidden=16).eval()

@@ -35,6 +35,16 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
     assert float(loss.detach()) < 0.05 * first
 
 
+def test_the_actor_runs_the_composition_it_is_told() -> None:
+    paper, colour = gt.GCNTrainSettings(), gt.GCNTrainSettings(composition="colour")
+    assert paper.agent_config() == {"preset": "gcn", "encoder": "autoencoder", "scorer": "nearest_frontier"}
+    assert colour.agent_config() == {"encoder": "autoencoder", "scorer": "nearest_frontier"}
+    with pytest.raises(ValueError, match="unknown composition 'servo'"):
+        gt.GCNTrainSettings(composition="servo")
+    args = gt.build_parser().parse_args(["--no-distances", "--composition", "colour"])
+    assert args.distances is False and args.composition == "colour"
+
+
 def test_train_resume_and_reload(tmp_path) -> None:
     first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
     assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
@@ -51,7 +61,7 @@ def test_train_resume_and_reload(tmp_path) -> None:
     from policies.htp.exploration import GCNScorer
 
     saved = torch.load(tmp_path / gt.CHECKPOINT, weights_only=True)
-    net = GCNQNet(feature_dim=32)
+    net = GCNQNet(feature_dim=32, distances=True)
     net.load_state_dict(saved["online"])
     dest = gt.export(tmp_path, "mjhot train gcn --steps 180", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
     shipped = GCNScorer(checkpoint=str(dest))
@@ -59,10 +69,13 @@ def test_train_resume_and_reload(tmp_path) -> None:
     assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0
     card = (tmp_path / "card" / "gcn.md").read_text()
     assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
+    assert "distances to the frontiers, the learned closeness F_O and PPO object navigation" in card
     assert (tmp_path / "card" / "gcn_curve.png").stat().st_size > 0
     assert json.loads((tmp_path / "card" / "gcn.json").read_text())["checkpoint_bytes"] == dest.stat().st_size
     g = _graph(features=32)
     g.frontier_mask[:] = True
-    q, q16 = net.eval().q_values(g, 40, 100), shipped.net.q_values(g, 40, 100)
+    g.representative[:] = g.node_xy[:, None, :] + 2.0
+    pose = (1.0, 2.0, 0.0)
+    q, q16 = net.eval().q_values(g, 40, 100, pose), shipped.net.q_values(g, 40, 100, pose)
     assert np.allclose(q, q16, atol=0.02 * (1 + np.abs(q).max()))
     assert np.argmax(q) == np.argmax(q16) or np.isclose(q.ravel()[np.argmax(q16)], q.max(), atol=1e-2)
