@@ -3,10 +3,10 @@ object-finding reward of the paper's section 4.1, eq. (1).
 
 The actor is HTP with F_A's node features (``encoder="autoencoder"``, the shipped checkpoint) and the GCN as
 its scorer, epsilon-greedy (epsilon decays linearly from ``epsilon_start`` to ``epsilon_end`` over
-``epsilon_steps`` env steps). ``composition`` says what else it runs: ``"paper"`` (the default) HTP-GCN's own
-modules, the learned closeness F_O and the PPO object navigation (preset ``gcn``), so the scorer learns on the
-states it will be evaluated in; ``"colour"`` the colour closeness and servo object navigation (the first
-shipped GCN's). ``distances`` gives the network the distance features (`policies.learned.gcn`). It plays
+``epsilon_steps`` env steps). ``composition`` says what else it runs: ``"colour"`` (the default, the shipped
+GCN's) the colour closeness and servo object navigation; ``"paper"`` HTP-GCN's own modules, the learned
+closeness F_O and the PPO object navigation (preset ``gcn``), so the scorer learns on the states it is
+evaluated in. ``distances`` gives the network the distance features (`policies.learned.gcn`). It plays
 Long-HOT episodes of a train-split dataset, each cut after ``episode_steps`` steps (finding the objects is the
 first part of an episode). Every ``decide_every`` steps in which HTP explores and a frontier exists, the graph,
 its frontier mask and the node-direction the scorer chose are a decision; between two decisions the reward
@@ -71,8 +71,10 @@ class GCNTrainSettings:
     val_per_house: int = 2  # their first episodes
     seed: int = 0
     device: str = "cpu"
-    composition: str = "paper"  # a key of COMPOSITIONS
-    distances: bool = True
+    # The shipped GCN's recipe (its card's command is `mjhot train gcn --export`). `--composition paper
+    # --distances` trained worse on val (docs/design.md, "The GCN exploration scorer").
+    composition: str = "colour"  # a key of COMPOSITIONS
+    distances: bool = False
 
     RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 

@@ -12,7 +12,16 @@ from policies.learned.gcn import GCNQNet
 from tests.policies.learned.test_gcn import _graph
 
 TINY = dict(
-    steps=150, episode_steps=75, decide_every=2, warmup=2, batch=2, target_every=5, epsilon_steps=60, val_episodes=0
+    composition="paper",
+    distances=True,
+    steps=150,
+    episode_steps=75,
+    decide_every=2,
+    warmup=2,
+    batch=2,
+    target_every=5,
+    epsilon_steps=60,
+    val_episodes=0,
 )
 
 
@@ -36,13 +45,14 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
 
 
 def test_the_actor_runs_the_composition_it_is_told() -> None:
-    paper, colour = gt.GCNTrainSettings(), gt.GCNTrainSettings(composition="colour")
+    paper, colour = gt.GCNTrainSettings(composition="paper"), gt.GCNTrainSettings()
     assert paper.agent_config() == {"preset": "gcn", "encoder": "autoencoder", "scorer": "nearest_frontier"}
     assert colour.agent_config() == {"encoder": "autoencoder", "scorer": "nearest_frontier"}
     with pytest.raises(ValueError, match="unknown composition 'servo'"):
         gt.GCNTrainSettings(composition="servo")
-    args = gt.build_parser().parse_args(["--no-distances", "--composition", "colour"])
-    assert args.distances is False and args.composition == "colour"
+    args = gt.build_parser().parse_args(["--distances", "--composition", "paper"])
+    assert args.distances is True and args.composition == "paper"
+    assert gt.build_parser().parse_args([]).distances is False
 
 
 def test_train_resume_and_reload(tmp_path) -> None:

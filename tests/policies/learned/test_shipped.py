@@ -59,3 +59,17 @@ def test_shipped_checkpoints_are_small() -> None:
     assert total < 45e6, f"the shipped checkpoints take {total / 1e6:.1f} MB (the budget is 45 MB)"
     largest = max(store.SHIPPED, key=lambda n: store.checkpoint_path(n).stat().st_size)
     assert store.checkpoint_path(largest).stat().st_size < 12e6, f"{store.checkpoint_path(largest).name} is above 12 MB"
+
+
+def test_the_gcn_trainer_defaults_are_the_shipped_gcns_recipe() -> None:
+    """`mjhot train gcn --export` (the card's command) makes the shipped GCN: the trainer's defaults equal the
+    settings its card stored, field for field (the first card predates `composition` and `distances`, whose
+    defaults then are what it ran: the colour agent, no distance features)."""
+    from dataclasses import asdict
+
+    from policies.learned.gcn_train import GCNTrainSettings
+
+    _, card = store.load("gcn")
+    stored = {"composition": "colour", "distances": False, **card["settings"]}
+    assert card["command"] == "mjhot train gcn --export"
+    assert asdict(GCNTrainSettings()) == stored
