@@ -16,8 +16,10 @@ every step. Scorers:
     score of the last frame that faced it (its centre sector); a side sector only fills a node-direction no
     frame has faced yet; one never in view scores 0. Without that precedence every TURN rewrote the scores
     of the two frontiers on either side, and the robot turned back and forth between them for the rest of
-    the episode. The node-direction chosen last keeps a ``commit`` bonus (as the nearest scorer's), and
-    equal scores go to the nearer frontier (``tie_break`` per metre of the nearest-frontier path distance).
+    the episode. The node-direction chosen last keeps a ``commit`` bonus (as the nearest scorer's), and a
+    frontier's score loses ``distance_weight`` per metre of the nearest-frontier path distance to it. The
+    paper picks the highest score alone; on val houses that sent the robot to far frontiers, and the weight
+    was chosen there (scripts/tune_htp_cnn.py).
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -125,13 +127,15 @@ class CNNScorer(Module):
     name = "cnn"
 
     def __init__(
-        self, checkpoint: str | None = None, tie_break: float = 0.01, commit: float = 0.05, seed: int = 0
+        self, checkpoint: str | None = None, distance_weight: float = 0.2, commit: float = 0.05, seed: int = 0
     ) -> None:
         super().__init__(seed)
         from policies.learned.infer import FrameModel
 
         self.net = FrameModel("exploration", checkpoint)
-        self.tie_break = float(tie_break)
+        if not distance_weight >= 0:
+            raise ValueError(f"distance_weight is a score per metre, >= 0; got {distance_weight}")
+        self.distance_weight = float(distance_weight)
         self.commit = float(commit)
         self.nearest = NearestFrontierScorer(seed=seed)
         self.reset()
@@ -160,7 +164,7 @@ class CNNScorer(Module):
         out = np.full((g.num_nodes, g.d), -np.inf)
         for i, j in np.argwhere(g.frontier_mask):
             key = (int(i), int(j))
-            out[i, j] = self._scores.get(key, 0.0) + self.tie_break * near[i, j]
+            out[i, j] = self._scores.get(key, 0.0) + self.distance_weight * near[i, j]
             if key == self._last_choice:
                 out[i, j] += self.commit
         if np.isfinite(out).any():

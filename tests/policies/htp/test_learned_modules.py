@@ -156,3 +156,38 @@ def test_cnn_scores_come_from_the_frame_facing_each_node_direction(untrained) ->
         assert scorer.scores(dark)[chosen] == pytest.approx(out[chosen] - 0.05)
     finally:
         env.close()
+
+
+def test_cnn_scores_lose_the_distance_weight_per_metre(untrained) -> None:
+    """A node-direction's score is the CNN's minus distance_weight per metre of path distance: a better score
+    farther away wins only by more than the weight times the extra distance; the default is the weight
+    scripts/tune_htp_cnn.py chose on val houses."""
+    import json
+    from inspect import signature
+    from pathlib import Path
+
+    from policies.htp.exploration import CNNScorer
+    from policies.htp.graph import TopoGraph
+    from tests.policies.htp.contexts import make_ctx
+
+    tuned = json.loads((Path(__file__).resolve().parents[3] / "docs/results/val/tune_htp_cnn.json").read_text())
+    assert (
+        tuned["dataset"] == "val_mini" and signature(CNNScorer).parameters["distance_weight"].default == tuned["chosen"]
+    )
+    with pytest.raises(ValueError, match="distance_weight"):
+        CNNScorer(untrained["exploration"], distance_weight=-1.0)
+    g = TopoGraph(num_objects=6, feature_dim=8)
+    g.localise((0.0, 0.0, 0.0), 0)
+    g.frontier_mask[0, 1] = g.frontier_mask[0, 5] = True
+    ctx = make_ctx(g, (0.0, 0.0, 0.0), 1)
+    for weight, winner in ((0.2, (0, 1)), (0.05, (0, 5))):
+        scorer = CNNScorer(untrained["exploration"], distance_weight=weight, commit=0.0)
+        scorer.net = lambda rgb, depth: np.zeros(3)  # the current frame scores its sectors 0
+        scorer._faced |= {(0, 1), (0, 5)}
+        scorer._scores.update({(0, 1): 0.2, (0, 5): 0.6})  # the far frontier scores 0.4 more ...
+        scorer.nearest.scores = lambda ctx: np.where(
+            g.frontier_mask, np.array([[0, -1, 0, 0, 0, -5, 0, 0, 0, 0, 0, 0]]), -np.inf
+        )
+        out = scorer.scores(ctx)  # ... and lies 4 m farther: 0.8 at 0.2 per metre, 0.2 at 0.05
+        assert out[0, 1] == pytest.approx(0.2 - weight * 1) and out[0, 5] == pytest.approx(0.6 - weight * 5)
+        assert scorer._last_choice == winner
