@@ -10,7 +10,7 @@ every house); the choice is the highest success, then SPL. Nothing here looks at
         [--out docs/results/val/tune_htp_cnn.json]
 
 The runs go to runs/tune_htp_cnn/ (a rerun resumes them). CNNScorer's default is the choice;
-tests/policies/htp/test_exploration_learned.py keeps them equal.
+tests/policies/htp/test_learned_modules.py keeps them equal.
 """
 
 from __future__ import annotations
