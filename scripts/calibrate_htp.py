@@ -178,10 +178,21 @@ def _public(s: dict) -> dict:
     return out
 
 
-def behaviour(stride: int, workers: int, base: dict) -> dict:
-    """T_p and the smallest frontier by HTP runs on val_mini (module docstring, part 3)."""
+def val_trial(config: dict, out: Path, stride: int, workers: int, command: str) -> dict:
+    """HTP with ``config`` on every ``stride``-th ``val_mini`` episode: its success, SPL and episode count (a
+    rerun into the same ``out`` resumes). Also the trial of scripts/tune_htp_cnn.py."""
     from mjhot.evaluate import evaluate
 
+    if load_dataset("val_mini").split != "val":
+        raise ValueError("val_mini is not a val-split dataset: choose settings on val houses only")
+    s = evaluate(
+        "htp", "val_mini", out, stride=stride, workers=workers, agent_kwargs={"config": config}, command=command
+    )
+    return {"success": s["%Success"], "spl": s["SPL"], "episodes": s["episodes"]}
+
+
+def behaviour(stride: int, workers: int, base: dict) -> dict:
+    """T_p and the smallest frontier by HTP runs on val_mini (module docstring, part 3)."""
     default = HTPConfig()
     trials = {"t_p": (30, default.t_p, 120), "frontier_min_size": (5, default.frontier_min_size, 20)}
     out: dict = {}
@@ -190,17 +201,10 @@ def behaviour(stride: int, workers: int, base: dict) -> dict:
         for v in values:
             cfg = {**base, key: v}
             tag = "_".join(f"{a}{b}" for a, b in sorted(cfg.items()))
-            s = evaluate(
-                "htp",
-                "val_mini",
-                Path("runs/calibration") / tag,
-                stride=stride,
-                workers=workers,
-                agent_kwargs={"config": cfg},
-                command=f"scripts/calibrate_htp.py --behaviour --stride {stride}",
-            )
-            rows.append({"value": v, "success": s["%Success"], "spl": s["SPL"], "episodes": s["episodes"]})
-            print(f"  {key}={v}: success {s['%Success']:.1f} SPL {s['SPL']:.1f} ({s['episodes']} val episodes)")
+            command = f"scripts/calibrate_htp.py --behaviour --stride {stride}"
+            r = {"value": v, **val_trial(cfg, Path("runs/calibration") / tag, stride, workers, command)}
+            rows.append(r)
+            print(f"  {key}={v}: success {r['success']:.1f} SPL {r['spl']:.1f} ({r['episodes']} val episodes)")
         best = max(rows, key=lambda r: (r["success"], r["spl"], r["value"] == getattr(default, key)))
         out[key] = {"chosen": best["value"], "trials": rows}
     return out

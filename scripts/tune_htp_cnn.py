@@ -26,32 +26,21 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-DATASET = "val_mini"
-
 
 def tune(weights: list[float], stride: int, workers: int, runs: Path) -> dict:
-    from mjhot.episodes.dataset import load_dataset
-    from mjhot.evaluate import evaluate
+    from calibrate_htp import val_trial  # the HTP run on val_mini that calibrate_htp's behaviour trials make
 
-    if load_dataset(DATASET).split != "val":
-        raise ValueError(f"{DATASET} is not a val-split dataset: tune on val houses only")
     rows = []
     for w in weights:
         if not w >= 0:
             raise ValueError(f"a distance weight is a score per metre, >= 0; got {w}")
-        s = evaluate(
-            "htp",
-            DATASET,
-            runs / f"w{w:g}",
-            stride=stride,
-            workers=workers,
-            agent_kwargs={"config": {"preset": "cnn", "scorer": {"name": "cnn", "distance_weight": w}}},
-            command=f"scripts/tune_htp_cnn.py --stride {stride} (distance_weight {w:g})",
-        )
-        rows.append({"distance_weight": w, "success": s["%Success"], "spl": s["SPL"], "episodes": s["episodes"]})
-        print(f"  distance_weight={w:g}: success {s['%Success']:.1f} SPL {s['SPL']:.1f} ({s['episodes']} episodes)")
+        config = {"preset": "cnn", "scorer": {"name": "cnn", "distance_weight": w}}
+        command = f"scripts/tune_htp_cnn.py --stride {stride} (distance_weight {w:g})"
+        r = {"distance_weight": w, **val_trial(config, runs / f"w{w:g}", stride, workers, command)}
+        rows.append(r)
+        print(f"  distance_weight={w:g}: success {r['success']:.1f} SPL {r['spl']:.1f} ({r['episodes']} episodes)")
     best = max(rows, key=lambda r: (r["success"], r["spl"]))
-    return {"dataset": DATASET, "stride": stride, "chosen": best["distance_weight"], "trials": rows}
+    return {"dataset": "val_mini", "stride": stride, "chosen": best["distance_weight"], "trials": rows}
 
 
 def main() -> int:
