@@ -180,7 +180,7 @@ def _public(s: dict) -> dict:
 
 def val_trial(config: dict, out: Path, stride: int, workers: int, command: str) -> dict:
     """HTP with ``config`` on every ``stride``-th ``val_mini`` episode: its success, SPL and episode count (a
-    rerun into the same ``out`` resumes). Also the trial of scripts/tune_htp_cnn.py."""
+    rerun into the same ``out`` resumes). Also the trial of scripts/tune_distance_weight.py."""
     from mjhot.evaluate import evaluate
 
     if load_dataset("val_mini").split != "val":

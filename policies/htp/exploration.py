@@ -19,7 +19,7 @@ every step. Scorers:
     the episode. The node-direction chosen last keeps a ``commit`` bonus (as the nearest scorer's), and a
     frontier's score loses ``distance_weight`` per metre of the nearest-frontier path distance to it. The
     paper picks the highest score alone; on val houses that sent the robot to far frontiers, and the weight
-    was chosen there (scripts/tune_htp_cnn.py).
+    was chosen there (scripts/tune_distance_weight.py).
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -178,7 +178,10 @@ class GCNScorer(Module):
     (`policies.learned.gcn.GCNQNet`, checkpoint ``gcn``; node features F_A's latents, so the encoder must be
     the auto-encoder), -inf where no frontier is. ``epsilon``: the probability per step of uniform random
     scores instead (the Q-learning trainer's exploration; 0 when evaluating). The node-direction chosen last
-    keeps a ``commit`` bonus, as the other scorers' do. ``net`` gives the network itself (the trainer's)."""
+    keeps a ``commit`` bonus, as the other scorers' do, and a node-direction's Q-value loses ``distance_weight``
+    per metre of the nearest-frontier path distance to its representative frontier, as HTP-CNN's score does
+    (chosen on val houses, scripts/tune_distance_weight.py; the Q-learning trainer acts and measures with 0,
+    the Q-values alone). ``net`` gives the network itself (the trainer's)."""
 
     name = "gcn"
     reads_features = True  # the agent encodes frames (F_A) only for a scorer that reads the node features
@@ -189,9 +192,14 @@ class GCNScorer(Module):
         net=None,
         epsilon: float = 0.0,
         commit: float = 0.05,
+        distance_weight: float = 0.0,
         seed: int = 0,
     ) -> None:
         super().__init__(seed)
+        if not distance_weight >= 0:
+            raise ValueError(f"distance_weight is a Q-value per metre, >= 0; got {distance_weight}")
+        self.distance_weight = float(distance_weight)
+        self.nearest = NearestFrontierScorer(seed=seed)
         if net is None:
             import torch
 
@@ -209,6 +217,11 @@ class GCNScorer(Module):
     def reset(self) -> None:
         self.last_choice: tuple[int, int] | None = None
         self.explored = False  # whether the last scores were epsilon's random ones
+        self.nearest.reset()
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.nearest.seed(seed)
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         g = ctx.graph
@@ -224,6 +237,8 @@ class GCNScorer(Module):
         self.explored = bool(self.epsilon) and bool(self.rng.random() < self.epsilon)
         q = self.rng.random(out.shape) if self.explored else self.net.q_values(g, ctx.t, ctx.max_steps, ctx.pose)
         out[g.frontier_mask] = q[g.frontier_mask]
+        if self.distance_weight and not self.explored:
+            out[g.frontier_mask] += self.distance_weight * self.nearest.scores(ctx)[g.frontier_mask]
         if self.last_choice is not None and self.last_choice[0] < g.num_nodes and np.isfinite(out[self.last_choice]):
             out[self.last_choice] += self.commit
         i, j = np.unravel_index(int(np.argmax(out)), out.shape)

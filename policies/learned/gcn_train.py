@@ -249,7 +249,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         state = saved["state"]
     else:
         target.load_state_dict(online.state_dict())
-    scorer = GCNScorer(net=online, epsilon=settings.epsilon(state["steps"]), seed=settings.seed)
+    scorer = GCNScorer(net=online, epsilon=settings.epsilon(state["steps"]), distance_weight=0.0, seed=settings.seed)
     agent.scorer = scorer
     replay = Replay(settings.buffer, settings.seed + state["episodes"])
     writer = SummaryWriter(str(out / "tb"))
@@ -385,7 +385,7 @@ def _val(settings: GCNTrainSettings, online, out: Path) -> dict | None:
 
     def gcn_agent():
         agent = HTPAgent(settings.agent_config(), seed=settings.seed)
-        agent.scorer = GCNScorer(net=online.eval(), seed=settings.seed)
+        agent.scorer = GCNScorer(net=online.eval(), distance_weight=0.0, seed=settings.seed)
         return agent
 
     def nearest_agent():
