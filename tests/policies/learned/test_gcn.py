@@ -85,3 +85,40 @@ def test_the_scorer_masks_node_directions_without_a_frontier() -> None:
     assert np.isfinite(random.scores(ctx)[g.frontier_mask]).all() and random.explored
     with pytest.raises(ValueError, match="encoder='autoencoder'"):
         GCNScorer(net=GCNQNet(feature_dim=32)).scores(ctx)
+
+
+def test_the_scorer_takes_the_distance_weight_off_the_q_values() -> None:
+    """A Q-value loses distance_weight per metre of path distance (as HTP-CNN's score does): a better
+    Q-value farther away wins only by more than the weight times the extra distance; epsilon's random
+    scores are left as drawn; the default is the weight scripts/tune_distance_weight.py --scorer gcn chose
+    on val houses."""
+    import dataclasses
+    import json
+    from inspect import signature
+    from pathlib import Path
+
+    from policies.htp.exploration import GCNScorer
+    from tests.policies.htp.contexts import make_ctx
+
+    tuned = json.loads((Path(__file__).resolve().parents[3] / "docs/results/val/tune_htp_gcn.json").read_text())
+    assert tuned["dataset"] == "val_mini" and tuned["scorer"] == "gcn"
+    assert signature(GCNScorer).parameters["distance_weight"].default == tuned["chosen"]
+    net = GCNQNet(feature_dim=8, hidden=16).eval()
+    with pytest.raises(ValueError, match="distance_weight"):
+        GCNScorer(net=net, distance_weight=-0.1)
+    g = _graph()
+    ctx = dataclasses.replace(make_ctx(g, (6.0, 3.0, 0.0), 40), max_steps=100)
+    q = np.zeros((g.num_nodes, g.d))
+    q[1, 3], q[3, 0], q[3, 7] = 0.5, 0.1, 0.0  # the far frontier (node 1) has the best Q-value ...
+    net.q_values = lambda *args: q
+    metres = np.zeros_like(q)
+    metres[1, 3], metres[3, 0], metres[3, 7] = 6.0, 1.0, 1.0  # ... and lies 5 m farther
+    for weight, winner in ((0.0, (1, 3)), (0.05, (1, 3)), (0.1, (3, 0))):
+        scorer = GCNScorer(net=net, distance_weight=weight, commit=0.0)
+        scorer.nearest.scores = lambda ctx: np.where(g.frontier_mask, -metres, -np.inf)
+        s = scorer.scores(ctx)
+        assert s[g.frontier_mask] == pytest.approx((q - weight * metres)[g.frontier_mask])
+        assert scorer.last_choice == winner
+    random = GCNScorer(net=net, epsilon=1.0, distance_weight=0.1, seed=3)
+    drawn = random.scores(ctx)
+    assert random.explored and ((drawn[g.frontier_mask] >= 0) & (drawn[g.frontier_mask] < 1)).all()
