@@ -44,7 +44,7 @@ def plot_curves(
     img = np.full((h, w, 3), 255, np.uint8)
     left, right, top, bottom = 50, 20, 20, 40
     cv2.rectangle(img, (left, top), (w - right, h - bottom), (0, 0, 0), 1)
-    colours = [(200, 60, 30), (30, 120, 220), (40, 160, 60), (150, 50, 150)]
+    colours = [(200, 60, 30), (30, 120, 220), (40, 160, 60), (150, 50, 150), (0, 150, 150), (110, 110, 110)]
     n = max(len(v) for v in series.values())
     x_max = max(max(x) for x in xs.values()) if xs else 0.0
     for i, (label, values) in enumerate(series.items()):

@@ -1,0 +1,164 @@
+"""HTP and its appendix A.1 ablations for an increasing number of target objects K (the paper's appendix Fig. 1).
+
+The paper trains its modules on the default level with K = 4 and tests HTP-GCN and its ablations on episodes
+with more targets. Here every K gets a test set made as the shipped ``standard`` is (the same houses, levels,
+episodes per house, distractors; `mjhot.episodes.dataset.SHIPPED`), with K targets instead of 4; K = 4 is the
+shipped ``standard`` itself. Each agent runs on every ``--stride``-th episode of each set (the same episodes
+for every agent) and the script writes success, progress and SPL per agent and K (JSON) and a figure of
+success and SPL against K.
+
+The agents are HTP with the GCN scorer in the composition the GCN was trained in (the colour closeness and
+the servo object navigation, `mjhot train gcn`'s default) and the ablations over it. The paper's HTP-GCN
+(F_O and the PPO object navigation, the ``gcn`` preset) cannot run past K = 4 here: F_O has one output per
+target colour it was trained on, four, while a set with K targets paints them in the first K colours of
+the palette (the paper instead reused the training colours for the added targets).
+
+    python scripts/k_sweep.py [--k 4 6 8] [--agents gcn no_graph random_closeness random_exploration]
+        [--stride 8] [--workers 2] [--runs runs/k_sweep] [--out docs/results/k_sweep.json]
+        [--plot docs/media/k_sweep]
+
+A rerun resumes the evaluations in ``--runs``; the test sets are written there too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+# The GCN in the composition it was trained in: the colour closeness and the servo (HTP's defaults).
+_GCN = {"encoder": "autoencoder", "scorer": "gcn"}
+AGENTS: dict[str, tuple[str, dict]] = {
+    "gcn": ("HTP-GCN (colour closeness, servo)", _GCN),
+    "no_graph": ("w/o graph", {**_GCN, "memory": "view"}),
+    "random_closeness": ("random closeness scores", {**_GCN, "closeness": "random"}),
+    "random_exploration": ("random exploration scores", {"scorer": "random"}),
+    "random_object_nav": ("random object navigation (50%)", {**_GCN, "random_object_nav": 0.5}),
+    "nearest": ("HTP-NearestFrontier (colour closeness, servo)", {}),
+}
+DEFAULT_AGENTS = ["gcn", "no_graph", "random_closeness", "random_exploration"]
+
+
+def test_set(k: int, runs: Path) -> Path | str:
+    """The shipped ``standard`` set's recipe with ``k`` targets (the shipped set itself for K = 4)."""
+    from mjhot.episodes.dataset import SHIPPED, SHIPPED_DISTRACTORS, SHIPPED_HUE_DISTANCE, generate_dataset
+
+    spec = SHIPPED["standard"]
+    if k == 4:
+        return "standard"
+    path = runs / f"standard_k{k}.json.gz"
+    if not path.exists():
+        ds = generate_dataset(
+            f"standard_k{k}",
+            spec["split"],
+            spec["level"],
+            tuple(spec["houses"]),
+            spec["houses"],
+            spec["per_house"],
+            k=k,
+            command=f"scripts/k_sweep.py (the standard set's recipe with --k {k})",
+            distractors=SHIPPED_DISTRACTORS,
+            hue_distance=SHIPPED_HUE_DISTANCE,
+        )
+        runs.mkdir(parents=True, exist_ok=True)
+        ds.save(path)
+    return path
+
+
+def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Path) -> list[dict]:
+    from mjhot.episodes.dataset import load_dataset
+    from mjhot.evaluate import evaluate
+
+    rows = []
+    for k in ks:
+        dataset = test_set(k, runs)
+        if load_dataset(dataset).split != "test":
+            raise ValueError(f"{dataset} is not a test-split set")
+        for name in agents:
+            label, config = AGENTS[name]
+            command = f"scripts/k_sweep.py --k {k} --agents {name} --stride {stride}"
+            s = evaluate(
+                "htp",
+                dataset,
+                runs / f"{name}_k{k}",
+                stride=stride,
+                workers=workers,
+                agent_kwargs={"config": config},
+                command=command,
+            )
+            row = {
+                "agent": name,
+                "label": label,
+                "config": config,
+                "k": k,
+                "episodes": s["episodes"],
+                "success": s["%Success"],
+                "progress": s["%Progress"],
+                "spl": s["SPL"],
+                "mean_steps": s["mean_steps"],
+                "commit": s["commit"],
+            }
+            rows.append(row)
+            print(f"  K={k} {name}: success {row['success']:.1f} SPL {row['spl']:.1f} ({row['episodes']} episodes)")
+    return rows
+
+
+def plot(rows: list[dict], prefix: Path) -> list[Path]:
+    """Success and SPL against K, one line per agent: ``<prefix>_success.png`` and ``<prefix>_spl.png``."""
+    from policies.learned.cards import plot_curves
+
+    ks = sorted({r["k"] for r in rows})
+    paths = []
+    for key, title in (("success", "% success"), ("spl", "SPL")):
+        series, xs = {}, {}
+        for name in dict.fromkeys(r["agent"] for r in rows):
+            mine = sorted((r for r in rows if r["agent"] == name), key=lambda r: r["k"])
+            series[mine[0]["label"]] = [r[key] for r in mine]
+            xs[mine[0]["label"]] = [r["k"] for r in mine]
+        path = prefix.parent / f"{prefix.name}_{key}.png"
+        label = f"{title} against target objects K = {', '.join(map(str, ks))} (x from 0)"
+        plot_curves(series, path, xs=xs, x_label=label, y_range=(0.0, 100.0))
+        paths.append(path)
+    return paths
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--k", type=int, nargs="+", default=[4, 6, 8])
+    p.add_argument("--agents", nargs="+", choices=sorted(AGENTS), default=DEFAULT_AGENTS)
+    p.add_argument("--stride", type=int, default=8)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--runs", default="runs/k_sweep", help="the test sets and evaluations (a rerun resumes)")
+    p.add_argument("--out", default="docs/results/k_sweep.json")
+    p.add_argument("--plot", default="docs/media/k_sweep", help="figures <PLOT>_success.png and <PLOT>_spl.png")
+    args = p.parse_args()
+    from mjhot.bench.common import code_version
+    from mjhot.episodes.levels import check_k
+
+    for k in args.k:
+        check_k(k)
+    t0 = time.monotonic()
+    rows = sweep(list(dict.fromkeys(args.k)), args.agents, args.stride, args.workers, Path(args.runs))
+    result = {
+        "dataset": "standard's recipe (mjhot.episodes.dataset.SHIPPED['standard']) with K targets",
+        "stride": args.stride,
+        "rows": rows,
+        "seconds": round(time.monotonic() - t0, 1),
+        "code": code_version(),
+    }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+    figures = plot(rows, Path(args.plot))
+    print(f"written to {args.out}, {', '.join(map(str, figures))}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
