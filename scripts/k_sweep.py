@@ -8,12 +8,13 @@ for every agent) and the script writes success, progress and SPL per agent and K
 success and SPL against K.
 
 The agents are HTP with the GCN scorer in the composition the GCN was trained in (the colour closeness and
-the servo object navigation, `mjhot train gcn`'s default) and the ablations over it. The paper's HTP-GCN
+the servo object navigation, `mjhot train gcn`'s default), the ablations over it, and HTP-NearestFrontier in
+the same composition (`htp-nearest`) beside them. The paper's HTP-GCN
 (F_O and the PPO object navigation, the ``gcn`` preset) cannot run past K = 4 here: F_O has one output per
 target colour it was trained on, four, while a set with K targets paints them in the first K colours of
 the palette (the paper instead reused the training colours for the added targets).
 
-    python scripts/k_sweep.py [--k 4 6 8] [--agents gcn no_graph random_closeness random_exploration]
+    python scripts/k_sweep.py [--k 4 8] [--agents gcn no_graph random_closeness random_exploration nearest]
         [--stride 8] [--workers 2] [--runs runs/k_sweep] [--out docs/results/k_sweep.json]
         [--plot docs/media/k_sweep]
 
@@ -43,7 +44,7 @@ AGENTS: dict[str, tuple[str, dict]] = {
     "random_object_nav": ("random object navigation (50%)", {**_GCN, "random_object_nav": 0.5}),
     "nearest": ("HTP-NearestFrontier (colour closeness, servo)", {}),
 }
-DEFAULT_AGENTS = ["gcn", "no_graph", "random_closeness", "random_exploration"]
+DEFAULT_AGENTS = ["gcn", "no_graph", "random_closeness", "random_exploration", "nearest"]
 
 
 def test_set(k: int, runs: Path) -> Path | str:
@@ -131,7 +132,7 @@ def plot(rows: list[dict], prefix: Path) -> list[Path]:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--k", type=int, nargs="+", default=[4, 6, 8])
+    p.add_argument("--k", type=int, nargs="+", default=[4, 8])
     p.add_argument("--agents", nargs="+", choices=sorted(AGENTS), default=DEFAULT_AGENTS)
     p.add_argument("--stride", type=int, default=8)
     p.add_argument("--workers", type=int, default=2)
@@ -139,19 +140,22 @@ def main() -> int:
     p.add_argument("--out", default="docs/results/k_sweep.json")
     p.add_argument("--plot", default="docs/media/k_sweep", help="figures <PLOT>_success.png and <PLOT>_spl.png")
     args = p.parse_args()
-    from mjhot.bench.common import code_version
+    from mjhot.bench.common import machine_info
     from mjhot.episodes.levels import check_k
 
     for k in args.k:
         check_k(k)
     t0 = time.monotonic()
     rows = sweep(list(dict.fromkeys(args.k)), args.agents, args.stride, args.workers, Path(args.runs))
+    command = f"python scripts/k_sweep.py --k {' '.join(map(str, args.k))} --agents {' '.join(args.agents)}"
+    command += f" --stride {args.stride} --workers {args.workers}"
     result = {
+        "command": command,
+        **machine_info(),
         "dataset": "standard's recipe (mjhot.episodes.dataset.SHIPPED['standard']) with K targets",
         "stride": args.stride,
         "rows": rows,
-        "seconds": round(time.monotonic() - t0, 1),
-        "code": code_version(),
+        "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)
     }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=2) + "\n")

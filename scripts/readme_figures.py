@@ -575,6 +575,30 @@ def htp_bench_block(data: dict) -> str:
     return "\n".join(lines)
 
 
+def k_sweep_block(data: dict) -> str:
+    """HTP and its ablations against the number of targets K (scripts/k_sweep.py): success / SPL per agent
+    and K, and the two figures the script draws."""
+    ks = sorted({r["k"] for r in data["rows"]})
+    cells = {(r["agent"], r["k"]): r for r in data["rows"]}
+    labels = {r["agent"]: r["label"] for r in data["rows"]}
+    n = sorted({r["episodes"] for r in data["rows"]})
+    lines = [
+        f"Made by {_made(data)}: every {data['stride']}-th episode of each set, "
+        f"{'/'.join(map(str, n))} episodes per cell; %Success / SPL.",
+        "",
+        "| agent | " + " | ".join(f"K = {k}" for k in ks) + " |",
+        "|---|" + "---|" * len(ks),
+    ]
+    for agent, label in labels.items():
+        row = [
+            f"{cells[agent, k]['success']:.0f} / {cells[agent, k]['spl']:.1f}" if (agent, k) in cells else ""
+            for k in ks
+        ]
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    lines += ["", "![success against K](docs/media/k_sweep_success.png) ![SPL against K](docs/media/k_sweep_spl.png)"]
+    return "\n".join(lines)
+
+
 def validate_block(_: dict) -> str:
     lines = [
         "| size class | houses | failed | rooms (min-max) | min reachable fraction | ray casts | grid/ray mismatches |",
@@ -709,6 +733,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     # The HTP and oracle rows beside the baselines are checked in their own blocks.
     "baselines": (_glob("docs/results/baseline_*.json"), _many(baselines_block)),
     "a1": (_glob("docs/results/a1_*.json"), _many(a1_block)),
+    "k-sweep": (_file("docs/results/k_sweep.json"), _one(k_sweep_block, "docs/results/k_sweep.json")),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
