@@ -583,7 +583,7 @@ def k_sweep_block(data: dict) -> str:
     labels = {r["agent"]: r["label"] for r in data["rows"]}
     n = sorted({r["episodes"] for r in data["rows"]})
     lines = [
-        f"Made by {_made(data)}: every {data['stride']}-th episode of each set, "
+        f"Made by {_made(data)}: one episode in {data['stride']} of each set, "
         f"{'/'.join(map(str, n))} episodes per cell; %Success / SPL.",
         "",
         "| agent | " + " | ".join(f"K = {k}" for k in ks) + " |",
