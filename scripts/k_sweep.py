@@ -55,7 +55,15 @@ def test_set(k: int, runs: Path) -> Path | str:
     if k == 4:
         return "standard"
     path = runs / f"standard_k{k}.json.gz"
-    if not path.exists():
+    if path.exists():
+        from mjhot.episodes.dataset import load_dataset
+
+        have = load_dataset(path)
+        if have.k != k or len(have) != sum(spec["houses"].values()) * spec["per_house"]:
+            raise ValueError(
+                f"{path} is not the standard recipe with K = {k} (K = {have.k}, {len(have)} episodes): delete it"
+            )
+    else:
         ds = generate_dataset(
             f"standard_k{k}",
             spec["split"],
@@ -105,6 +113,7 @@ def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Pat
                 "spl": s["SPL"],
                 "mean_steps": s["mean_steps"],
                 "commit": s["commit"],
+                "resumed": s.get("resumed", False),  # some episodes from an earlier invocation (same code digest)
             }
             rows.append(row)
             print(f"  K={k} {name}: success {row['success']:.1f} SPL {row['spl']:.1f} ({row['episodes']} episodes)")
@@ -155,6 +164,7 @@ def main() -> int:
         "dataset": "standard's recipe (mjhot.episodes.dataset.SHIPPED['standard']) with K targets",
         "stride": args.stride,
         "rows": rows,
+        "resumed": any(r["resumed"] for r in rows),
         "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)
     }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ highest success, then SPL. Nothing here looks at a test house.
         [--out docs/results/val/tune_htp_<scorer>.json]
 
 The runs go to runs/tune_htp_<scorer>/ (a rerun resumes them). Each scorer's default is its choice;
-tests/policies/htp/test_learned_modules.py keeps them equal.
+tests/policies/htp/test_learned_modules.py (CNN) and tests/policies/learned/test_gcn.py (GCN) keep them equal.
 """
 
 from __future__ import annotations
