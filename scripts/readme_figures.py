@@ -584,10 +584,13 @@ def k_sweep_block(data: dict) -> str:
     n = sorted({r["episodes"] for r in data["rows"]})
     lines = [
         f"Made by {_made(data)}: one episode in {data['stride']} of each set, "
-        f"{'/'.join(map(str, n))} episodes per cell, evaluated at commit"
-        f"{'s' if len({r['commit'] for r in data['rows']}) > 1 else ''} "
-        f"{', '.join(sorted({r['commit'][:7] for r in data['rows']}))} (one code digest: a resumed evaluation "
-        "refuses other code); %Success / SPL.",
+        f"{'/'.join(map(str, n))} episodes per cell"
+        + (
+            ", their episodes run by earlier invocations of the same code (a resumed evaluation refuses other code)"
+            if data.get("resumed")
+            else ""
+        )
+        + "; %Success / SPL.",
         "",
         "| agent | " + " | ".join(f"K = {k}" for k in ks) + " |",
         "|---|" + "---|" * len(ks),

@@ -51,7 +51,15 @@ def test_rows_render_to_a_table_and_two_figures(ks, tmp_path) -> None:
 
     images = [cv2.imread(str(p)) for p in figures]
     assert all(im is not None and im.shape == (360, 640, 3) for im in images)
-    assert not np.array_equal(images[0], images[1])  # the SPL lines lie lower than the success ones
+    # plot_curves' frame: 50 px left, 20 right, 20 top, 40 bottom; x from 0 to K = 8, y from 0 to 100. The
+    # first agent's point at K = 4 is drawn in its colour (RGB (200, 60, 30)) at 80% and at SPL 40.
+    x = round(50 + 4 / 8 * (640 - 70))
+    first = np.array([30, 60, 200])  # BGR, as OpenCV reads it
+    for image, value in zip(images, (80.0, 40.0), strict=True):
+        y = round(360 - 40 - value / 100 * (360 - 60))
+        patch = image[y - 1 : y + 2, x - 1 : x + 2].reshape(-1, 3).astype(int)
+        assert (np.abs(patch - first).sum(axis=1) < 40).any(), (value, patch)
+    assert ks.test_set(4, tmp_path) == "standard"  # K = 4 is the shipped set itself
     block = rf.k_sweep_block(
         {"command": "c", "machine": "m", "when": "w", "commit": "0" * 40, "stride": 8, "rows": rows}
     )
