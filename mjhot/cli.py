@@ -114,30 +114,12 @@ def _houses(text: str) -> int | dict[str, int]:
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
-    from mjhot.episodes.dataset import (
-        DATA_DIR,
-        SHIPPED,
-        SHIPPED_DISTRACTORS,
-        SHIPPED_HUE_DISTANCE,
-        generate_dataset,
-    )
+    from mjhot.episodes.dataset import DATA_DIR, SHIPPED, generate_dataset, generate_shipped
 
     command = shlex.join(["mjhot", *args.argv])
     if args.shipped:
-        for name, spec in SHIPPED.items():
-            ds = generate_dataset(
-                name,
-                spec["split"],
-                spec["level"],
-                tuple(spec["houses"]),
-                spec["houses"],
-                spec["per_house"],
-                k=args.k,
-                workers=args.workers,
-                command=command,
-                distractors=SHIPPED_DISTRACTORS,
-                hue_distance=SHIPPED_HUE_DISTANCE,
-            )
+        for name in SHIPPED:
+            ds = generate_shipped(name, k=args.k, workers=args.workers, command=command)
             path = ds.save(DATA_DIR / f"{name}.json.gz")
             print(f"{name}: {len(ds)} episodes -> {path}")
         return 0

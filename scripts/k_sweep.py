@@ -49,7 +49,7 @@ DEFAULT_AGENTS = ["gcn", "no_graph", "random_closeness", "random_exploration", "
 
 def test_set(k: int, runs: Path) -> Path | str:
     """The shipped ``standard`` set's recipe with ``k`` targets (the shipped set itself for K = 4)."""
-    from mjhot.episodes.dataset import SHIPPED, SHIPPED_DISTRACTORS, SHIPPED_HUE_DISTANCE, generate_dataset
+    from mjhot.episodes.dataset import SHIPPED, generate_shipped
 
     spec = SHIPPED["standard"]
     if k == 4:
@@ -64,32 +64,19 @@ def test_set(k: int, runs: Path) -> Path | str:
                 f"{path} is not the standard recipe with K = {k} (K = {have.k}, {len(have)} episodes): delete it"
             )
     else:
-        ds = generate_dataset(
-            f"standard_k{k}",
-            spec["split"],
-            spec["level"],
-            tuple(spec["houses"]),
-            spec["houses"],
-            spec["per_house"],
-            k=k,
-            command=f"scripts/k_sweep.py (the standard set's recipe with --k {k})",
-            distractors=SHIPPED_DISTRACTORS,
-            hue_distance=SHIPPED_HUE_DISTANCE,
-        )
+        command = f"scripts/k_sweep.py (the standard set's recipe with --k {k})"
+        ds = generate_shipped("standard", k=k, command=command, out_name=f"standard_k{k}")
         runs.mkdir(parents=True, exist_ok=True)
         ds.save(path)
     return path
 
 
 def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Path) -> list[dict]:
-    from mjhot.episodes.dataset import load_dataset
     from mjhot.evaluate import evaluate
 
     rows = []
     for k in ks:
-        dataset = test_set(k, runs)
-        if load_dataset(dataset).split != "test":
-            raise ValueError(f"{dataset} is not a test-split set")
+        dataset = test_set(k, runs)  # the standard set's recipe: test split
         for name in agents:
             label, config = AGENTS[name]
             command = f"scripts/k_sweep.py --k {k} --agents {name} --stride {stride}"

@@ -45,6 +45,28 @@ SHIPPED_DISTRACTORS = 8
 SHIPPED_HUE_DISTANCE = 20.0
 
 
+def generate_shipped(
+    name: str, k: int = 4, workers: int = 1, command: str = "", progress: bool = True, out_name: str | None = None
+) -> EpisodeDataset:
+    """Shipped set ``name`` as `mjhot generate --shipped` makes it, with ``k`` targets (the shipped sets have
+    4; another K gives the same recipe, houses and episodes per house, named ``out_name``)."""
+    spec = SHIPPED[name]
+    return generate_dataset(
+        out_name or name,
+        spec["split"],
+        spec["level"],
+        tuple(spec["houses"]),
+        spec["houses"],
+        spec["per_house"],
+        k=k,
+        workers=workers,
+        progress=progress,
+        command=command,
+        distractors=SHIPPED_DISTRACTORS,
+        hue_distance=SHIPPED_HUE_DISTANCE,
+    )
+
+
 def full_command(name: str) -> str:
     """The `mjhot generate` command of shipped set ``name``'s full-size version."""
     spec = SHIPPED[name]
