@@ -123,32 +123,44 @@ class NearestFrontierScorer(Module):
         return out
 
 
-class CNNScorer(Module):
-    name = "cnn"
+class DistanceWeightedScorer(Module):
+    """The base of the learned scorers: a frontier's learned score may lose ``distance_weight`` (score units
+    per metre, >= 0) of the nearest-frontier path distance to it. It holds that inner
+    `NearestFrontierScorer` and passes it the episode's reset and the seed."""
 
-    def __init__(
-        self, checkpoint: str | None = None, distance_weight: float = 0.2, commit: float = 0.05, seed: int = 0
-    ) -> None:
+    def __init__(self, distance_weight: float, seed: int = 0) -> None:
         super().__init__(seed)
-        from policies.learned.infer import FrameModel
-
-        self.net = FrameModel("exploration", checkpoint)
         if not distance_weight >= 0:
-            raise ValueError(f"distance_weight is a score per metre, >= 0; got {distance_weight}")
+            raise ValueError(f"distance_weight is a {self.name} score per metre, >= 0; got {distance_weight}")
         self.distance_weight = float(distance_weight)
-        self.commit = float(commit)
         self.nearest = NearestFrontierScorer(seed=seed)
-        self.reset()
 
     def reset(self) -> None:
-        self._scores: dict[tuple[int, int], float] = {}
-        self._faced: set[tuple[int, int]] = set()  # node-directions scored by a frame facing them
-        self._last_choice: tuple[int, int] | None = None
         self.nearest.reset()
 
     def seed(self, seed: int) -> None:
         super().seed(seed)
         self.nearest.seed(seed)
+
+
+class CNNScorer(DistanceWeightedScorer):
+    name = "cnn"
+
+    def __init__(
+        self, checkpoint: str | None = None, distance_weight: float = 0.2, commit: float = 0.05, seed: int = 0
+    ) -> None:
+        super().__init__(distance_weight, seed)
+        from policies.learned.infer import FrameModel
+
+        self.net = FrameModel("exploration", checkpoint)
+        self.commit = float(commit)
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self._scores: dict[tuple[int, int], float] = {}
+        self._faced: set[tuple[int, int]] = set()  # node-directions scored by a frame facing them
+        self._last_choice: tuple[int, int] | None = None
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         g = ctx.graph
@@ -173,7 +185,7 @@ class CNNScorer(Module):
         return out
 
 
-class GCNScorer(Module):
+class GCNScorer(DistanceWeightedScorer):
     """HTP-GCN's scorer: Q-values of every node-direction from the graph as a whole
     (`policies.learned.gcn.GCNQNet`, checkpoint ``gcn``; node features F_A's latents, so the encoder must be
     the auto-encoder), -inf where no frontier is. ``epsilon``: the probability per step of uniform random
@@ -195,11 +207,7 @@ class GCNScorer(Module):
         distance_weight: float = 0.0,
         seed: int = 0,
     ) -> None:
-        super().__init__(seed)
-        if not distance_weight >= 0:
-            raise ValueError(f"distance_weight is a Q-value per metre, >= 0; got {distance_weight}")
-        self.distance_weight = float(distance_weight)
-        self.nearest = NearestFrontierScorer(seed=seed)
+        super().__init__(distance_weight, seed)
         if net is None:
             import torch
 
@@ -215,13 +223,9 @@ class GCNScorer(Module):
         self.reset()
 
     def reset(self) -> None:
+        super().reset()
         self.last_choice: tuple[int, int] | None = None
         self.explored = False  # whether the last scores were epsilon's random ones
-        self.nearest.reset()
-
-    def seed(self, seed: int) -> None:
-        super().seed(seed)
-        self.nearest.seed(seed)
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         g = ctx.graph

@@ -17,6 +17,21 @@ TITLES = {
 }
 
 
+def _checkpoint_text(checkpoint: Path) -> str:
+    """Where the card's checkpoint is: its path in the repository when it is in it (a shipped one,
+    `policies/learned/checkpoints/<name>`), else the path it was written to (a candidate kept elsewhere)."""
+    checkpoint = Path(checkpoint).resolve()
+    root = Path(__file__).resolve().parents[2]
+    return str(checkpoint.relative_to(root)) if checkpoint.is_relative_to(root) else str(checkpoint)
+
+
+def _code_text(code: dict) -> str:
+    """The commit a run trained at (its first invocation's), and the later ones of a resumed run."""
+    text = f"commit {code.get('commit')}{' (with uncommitted changes)' if code.get('dirty') else ''}"
+    later = code.get("commits", [])[1:]
+    return text + (f", resumed at {', '.join(later)}" if later else "")
+
+
 def _curve_series(name: str, curve: list[dict]) -> dict[str, list[float]]:
     series: dict[str, list[float]] = {"train loss": [c["train_loss"] for c in curve]}
     if name == "closeness":
@@ -149,13 +164,13 @@ def write_card(name: str, card: dict, checkpoint: Path, path: Path) -> None:
         "Written by `mjhot train --export` from the checkpoint's own card; do not edit by hand.",
         "",
         f"- Command: `{card.get('command', '?')}`",
-        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"- Checkpoint: `{_checkpoint_text(checkpoint)}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per frame (one thread, batch 1)",
         f"- Training: {card['epochs']} epochs, {card['steps']:,} steps of batch {card['batch']}",
         f"- Train data: {_data_line(card['train_data'])}",
         f"- Val data: {_data_line(card['val_data'])}",
-        f"- Code: commit {code.get('commit')}{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        f"- Code: {_code_text(code)}",
         "",
         "## Quality on val",
         "",
@@ -234,7 +249,7 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         "Written by `mjhot train objectnav --export` from the checkpoint's own card; do not edit by hand.",
         "",
         f"- Command: `{card.get('command', '?')}`",
-        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"- Checkpoint: `{_checkpoint_text(checkpoint)}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1)",
         training,
@@ -271,8 +286,7 @@ def write_objectnav_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"{_seeds_words(s.get('val_seeds', 1))}, actions sampled from a seeded generator (as HTP acts); at export "
         "the shipped weights again, sampling and taking the most probable action, and sampling from the other "
         "kind of starts",
-        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
-        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: {_code_text(code)}",
         "",
         "## Quality on val",
         "",
@@ -379,7 +393,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"Written by `mjhot train {spec.name} --export` from the checkpoint's own card; do not edit by hand.",
         "",
         f"- Command: `{card.get('command', '?')}`",
-        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"- Checkpoint: `{_checkpoint_text(checkpoint)}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16, the policy alone), {card['parameters']:,} parameters",
         f"- CPU inference: {card['cpu_inference_ms']} ms per step (one thread, batch 1, LSTM state carried)",
         f"- Inputs: {inputs}",
@@ -394,8 +408,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Val episodes: the first episode of each of {len(card['val_houses'])} houses of `{s['val']}` "
         f"({', '.join(card['val_houses'])}), {card.get('val_actions', 'the most probable action')}, cut at "
         f"{s['max_steps']} steps",
-        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
-        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: {_code_text(code)}",
         "",
         "## Quality on val",
         "",
@@ -501,7 +514,7 @@ def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
         "Written by `mjhot train gcn --export` from the checkpoint's own card; do not edit by hand.",
         "",
         f"- Command: `{card.get('command', '?')}`",
-        f"- Checkpoint: `policies/learned/checkpoints/{checkpoint.name}`, "
+        f"- Checkpoint: `{_checkpoint_text(checkpoint)}`, "
         f"{checkpoint.stat().st_size / 1e6:.2f} MB (float16), {card['parameters']:,} parameters: three GCNConv "
         f"layers of {s['hidden']} and a two-layer head, one Q-value per node-direction",
         f"- CPU inference: {card['cpu_inference_ms']} ms per scorer call on a {card['graph_nodes']}-node graph "
@@ -515,8 +528,7 @@ def write_gcn_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"view within 5 m, +{s['success_bonus']} when all K + 2 are found, {s['slack']} a step; "
         f"{card['minutes']} minutes over {len(runs)} invocation(s) on "
         f"{', '.join(sorted({r['device'] for r in runs})) or '?'}",
-        f"- Machine: {card.get('machine', {}).get('machine')}; code: commit {code.get('commit')}"
-        f"{' (with uncommitted changes)' if code.get('dirty') else ''}",
+        f"- Machine: {card.get('machine', {}).get('machine')}; code: {_code_text(code)}",
         "",
         "## Quality on val",
         "",

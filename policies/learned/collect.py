@@ -97,6 +97,7 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
     from policies.htp.perception import ColourSegmenter, closeness_of
 
     t0 = time.perf_counter()
+    code = code_version()  # cached per worker process: taken before the episode plays, not after
     ds = load_dataset(settings.dataset)
     ep = ds.episodes[index]
     budget = settings.per_episode(len(ds.episodes))
@@ -180,7 +181,7 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
             "k": k,
             "objects": [*(f"target_{i}" for i in range(k)), "container", "goal"],
             "colour_module": {"hue_tol": cfg.hue_tol, "sat_tol": cfg.sat_tol, "value_frac": cfg.value_frac},
-            "code": code_version(),
+            "code": code,
         }
         write_shard(Path(out) / shard_name(ep.episode_id), arrays, meta)
         return ep.episode_id, int(arrays["step"].shape[0]), time.perf_counter() - t0

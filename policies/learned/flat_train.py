@@ -219,7 +219,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     import torch
     from sb3_contrib import RecurrentPPO
 
-    from mjhot.bench.common import code_version, machine_info
+    from mjhot.bench.common import machine_info
     from policies.learned import sb3_run, store
     from policies.learned.baselines import OCCUPANCY
     from policies.learned.models import FlatActor, recurrent_step
@@ -261,7 +261,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_actions": "actions sampled from a generator seeded by the run's seed",  # cards before: the argmax
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
-        "code": code_version(),
+        "code": sb3_run.runs_code(jsonl(out / "runs.jsonl")),
         "machine": machine_info(),
     }
     dest = store.checkpoint_path(run.baseline) if dest is None else Path(dest)

@@ -215,8 +215,9 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
     from policies.htp.exploration import GCNScorer
     from policies.htp.fsm import Kind
     from policies.learned.gcn import GCNQNet
-    from policies.learned.sb3_run import record_minutes
+    from policies.learned.sb3_run import invocation_code, record_minutes
 
+    code = invocation_code()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings_path, ckpt_path = out / "settings.json", out / CHECKPOINT
@@ -346,7 +347,9 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
                 writer.add_scalar("train/loss", row["loss"], state["steps"])
             _save(ckpt_path, online, target, optim, state)
             # This invocation's minutes, rewritten with every checkpoint (a killed run keeps them).
-            record_minutes(out, run_id, start_steps, state["steps"], (time.monotonic() - t0) / 60, settings.device)
+            record_minutes(
+                out, run_id, start_steps, state["steps"], (time.monotonic() - t0) / 60, settings.device, code
+            )
     finally:
         bar.close()
         writer.close()
@@ -443,7 +446,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
     from policies.htp.graph import TopoGraph
     from policies.learned import store
-    from policies.learned.sb3_run import jsonl, minutes
+    from policies.learned.sb3_run import jsonl, minutes, runs_code
 
     out = Path(out)
     model_path = out / "model.pt"
@@ -470,6 +473,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         command=command,
         train_curve=jsonl(out / "train.jsonl"),
         runs=jsonl(out / "runs.jsonl"),
+        code=runs_code(jsonl(out / "runs.jsonl")),
         minutes=minutes(out),
         cpu_inference_ms=round(float(np.median(times[5:])) * 1e3, 3),
         graph_nodes=g.num_nodes,

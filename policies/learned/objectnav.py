@@ -465,7 +465,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     the package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it)."""
     import torch
 
-    from mjhot.bench.common import code_version, machine_info
+    from mjhot.bench.common import machine_info
     from mjhot.tasks.objectnav import STARTS
     from policies.learned import sb3_run, store
     from policies.learned.imitation import rows as imitation_rows
@@ -526,7 +526,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "imitation": imitation_rows(out) if run.imitation_frames else None,
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
-        "code": code_version(),
+        "code": sb3_run.runs_code(jsonl(out / "runs.jsonl")),
         "machine": machine_info(),
     }
     dest = store.checkpoint_path("objectnav") if dest is None else Path(dest)

@@ -198,12 +198,38 @@ def append_val(out: Path, steps: int, figures: dict, logger=None) -> dict:
     return row
 
 
-def record_minutes(out: Path, run_id: str, start: int, to: int, minutes: float, device: str) -> None:
-    """This invocation's row of ``out/runs.jsonl`` (steps from, to, minutes so far), rewritten at every
-    checkpoint: a run stopped by a kill keeps the time it trained up to its last checkpoint."""
+def invocation_code() -> dict:
+    """The code this process runs (commit, uncommitted changes, digest), to be taken when a training
+    invocation starts: `code_version` is cached per process, so the first call fixes it, and a commit made
+    while the run trains must not be credited with it."""
+    from mjhot.bench.common import code_version
+
+    code = code_version()
+    return {k: code[k] for k in ("commit", "dirty", "code_id")}
+
+
+def runs_code(rows: list[dict]) -> dict:
+    """The code a run was trained with, from its invocations' rows (``runs.jsonl``, or any rows with a
+    ``code``): the first invocation's, with ``commits`` listing each invocation's commit in order when a
+    resumed run changed code. Rows written before invocations recorded their code give this process's."""
+    codes = [r["code"] for r in rows if r.get("code")]
+    if not codes:
+        return invocation_code()
+    commits = list(dict.fromkeys(c["commit"] for c in codes))
+    first = dict(codes[0], dirty=any(c["dirty"] for c in codes))
+    return {**first, "commits": commits} if len(commits) > 1 else first
+
+
+def record_minutes(
+    out: Path, run_id: str, start: int, to: int, minutes: float, device: str, code: dict | None = None
+) -> None:
+    """This invocation's row of ``out/runs.jsonl`` (steps from, to, minutes so far, the code it started
+    with), rewritten at every checkpoint: a run stopped by a kill keeps the time it trained up to its last
+    checkpoint."""
     path = Path(out) / "runs.jsonl"
     rows = [r for r in jsonl(path) if r.get("run") != run_id]
-    rows.append({"run": run_id, "from": int(start), "to": int(to), "minutes": round(minutes, 2), "device": device})
+    row = {"run": run_id, "from": int(start), "to": int(to), "minutes": round(minutes, 2), "device": device}
+    rows.append({**row, "code": code} if code else row)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text("".join(json.dumps(r) + "\n" for r in rows))
     tmp.replace(path)
@@ -316,11 +342,12 @@ def learn(
     at the end unless the last row is already there, and log the invocation's minutes; (start, finished)."""
     start = int(model.num_timesteps)
     run_id = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    code = invocation_code()
 
     from stable_baselines3.common.callbacks import CallbackList
 
     def log(to: int) -> None:
-        record_minutes(out, run_id, start, to, (time.monotonic() - t0) / 60, settings.device)
+        record_minutes(out, run_id, start, to, (time.monotonic() - t0) / 60, settings.device, code)
 
     side = side_callback(desc, settings, out, validate, t0 + 60 * max_minutes, progress, on_checkpoint=log)
     callback = CallbackList([side, phase_threads()])

@@ -245,8 +245,9 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
     from torch.utils.tensorboard import SummaryWriter
     from tqdm import tqdm
 
-    from mjhot.bench.common import code_version, machine_info
+    from mjhot.bench.common import machine_info
     from policies.learned import store
+    from policies.learned.sb3_run import invocation_code, runs_code
 
     if settings.model not in SPECS:
         raise ValueError(f"unknown learned module {settings.model!r}: choose from {sorted(SPECS)}")
@@ -257,6 +258,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
     spec = SPECS[settings.model]
     keys = ("rgb", "depth", *spec.keys)
     t_start = time.perf_counter()
+    code = invocation_code()
     train_set = load_frames(settings.data, keys)
     val_set = load_frames(settings.val, keys)
     bad = sorted({m["split"] for m in train_set.metas + val_set.metas} - {"train", "val"})
@@ -356,6 +358,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
                 "train_loss": round(float(np.mean(losses)), 5),
                 "val": val,
                 "minutes": round((time.perf_counter() - t_epoch) / 60.0, 2),
+                "code": code,
             }
         )
         for key, value in _flat(val).items():
@@ -374,7 +377,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
         "val": history[-1]["val"] if history else None,
         "minutes_this_run": round(minutes, 1),
         "machine": machine_info(),
-        "code": code_version(),
+        "code": code,
     }
     if summary["finished"]:
         model.eval()
@@ -389,7 +392,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
             "learning_curve": [{"epoch": h["epoch"], "train_loss": h["train_loss"], "val": h["val"]} for h in history],
             "cpu_inference_ms": _inference_ms(model, val_set, torch),
             "parameters": int(sum(p.numel() for p in model.parameters())),
-            "code": code_version(),
+            "code": runs_code(history),
             "machine": machine_info(),
             "minutes": round(sum(h.get("minutes", 0.0) for h in history), 1),
         }

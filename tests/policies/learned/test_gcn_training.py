@@ -77,7 +77,10 @@ def test_train_resume_and_reload(tmp_path) -> None:
     shipped = GCNScorer(checkpoint=str(dest))
     assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
     assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0
+    # The code each invocation started with, not the export's: the card names the first one.
+    assert shipped.card["runs"][0]["code"] and shipped.card["code"] == shipped.card["runs"][0]["code"]
     card = (tmp_path / "card" / "gcn.md").read_text()
+    assert f"- Checkpoint: `{dest.resolve()}`" in card  # written outside the package: its own path
     assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
     assert "distances to the frontiers, the learned closeness F_O and PPO object navigation" in card
     assert (tmp_path / "card" / "gcn_curve.png").stat().st_size > 0

@@ -5,7 +5,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
-from policies.learned.sb3_run import phase_threads
+from policies.learned.sb3_run import invocation_code, phase_threads, runs_code
 
 
 def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> None:
@@ -35,3 +35,15 @@ def test_the_heavy_phases_take_omp_num_threads_as_their_cap(monkeypatch) -> None
     assert cores() == 1
     monkeypatch.delenv("OMP_NUM_THREADS")
     assert cores() == max(1, os.cpu_count() or 1)
+
+
+def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> None:
+    a = {"commit": "a" * 40, "dirty": False, "code_id": "x"}
+    b = {"commit": "b" * 40, "dirty": True, "code_id": "y"}
+    assert runs_code([{"code": a}, {"code": a}]) == a
+    assert runs_code([{"code": a}, {"code": b}, {"code": a}]) == {
+        **a,
+        "dirty": True,
+        "commits": [a["commit"], b["commit"]],
+    }
+    assert runs_code([{"run": "before rows had code"}]) == invocation_code()

@@ -1,0 +1,17 @@
+"""`policies.learned.cards`: what a card says of where its checkpoint is and which code trained it."""
+
+from pathlib import Path
+
+from policies.learned.cards import _checkpoint_text, _code_text
+
+
+def test_a_shipped_checkpoint_is_named_by_its_package_path_a_candidate_by_its_own(tmp_path) -> None:
+    shipped = Path(__file__).resolve().parents[3] / "policies" / "learned" / "checkpoints" / "gcn.pt"
+    assert _checkpoint_text(shipped) == "policies/learned/checkpoints/gcn.pt"
+    assert _checkpoint_text(tmp_path / "gcn.pt") == str((tmp_path / "gcn.pt").resolve())
+
+
+def test_a_resumed_run_names_every_commit_it_trained_at() -> None:
+    assert _code_text({"commit": "abc", "dirty": False}) == "commit abc"
+    assert _code_text({"commit": "abc", "dirty": True}) == "commit abc (with uncommitted changes)"
+    assert _code_text({"commit": "abc", "dirty": False, "commits": ["abc", "def"]}) == "commit abc, resumed at def"
