@@ -605,6 +605,37 @@ def k_sweep_block(data: dict) -> str:
     return "\n".join(lines)
 
 
+def paired_block(data: dict) -> str:
+    """The paper's HTP variants on a larger sample of one set, and each pair compared on the same episodes
+    (scripts/paired_variants.py)."""
+    names = {r["agent"]: HTP_NAMES.get(r["agent"], r["agent"]) for r in data["rows"]}
+    lines = [
+        f"Made by {_made(data)}: one episode in {data['stride']} of `{data['dataset']}`, "
+        f"{len(data['episode_ids'])} episodes, the same for every agent.",
+        "",
+        "| agent | episodes | %Success | SPL | %Progress | mean steps |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in data["rows"]:
+        lines.append(
+            f"| {names[r['agent']]} | {r['episodes']} | {r['success']:.1f} | {r['spl']:.1f} | {r['progress']:.1f} | "
+            f"{r['mean_steps']:.0f} |"
+        )
+    lines += [
+        "",
+        "| A against B | both solved | A only | B only | neither | sign test p (A only vs B only) | "
+        "SPL of A - B, mean [95% CI] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for q in data["pairs"]:
+        lo, hi = q["spl_diff_ci95"]
+        lines.append(
+            f"| {names[q['a']]} against {names[q['b']]} | {q['both']} | {q['a_only']} | {q['b_only']} | "
+            f"{q['neither']} | {q['sign_test_p']:.3f} | {q['spl_diff']:+.1f} [{lo:+.1f}, {hi:+.1f}] |"
+        )
+    return "\n".join(lines)
+
+
 def validate_block(_: dict) -> str:
     lines = [
         "| size class | houses | failed | rooms (min-max) | min reachable fraction | ray casts | grid/ray mismatches |",
@@ -740,6 +771,7 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "baselines": (_glob("docs/results/baseline_*.json"), _many(baselines_block)),
     "a1": (_glob("docs/results/a1_*.json"), _many(a1_block)),
     "k-sweep": (_file("docs/results/k_sweep.json"), _one(k_sweep_block, "docs/results/k_sweep.json")),
+    "paired": (_file("docs/results/paired_standard.json"), _one(paired_block, "docs/results/paired_standard.json")),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),

@@ -1,0 +1,140 @@
+"""The paper's three HTP variants on the same test episodes, compared episode by episode.
+
+The results tables run every agent on one episode in 8 of the standard set (25 episodes), where one
+episode is 4 points of success: HTP-GCN and HTP-NearestFrontier (paper) tie there. This script runs the
+agents on a larger sample of the same set (default one in 2: 100 episodes, the tables' 25 among them) and
+compares each pair on the episodes they share: how many each solved that the other did not, the exact
+two-sided sign test on those discordant episodes (the chance of a split at least this uneven if the two
+agents were equally good), and the mean per-episode SPL difference with a paired bootstrap 95% interval
+(10,000 resamples of the episodes, seeded).
+
+    python scripts/paired_variants.py [--agents htp-nearest-paper htp-gcn htp-cnn] [--dataset standard]
+        [--stride 2] [--workers 2] [--runs runs/standard_stride2] [--out docs/results/paired_standard.json]
+
+A rerun resumes the evaluations in ``--runs`` (``<runs>/<agent>``; a resumed evaluation refuses other code).
+The test split is for reporting: nothing here is tuned.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+DEFAULT_AGENTS = ["htp-nearest-paper", "htp-gcn", "htp-cnn"]
+
+
+def sign_test(a_only: int, b_only: int) -> float:
+    """Exact two-sided sign test on the discordant episodes: P(a split at least this uneven | p = 1/2)."""
+    n = a_only + b_only
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(min(a_only, b_only) + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
+def paired(a: dict, b: dict, resamples: int = 10_000, seed: int = 0) -> dict:
+    """``a`` against ``b`` (per-episode ``success`` and ``spl`` lists over the same episodes, SPL in 0..1)."""
+    sa, sb = np.asarray(a["success"], bool), np.asarray(b["success"], bool)
+    if sa.shape != sb.shape:
+        raise ValueError(f"the two agents ran {sa.size} and {sb.size} episodes: pair them on the same episodes")
+    diff = 100.0 * (np.asarray(a["spl"], float) - np.asarray(b["spl"], float))
+    rng = np.random.default_rng(seed)
+    means = diff[rng.integers(0, diff.size, size=(resamples, diff.size))].mean(axis=1)
+    a_only, b_only = int((sa & ~sb).sum()), int((~sa & sb).sum())
+    return {
+        "both": int((sa & sb).sum()),
+        "a_only": a_only,
+        "b_only": b_only,
+        "neither": int((~sa & ~sb).sum()),
+        "sign_test_p": round(sign_test(a_only, b_only), 4),
+        "spl_diff": round(float(diff.mean()), 2),
+        "spl_diff_ci95": [round(float(q), 2) for q in np.percentile(means, [2.5, 97.5])],
+    }
+
+
+def run(agents: list[str], dataset: str, stride: int, workers: int, runs: Path) -> tuple[list[dict], dict, list]:
+    from mjhot.evaluate import evaluate
+
+    rows, per_episode, ids = [], {}, None
+    for agent in agents:
+        out = runs / agent
+        command = f"scripts/paired_variants.py --agents {agent} --dataset {dataset} --stride {stride}"
+        s = evaluate(agent, dataset, out, stride=stride, workers=workers, command=command)
+        results = {r["episode_id"]: r for r in map(json.loads, (out / "results.jsonl").read_text().splitlines())}
+        order = list(s["episode_ids"])
+        if ids is not None and order != ids:
+            raise ValueError(f"{agent} ran other episodes than {agents[0]}: use the same --dataset and --stride")
+        ids = order
+        per_episode[agent] = {
+            "success": [bool(results[i]["success"]) for i in order],
+            "spl": [round(float(results[i]["spl"]), 4) for i in order],
+            "steps": [int(results[i]["steps"]) for i in order],
+        }
+        rows.append(
+            {
+                "agent": agent,
+                "episodes": s["episodes"],
+                "success": s["%Success"],
+                "spl": s["SPL"],
+                "progress": s["%Progress"],
+                "mean_steps": s["mean_steps"],
+                "commit": s["commit"],
+                "code_id": s["code_id"],
+                "resumed": s.get("resumed", False),
+            }
+        )
+        print(f"  {agent}: success {s['%Success']:.1f} SPL {s['SPL']:.1f} ({s['episodes']} episodes)")
+    return rows, per_episode, ids or []
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--agents", nargs="+", default=DEFAULT_AGENTS, help="registered agent names (two or more)")
+    p.add_argument("--dataset", default="standard")
+    p.add_argument("--stride", type=int, default=2)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--runs", default="runs/standard_stride2", help="the evaluations, one folder per agent")
+    p.add_argument("--out", default="docs/results/paired_standard.json")
+    args = p.parse_args()
+    agents = list(dict.fromkeys(args.agents))
+    if len(agents) < 2:
+        p.error("--agents: name at least two agents to compare")
+    from mjhot.bench.common import machine_info
+
+    t0 = time.monotonic()
+    rows, per_episode, ids = run(agents, args.dataset, args.stride, args.workers, Path(args.runs))
+    pairs = [{"a": a, "b": b, **paired(per_episode[a], per_episode[b])} for a, b in itertools.combinations(agents, 2)]
+    command = f"python scripts/paired_variants.py --agents {' '.join(agents)} --dataset {args.dataset}"
+    command += f" --stride {args.stride} --workers {args.workers}"
+    result = {
+        "command": command,
+        **machine_info(),
+        "dataset": args.dataset,
+        "stride": args.stride,
+        "rows": rows,
+        "pairs": pairs,
+        "episode_ids": ids,
+        "per_episode": per_episode,
+        "resumed": any(r["resumed"] for r in rows),
+        "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)
+    }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+    print(f"written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

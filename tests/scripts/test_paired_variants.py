@@ -1,0 +1,67 @@
+"""scripts/paired_variants.py: the sign test and the paired comparison, and their rendering in the README."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture
+def pv():
+    return _load("paired_variants")
+
+
+def test_the_sign_test_is_exact_and_two_sided(pv) -> None:
+    assert pv.sign_test(0, 5) == pytest.approx(2 / 32)  # 5 of 5 discordant one way: 2 * (1/2)^5
+    assert pv.sign_test(1, 4) == pytest.approx(2 * 6 / 32)
+    assert pv.sign_test(4, 1) == pv.sign_test(1, 4)
+    assert pv.sign_test(3, 3) == 1.0 and pv.sign_test(0, 0) == 1.0
+
+
+def test_pairs_count_the_episodes_each_solved_alone_and_bound_the_spl_difference(pv) -> None:
+    a = {"success": [True, True, False, False, True], "spl": [0.5, 0.4, 0.0, 0.0, 0.3]}
+    b = {"success": [True, False, True, False, True], "spl": [0.3, 0.0, 0.2, 0.0, 0.3]}
+    q = pv.paired(a, b)
+    assert (q["both"], q["a_only"], q["b_only"], q["neither"]) == (2, 1, 1, 1)
+    assert q["sign_test_p"] == 1.0
+    assert q["spl_diff"] == pytest.approx(100 * (0.2 + 0.4 - 0.2) / 5)
+    lo, hi = q["spl_diff_ci95"]
+    assert lo <= q["spl_diff"] <= hi and lo >= -20.0 and hi <= 40.0  # within the per-episode differences
+    assert pv.paired(a, b) == q  # seeded
+    with pytest.raises(ValueError, match="same episodes"):
+        pv.paired(a, {"success": [True], "spl": [0.1]})
+
+
+def test_the_readme_block_names_the_variants_and_each_pair(pv) -> None:
+    figures = _load("readme_figures")
+    per = {
+        "htp-gcn": {"success": [True, True, False], "spl": [0.5, 0.4, 0.0]},
+        "htp-nearest-paper": {"success": [True, False, False], "spl": [0.4, 0.0, 0.0]},
+    }
+    rows = [
+        {"agent": n, "episodes": 3, "success": 100 * sum(p["success"]) / 3, "spl": 30.0, "progress": 50.0}
+        | {"mean_steps": 1000.0}
+        for n, p in per.items()
+    ]
+    data = {
+        "command": "python scripts/paired_variants.py",
+        "dataset": "standard",
+        "stride": 2,
+        "episode_ids": ["a", "b", "c"],
+        "rows": rows,
+        "pairs": [{"a": "htp-gcn", "b": "htp-nearest-paper", **pv.paired(per["htp-gcn"], per["htp-nearest-paper"])}],
+    }
+    text = figures.paired_block(data)
+    assert "| HTP-GCN | 3 | 66.7 | 30.0 |" in text
+    assert "| HTP-GCN against HTP-NearestFrontier (paper) | 1 | 1 | 0 | 1 | 1.000 | +16.7 [" in text
