@@ -5,8 +5,10 @@ episode is 4 points of success: HTP-GCN and HTP-NearestFrontier (paper) tie ther
 agents on a larger sample of the same set (default one in 2: 100 episodes, the tables' 25 among them) and
 compares each pair on the episodes they share: how many each solved that the other did not, the exact
 two-sided sign test on those discordant episodes (the chance of a split at least this uneven if the two
-agents were equally good), and the mean per-episode SPL difference with a paired bootstrap 95% interval
-(10,000 resamples of the episodes, seeded).
+agents were equally good), and the mean per-episode SPL difference with a paired bootstrap 95% interval.
+The sign test takes the episodes as independent; a set has several episodes per house (standard: 5 of the
+100 in each of 20 houses), so the bootstrap resamples houses, each with all its episodes (10,000 resamples,
+seeded): its interval widens where a house favours one agent throughout.
 
     python scripts/paired_variants.py [--agents htp-nearest-paper htp-gcn htp-cnn] [--dataset standard]
         [--stride 2] [--workers 2] [--runs runs/standard_stride2] [--out docs/results/paired_standard.json]
@@ -44,14 +46,20 @@ def sign_test(a_only: int, b_only: int) -> float:
     return min(1.0, 2 * tail)
 
 
-def paired(a: dict, b: dict, resamples: int = 10_000, seed: int = 0) -> dict:
-    """``a`` against ``b`` (per-episode ``success`` and ``spl`` lists over the same episodes, SPL in 0..1)."""
+def paired(a: dict, b: dict, houses: list[str] | None = None, resamples: int = 10_000, seed: int = 0) -> dict:
+    """``a`` against ``b`` (per-episode ``success`` and ``spl`` lists over the same episodes, SPL in 0..1);
+    ``houses``: each episode's house, resampled as clusters (None: every episode its own)."""
     sa, sb = np.asarray(a["success"], bool), np.asarray(b["success"], bool)
     if sa.shape != sb.shape:
         raise ValueError(f"the two agents ran {sa.size} and {sb.size} episodes: pair them on the same episodes")
     diff = 100.0 * (np.asarray(a["spl"], float) - np.asarray(b["spl"], float))
+    _, cluster = np.unique(np.asarray(houses if houses is not None else np.arange(diff.size)), return_inverse=True)
+    if cluster.size != diff.size:
+        raise ValueError(f"{cluster.size} houses for {diff.size} episodes: give one house per episode")
+    sums, counts = np.bincount(cluster, diff), np.bincount(cluster)
     rng = np.random.default_rng(seed)
-    means = diff[rng.integers(0, diff.size, size=(resamples, diff.size))].mean(axis=1)
+    drawn = rng.integers(0, counts.size, size=(resamples, counts.size))
+    means = sums[drawn].sum(axis=1) / counts[drawn].sum(axis=1)
     a_only, b_only = int((sa & ~sb).sum()), int((~sa & sb).sum())
     return {
         "both": int((sa & sb).sum()),
@@ -64,23 +72,30 @@ def paired(a: dict, b: dict, resamples: int = 10_000, seed: int = 0) -> dict:
     }
 
 
-def run(agents: list[str], dataset: str, stride: int, workers: int, runs: Path) -> tuple[list[dict], dict, list]:
+def same_episodes(order: dict[str, list[str]]) -> list[str]:
+    """The episode ids every agent ran, in order; refused unless all ran the same ones."""
+    (first, ids), *others = order.items()
+    for agent, theirs in others:
+        if theirs != ids:
+            raise ValueError(f"{agent} ran other episodes than {first}: pair them on the same --dataset and --stride")
+    return ids
+
+
+def run(agents: list[str], dataset: str, stride: int, workers: int, runs: Path, command: str) -> tuple:
+    """Evaluate (or resume) each agent; (summary rows, per-episode figures by agent, episode ids, houses)."""
     from mjhot.evaluate import evaluate
 
-    rows, per_episode, ids = [], {}, None
+    rows, per_episode, order, houses = [], {}, {}, {}
     for agent in agents:
         out = runs / agent
-        command = f"scripts/paired_variants.py --agents {agent} --dataset {dataset} --stride {stride}"
         s = evaluate(agent, dataset, out, stride=stride, workers=workers, command=command)
         results = {r["episode_id"]: r for r in map(json.loads, (out / "results.jsonl").read_text().splitlines())}
-        order = list(s["episode_ids"])
-        if ids is not None and order != ids:
-            raise ValueError(f"{agent} ran other episodes than {agents[0]}: use the same --dataset and --stride")
-        ids = order
+        order[agent] = ids = list(s["episode_ids"])
+        houses.update({i: results[i]["house"] for i in ids})
         per_episode[agent] = {
-            "success": [bool(results[i]["success"]) for i in order],
-            "spl": [round(float(results[i]["spl"]), 4) for i in order],
-            "steps": [int(results[i]["steps"]) for i in order],
+            "success": [bool(results[i]["success"]) for i in ids],
+            "spl": [round(float(results[i]["spl"]), 4) for i in ids],
+            "steps": [int(results[i]["steps"]) for i in ids],
         }
         rows.append(
             {
@@ -96,7 +111,8 @@ def run(agents: list[str], dataset: str, stride: int, workers: int, runs: Path) 
             }
         )
         print(f"  {agent}: success {s['%Success']:.1f} SPL {s['SPL']:.1f} ({s['episodes']} episodes)")
-    return rows, per_episode, ids or []
+    ids = same_episodes(order)
+    return rows, per_episode, ids, [houses[i] for i in ids]
 
 
 def main() -> int:
@@ -114,10 +130,12 @@ def main() -> int:
     from mjhot.bench.common import machine_info
 
     t0 = time.monotonic()
-    rows, per_episode, ids = run(agents, args.dataset, args.stride, args.workers, Path(args.runs))
-    pairs = [{"a": a, "b": b, **paired(per_episode[a], per_episode[b])} for a, b in itertools.combinations(agents, 2)]
     command = f"python scripts/paired_variants.py --agents {' '.join(agents)} --dataset {args.dataset}"
-    command += f" --stride {args.stride} --workers {args.workers}"
+    command += f" --stride {args.stride} --workers {args.workers} --runs {args.runs}"
+    rows, per_episode, ids, houses = run(agents, args.dataset, args.stride, args.workers, Path(args.runs), command)
+    pairs = [
+        {"a": a, "b": b, **paired(per_episode[a], per_episode[b], houses)} for a, b in itertools.combinations(agents, 2)
+    ]
     result = {
         "command": command,
         **machine_info(),
@@ -126,6 +144,8 @@ def main() -> int:
         "rows": rows,
         "pairs": pairs,
         "episode_ids": ids,
+        "houses": houses,
+        "bootstrap": "10,000 resamples of the houses, each with all its episodes (seed 0)",
         "per_episode": per_episode,
         "resumed": any(r["resumed"] for r in rows),
         "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)

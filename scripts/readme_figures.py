@@ -611,7 +611,13 @@ def paired_block(data: dict) -> str:
     names = {r["agent"]: HTP_NAMES.get(r["agent"], r["agent"]) for r in data["rows"]}
     lines = [
         f"Made by {_made(data)}: one episode in {data['stride']} of `{data['dataset']}`, "
-        f"{len(data['episode_ids'])} episodes, the same for every agent.",
+        f"{len(data['episode_ids'])} episodes, the same for every agent"
+        + (
+            ", their episodes run by an earlier invocation of the same code (a resumed evaluation refuses other code)"
+            if data.get("resumed")
+            else ""
+        )
+        + ".",
         "",
         "| agent | episodes | %Success | SPL | %Progress | mean steps |",
         "|---|---|---|---|---|---|",
@@ -624,7 +630,7 @@ def paired_block(data: dict) -> str:
     lines += [
         "",
         "| A against B | both solved | A only | B only | neither | sign test p (A only vs B only) | "
-        "SPL of A - B, mean [95% CI] |",
+        "SPL of A - B, mean [95% CI, houses resampled] |",
         "|---|---|---|---|---|---|---|",
     ]
     for q in data["pairs"]:

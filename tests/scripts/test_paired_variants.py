@@ -41,6 +41,27 @@ def test_pairs_count_the_episodes_each_solved_alone_and_bound_the_spl_difference
     assert pv.paired(a, b) == q  # seeded
     with pytest.raises(ValueError, match="same episodes"):
         pv.paired(a, {"success": [True], "spl": [0.1]})
+    with pytest.raises(ValueError, match="one house per episode"):
+        pv.paired(a, b, houses=["h0", "h1"])
+
+
+def test_the_bootstrap_resamples_whole_houses(pv) -> None:
+    """A constant difference has a point interval; a house that favours one agent throughout widens the
+    interval over houses beyond the one over episodes taken as independent."""
+    same = {"success": [True] * 4, "spl": [0.5, 0.4, 0.3, 0.2]}
+    better = {"success": [True] * 4, "spl": [0.6, 0.5, 0.4, 0.3]}
+    assert pv.paired(better, same, houses=["h0", "h0", "h1", "h1"])["spl_diff_ci95"] == [10.0, 10.0]
+    a = {"success": [True] * 8, "spl": [0.9, 0.9, 0.9, 0.9, 0.1, 0.1, 0.1, 0.1]}
+    b = {"success": [True] * 8, "spl": [0.1, 0.1, 0.1, 0.1, 0.9, 0.9, 0.8, 0.9]}
+    by_episode = pv.paired(a, b)["spl_diff_ci95"]
+    by_house = pv.paired(a, b, houses=["h0"] * 4 + ["h1"] * 4)["spl_diff_ci95"]
+    assert by_house[1] - by_house[0] > by_episode[1] - by_episode[0]
+
+
+def test_agents_are_paired_only_on_the_same_episodes(pv) -> None:
+    assert pv.same_episodes({"x": ["e1", "e2"], "y": ["e1", "e2"]}) == ["e1", "e2"]
+    with pytest.raises(ValueError, match="y ran other episodes than x"):
+        pv.same_episodes({"x": ["e1", "e2"], "y": ["e2", "e1"]})
 
 
 def test_the_readme_block_names_the_variants_and_each_pair(pv) -> None:
@@ -65,3 +86,4 @@ def test_the_readme_block_names_the_variants_and_each_pair(pv) -> None:
     text = figures.paired_block(data)
     assert "| HTP-GCN | 3 | 66.7 | 30.0 |" in text
     assert "| HTP-GCN against HTP-NearestFrontier (paper) | 1 | 1 | 0 | 1 | 1.000 | +16.7 [" in text
+    assert "houses resampled" in text
