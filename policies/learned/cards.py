@@ -26,10 +26,15 @@ def _checkpoint_text(checkpoint: Path) -> str:
 
 
 def _code_text(code: dict) -> str:
-    """The commit a run trained at (its first invocation's), and the later ones of a resumed run."""
+    """The commit a run trained at (its first invocation's), the later ones of a resumed run, and how many
+    invocations ran before runs recorded their code (`sb3_run.runs_code`)."""
     text = f"commit {code.get('commit')}{' (with uncommitted changes)' if code.get('dirty') else ''}"
     later = code.get("commits", [])[1:]
-    return text + (f", resumed at {', '.join(later)}" if later else "")
+    text += f", resumed at {', '.join(map(str, later))}" if later else ""
+    n = code.get("unrecorded", 0)
+    if n and code.get("stand_in"):
+        return text + f" (the export's: the run's {n} invocation{'s' if n > 1 else ''} did not record their code)"
+    return text + (f" ({n} earlier invocation{'s' if n > 1 else ''} did not record their code)" if n else "")
 
 
 def _curve_series(name: str, curve: list[dict]) -> dict[str, list[float]]:
@@ -466,6 +471,7 @@ def _write_record(card: dict, module: str, keys: tuple[str, ...], checkpoint: Pa
         commit=code.get("commit"),
         dirty=code.get("dirty"),
         code_id=code.get("code_id"),
+        **{k: code[k] for k in ("commits", "unrecorded", "stand_in") if k in code},  # a resumed run's later commits
         checkpoint_bytes=checkpoint.stat().st_size,
     )
     path.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")

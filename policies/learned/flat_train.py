@@ -219,7 +219,6 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     import torch
     from sb3_contrib import RecurrentPPO
 
-    from mjhot.bench.common import machine_info
     from policies.learned import sb3_run, store
     from policies.learned.baselines import OCCUPANCY
     from policies.learned.models import FlatActor, recurrent_step
@@ -262,7 +261,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
         "code": sb3_run.runs_code(jsonl(out / "runs.jsonl")),
-        "machine": machine_info(),
+        "machine": sb3_run.card_machine(),
     }
     dest = store.checkpoint_path(run.baseline) if dest is None else Path(dest)
     store.save(dest, store.pack(run.baseline, actor, kwargs, card))

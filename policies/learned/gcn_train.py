@@ -422,8 +422,8 @@ def _net_kwargs(settings: GCNTrainSettings, feature_dim: int, directions: int) -
 
 
 def _export_model(path: Path, online, kwargs: dict, settings, state: dict, val: dict | None) -> None:
-    from mjhot.bench.common import code_version, machine_info
     from policies.learned import store
+    from policies.learned.sb3_run import card_machine, jsonl, runs_code
 
     card = {
         "settings": asdict(settings),
@@ -432,8 +432,8 @@ def _export_model(path: Path, online, kwargs: dict, settings, state: dict, val: 
         "episodes": state["episodes"],
         "parameters": int(sum(p.numel() for p in online.parameters())),
         "val": val,
-        "code": code_version(),
-        "machine": machine_info(),
+        "code": runs_code(jsonl(path.parent / "runs.jsonl")),
+        "machine": card_machine(),
     }
     store.save(path, store.pack("gcn", online.cpu(), kwargs, card))
 

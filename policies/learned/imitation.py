@@ -373,6 +373,8 @@ def imitate(
     import torch
     from tqdm.auto import tqdm
 
+    from policies.learned import sb3_run
+
     folder = Path(out) / FOLDER
     folder.mkdir(parents=True, exist_ok=True)
     done = rows(out)
@@ -414,6 +416,7 @@ def imitate(
             **fitted,
             "val": validate(model),
             "minutes": round((time.monotonic() - t0) / 60, 2),
+            "code": sb3_run.invocation_code(),  # the invocation's, taken when its run opened (sb3_run.open_run)
         }
         with (Path(out) / ROWS).open("a") as f:
             f.write(json.dumps(row) + "\n")

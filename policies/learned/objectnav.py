@@ -465,7 +465,6 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
     the package (or to ``dest``), with its card (markdown, learning-curve PNG and JSON beside it)."""
     import torch
 
-    from mjhot.bench.common import machine_info
     from mjhot.tasks.objectnav import STARTS
     from policies.learned import sb3_run, store
     from policies.learned.imitation import rows as imitation_rows
@@ -526,8 +525,9 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "imitation": imitation_rows(out) if run.imitation_frames else None,
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
-        "code": sb3_run.runs_code(jsonl(out / "runs.jsonl")),
-        "machine": machine_info(),
+        # DAgger's rounds, then PPO's invocations: a run shipped at its last round (--steps 0) has no PPO row.
+        "code": sb3_run.runs_code(imitation_rows(out) + jsonl(out / "runs.jsonl")),
+        "machine": sb3_run.card_machine(),
     }
     dest = store.checkpoint_path("objectnav") if dest is None else Path(dest)
     store.save(dest, store.pack("objectnav", actor, kwargs, card))

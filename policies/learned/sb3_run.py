@@ -41,6 +41,7 @@ def open_run(out: str | Path, settings: Any, module: str, fresh: bool) -> Path:
     ``fresh``, refused when it holds a run with other settings, and a CUDA device checked."""
     import torch
 
+    invocation_code()  # the code this invocation starts with (cached for the process: see invocation_code)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings_path = out / "settings.json"
@@ -209,15 +210,27 @@ def invocation_code() -> dict:
 
 
 def runs_code(rows: list[dict]) -> dict:
-    """The code a run was trained with, from its invocations' rows (``runs.jsonl``, or any rows with a
-    ``code``): the first invocation's, with ``commits`` listing each invocation's commit in order when a
-    resumed run changed code. Rows written before invocations recorded their code give this process's."""
+    """The code a run was trained with, from its invocations' rows (``runs.jsonl``, ``imitation.jsonl`` or
+    any rows with a ``code``), in order: the first recorded, with ``commits`` listing each recorded commit in
+    order when a resumed run changed code, and ``unrecorded`` counting rows written before runs recorded
+    their code (with none recorded, this process's code stands in, flagged so)."""
     codes = [r["code"] for r in rows if r.get("code")]
+    unrecorded = len(rows) - len(codes)
     if not codes:
-        return invocation_code()
+        return {**invocation_code(), "unrecorded": unrecorded, "stand_in": True} if unrecorded else invocation_code()
     commits = list(dict.fromkeys(c["commit"] for c in codes))
-    first = dict(codes[0], dirty=any(c["dirty"] for c in codes))
-    return {**first, "commits": commits} if len(commits) > 1 else first
+    code = dict(codes[0], dirty=any(c["dirty"] for c in codes))
+    if len(commits) > 1:
+        code["commits"] = commits
+    return {**code, "unrecorded": unrecorded} if unrecorded else code
+
+
+def card_machine() -> dict:
+    """The machine a card's export ran on, without `code_version`'s keys: a card's code is its run's
+    (`runs_code`), not the export's."""
+    from mjhot.bench.common import code_version, machine_info
+
+    return {k: v for k, v in machine_info().items() if k not in code_version()}
 
 
 def record_minutes(

@@ -247,7 +247,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
 
     from mjhot.bench.common import machine_info
     from policies.learned import store
-    from policies.learned.sb3_run import invocation_code, runs_code
+    from policies.learned.sb3_run import card_machine, invocation_code, runs_code
 
     if settings.model not in SPECS:
         raise ValueError(f"unknown learned module {settings.model!r}: choose from {sorted(SPECS)}")
@@ -280,6 +280,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path = out / "checkpoint.pt"
     epoch, step, history = 0, 0, []
+    invocations = [{"code": code}]  # each invocation's code, in order (a checkpoint from before: one unknown)
     rng = np.random.default_rng(settings.seed)
     if ckpt_path.exists() and not fresh:
         ckpt = torch.load(ckpt_path, map_location=settings.device, weights_only=False)
@@ -291,6 +292,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
         model.load_state_dict(ckpt["model"])
         opt.load_state_dict(ckpt["optimizer"])
         epoch, step, history = ckpt["epoch"], ckpt["step"], ckpt["history"]
+        invocations = ckpt.get("invocations", [{}]) + invocations
         rng.bit_generator.state = ckpt["rng"]
         torch.set_rng_state(ckpt["torch_rng"])
     writer = SummaryWriter(str(out / "tb"))
@@ -307,6 +309,7 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
                 "epoch": epoch,
                 "step": step,
                 "history": history,
+                "invocations": invocations,
                 "rng": rng.bit_generator.state,
                 "torch_rng": torch.get_rng_state(),
             },
@@ -358,7 +361,6 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
                 "train_loss": round(float(np.mean(losses)), 5),
                 "val": val,
                 "minutes": round((time.perf_counter() - t_epoch) / 60.0, 2),
-                "code": code,
             }
         )
         for key, value in _flat(val).items():
@@ -392,8 +394,8 @@ def train(settings: TrainSettings, out: str | Path, fresh: bool = False, progres
             "learning_curve": [{"epoch": h["epoch"], "train_loss": h["train_loss"], "val": h["val"]} for h in history],
             "cpu_inference_ms": _inference_ms(model, val_set, torch),
             "parameters": int(sum(p.numel() for p in model.parameters())),
-            "code": runs_code(history),
-            "machine": machine_info(),
+            "code": runs_code(invocations),
+            "machine": card_machine(),
             "minutes": round(sum(h.get("minutes", 0.0) for h in history), 1),
         }
         if settings.model == "closeness":

@@ -15,3 +15,12 @@ def test_a_resumed_run_names_every_commit_it_trained_at() -> None:
     assert _code_text({"commit": "abc", "dirty": False}) == "commit abc"
     assert _code_text({"commit": "abc", "dirty": True}) == "commit abc (with uncommitted changes)"
     assert _code_text({"commit": "abc", "dirty": False, "commits": ["abc", "def"]}) == "commit abc, resumed at def"
+
+
+def test_a_card_says_when_its_runs_did_not_record_their_code() -> None:
+    assert (
+        _code_text({"commit": "abc", "unrecorded": 1}) == "commit abc (1 earlier invocation did not record their code)"
+    )
+    stand_in = {"commit": "abc", "unrecorded": 2, "stand_in": True}
+    assert _code_text(stand_in) == "commit abc (the export's: the run's 2 invocations did not record their code)"
+    assert _code_text({"commit": None, "commits": [None, None]}) == "commit None, resumed at None"  # outside git

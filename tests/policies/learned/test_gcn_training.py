@@ -55,7 +55,16 @@ def test_the_actor_runs_the_composition_it_is_told() -> None:
     assert gt.build_parser().parse_args([]).distances is False
 
 
-def test_train_resume_and_reload(tmp_path) -> None:
+def test_train_resume_and_reload(tmp_path, monkeypatch) -> None:
+    from policies.learned import sb3_run
+
+    calls: list[dict] = []  # each invocation's code, as if HEAD had moved between the two invocations
+
+    def invocation_code() -> dict:
+        calls.append({"commit": f"c{len(calls)}", "dirty": False, "code_id": f"id{len(calls)}"})
+        return calls[-1]
+
+    monkeypatch.setattr(sb3_run, "invocation_code", invocation_code)
     first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
     assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
     rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
@@ -77,9 +86,14 @@ def test_train_resume_and_reload(tmp_path) -> None:
     shipped = GCNScorer(checkpoint=str(dest))
     assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
     assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0
-    # The code each invocation started with, not the export's: the card names the first one.
-    assert shipped.card["runs"][0]["code"] and shipped.card["code"] == shipped.card["runs"][0]["code"]
+    # The code each invocation started with (taken once, when it started), not the export's: the card names
+    # the first invocation's and the second's as a resumption.
+    assert [r["code"]["commit"] for r in shipped.card["runs"]] == ["c0", "c1"]
+    assert len(calls) == 3  # once per invocation, the refused third one's included: each takes it first
+    assert shipped.card["code"] == {**calls[0], "commits": ["c0", "c1"]}
+    assert "commit" not in shipped.card["machine"]  # the export's machine, not its code
     card = (tmp_path / "card" / "gcn.md").read_text()
+    assert "code: commit c0, resumed at c1" in card
     assert f"- Checkpoint: `{dest.resolve()}`" in card  # written outside the package: its own path
     assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
     assert "distances to the frontiers, the learned closeness F_O and PPO object navigation" in card

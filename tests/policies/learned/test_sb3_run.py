@@ -46,4 +46,7 @@ def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> No
         "dirty": True,
         "commits": [a["commit"], b["commit"]],
     }
-    assert runs_code([{"run": "before rows had code"}]) == invocation_code()
+    # Rows from before runs recorded their code are counted; with none recorded, this process's stands in.
+    assert runs_code([{"run": "old"}, {"code": b}]) == {**b, "unrecorded": 1}
+    assert runs_code([{"run": "old"}]) == {**invocation_code(), "unrecorded": 1, "stand_in": True}
+    assert runs_code([]) == invocation_code()
