@@ -446,7 +446,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
     from policies.htp.graph import TopoGraph
     from policies.learned import store
-    from policies.learned.sb3_run import jsonl, minutes, runs_code
+    from policies.learned.sb3_run import jsonl, minutes
 
     out = Path(out)
     model_path = out / "model.pt"
@@ -473,7 +473,6 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         command=command,
         train_curve=jsonl(out / "train.jsonl"),
         runs=jsonl(out / "runs.jsonl"),
-        code=runs_code(jsonl(out / "runs.jsonl")),
         minutes=minutes(out),
         cpu_inference_ms=round(float(np.median(times[5:])) * 1e3, 3),
         graph_nodes=g.num_nodes,

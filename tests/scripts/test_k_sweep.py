@@ -3,25 +3,15 @@ to the README's table and figures."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.scripts.load import load_script
 
 
 @pytest.fixture
 def ks():
-    return _load("k_sweep")
+    return load_script("k_sweep")
 
 
 def test_each_ablation_is_the_gcn_variant_with_its_preset(ks) -> None:
@@ -39,7 +29,7 @@ def test_each_ablation_is_the_gcn_variant_with_its_preset(ks) -> None:
 
 
 def test_rows_render_to_a_table_and_two_figures(ks, tmp_path) -> None:
-    rf = _load("readme_figures")
+    rf = load_script("readme_figures")
     rows = [
         {"agent": a, "label": ks.AGENTS[a][0], "k": k, "episodes": 25, "success": s, "spl": s / 2}
         for a, base in (("gcn", 80.0), ("no_graph", 40.0))

@@ -3,19 +3,13 @@ it cannot load."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "objectnav_breakdown.py"
+from tests.scripts.load import load_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("objectnav_breakdown", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("objectnav_breakdown")
 
 
 def test_groups_split_successes_by_the_start():

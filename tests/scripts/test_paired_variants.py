@@ -2,24 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.scripts.load import load_script
 
 
 @pytest.fixture
 def pv():
-    return _load("paired_variants")
+    return load_script("paired_variants")
 
 
 def test_the_sign_test_is_exact_and_two_sided(pv) -> None:
@@ -65,7 +55,7 @@ def test_agents_are_paired_only_on_the_same_episodes(pv) -> None:
 
 
 def test_the_readme_block_names_the_variants_and_each_pair(pv) -> None:
-    figures = _load("readme_figures")
+    figures = load_script("readme_figures")
     per = {
         "htp-gcn": {"success": [True, True, False], "spl": [0.5, 0.4, 0.0]},
         "htp-nearest-paper": {"success": [True, False, False], "spl": [0.4, 0.0, 0.0]},

@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import cv2
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.scripts.load import load_script
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location(
-        "path_length_histogram", ROOT / "scripts" / "path_length_histogram.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("path_length_histogram")
 
 
 def test_histogram_counts_every_episode_once(tmp_path):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 import subprocess
@@ -10,6 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from tests.scripts.load import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "readme_figures.py"
@@ -24,10 +25,7 @@ def _git(*args: str) -> str:
 
 @pytest.fixture
 def rf():
-    spec = importlib.util.spec_from_file_location("readme_figures", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("readme_figures")
 
 
 def test_every_readme_table_is_current_and_made_by_this_code() -> None:
