@@ -18,7 +18,11 @@ the palette (the paper instead reused the training colours for the added targets
         [--stride 8] [--workers 2] [--runs runs/k_sweep] [--out docs/results/k_sweep.json]
         [--plot docs/media/k_sweep]
 
-A rerun resumes the evaluations in ``--runs``; the test sets are written there too.
+A rerun resumes the evaluations in ``--runs``; the test sets are written there too. An invocation adds its
+cells to the ones ``--out`` already holds at the same stride (a cell it reruns replaces the old one), so a
+sweep can grow by K or by agent one invocation at a time; ``--fresh`` starts the JSON over. Each invocation's
+command and code stay in the JSON (``invocations``, with the cells it made), and its top-level provenance is
+the oldest of them, so the README's check names the oldest code a figure comes from.
 """
 
 from __future__ import annotations
@@ -107,6 +111,51 @@ def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Pat
     return rows
 
 
+# A sweep JSON's own fields; the rest of its top level is the provenance of an invocation (machine_info's, the
+# command).
+OWN = ("dataset", "stride", "rows", "resumed", "seconds", "invocations")
+
+
+def check_stride(earlier: dict | None, stride: int, out: Path) -> None:
+    if earlier is not None and earlier.get("stride") != stride:
+        raise ValueError(
+            f"{out} holds a sweep at --stride {earlier.get('stride')}, not {stride}: its cells ran other episodes; "
+            "pass --fresh to start it over or another --out"
+        )
+
+
+def merge(earlier: dict | None, rows: list[dict], invocation: dict, stride: int, out: Path) -> dict:
+    """The sweep JSON with ``rows`` (made by ``invocation``) added to ``earlier``'s cells: a cell is one agent
+    at one K, and a new one replaces an old one. An earlier invocation whose cells were all replaced is
+    dropped. The top-level provenance is the oldest remaining invocation's; ``resumed`` and ``seconds`` sum
+    up all of them."""
+    check_stride(earlier, stride, out)
+    earlier = earlier or {"rows": []}
+    # A sweep written before invocations were recorded was one invocation, described by its top level.
+    invocations = earlier.get("invocations") or [
+        {
+            **{k: v for k, v in earlier.items() if k not in OWN},
+            "resumed": earlier.get("resumed", False),
+            "seconds": earlier.get("seconds"),
+            "cells": [[r["agent"], r["k"]] for r in earlier["rows"]],
+        }
+    ]
+    new = {(r["agent"], r["k"]) for r in rows}
+    invocations = [{**inv, "cells": [c for c in inv["cells"] if tuple(c) not in new]} for inv in invocations]
+    invocations = [inv for inv in invocations if inv["cells"]] + [invocation]
+    order = {name: i for i, name in enumerate(AGENTS)}
+    kept = [r for r in earlier["rows"] if (r["agent"], r["k"]) not in new]
+    return {
+        **{k: v for k, v in invocations[0].items() if k not in ("resumed", "seconds", "cells")},
+        "dataset": "standard's recipe (mjhot.episodes.dataset.SHIPPED['standard']) with K targets",
+        "stride": stride,
+        "rows": sorted(kept + rows, key=lambda r: (order[r["agent"]], r["k"])),
+        "resumed": any(inv.get("resumed") for inv in invocations),
+        "seconds": round(sum(inv.get("seconds") or 0 for inv in invocations), 1),
+        "invocations": invocations,
+    }
+
+
 def plot(rows: list[dict], prefix: Path) -> list[Path]:
     """Success and SPL against K, one line per agent: ``<prefix>_success.png`` and ``<prefix>_spl.png``."""
     from policies.learned.cards import plot_curves
@@ -135,6 +184,7 @@ def main() -> int:
     p.add_argument("--runs", default="runs/k_sweep", help="the test sets and evaluations (a rerun resumes)")
     p.add_argument("--out", default="docs/results/k_sweep.json")
     p.add_argument("--plot", default="docs/media/k_sweep", help="figures <PLOT>_success.png and <PLOT>_spl.png")
+    p.add_argument("--fresh", action="store_true", help="write --out anew instead of adding to its cells")
     args = p.parse_args()
     from mjhot.bench.common import machine_info
     from mjhot.episodes.levels import check_k
@@ -142,20 +192,23 @@ def main() -> int:
     for k in args.k:
         check_k(k)
     t0 = time.monotonic()
+    out = Path(args.out)
+    earlier = None if args.fresh or not out.exists() else json.loads(out.read_text())
+    check_stride(earlier, args.stride, out)  # before the hours of evaluation, not after
     rows = sweep(list(dict.fromkeys(args.k)), args.agents, args.stride, args.workers, Path(args.runs))
     command = f"python scripts/k_sweep.py --k {' '.join(map(str, args.k))} --agents {' '.join(args.agents)}"
     command += f" --stride {args.stride} --workers {args.workers}"
-    result = {
+    invocation = {
         "command": command,
         **machine_info(),
-        "dataset": "standard's recipe (mjhot.episodes.dataset.SHIPPED['standard']) with K targets",
-        "stride": args.stride,
-        "rows": rows,
         "resumed": any(r["resumed"] for r in rows),
         "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)
+        "cells": [[r["agent"], r["k"]] for r in rows],
     }
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
+    result = merge(earlier, rows, invocation, args.stride, out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    rows = result["rows"]
     figures = plot(rows, Path(args.plot))
     print(f"written to {args.out}, {', '.join(map(str, figures))}")
     return 0

@@ -575,6 +575,27 @@ def htp_bench_block(data: dict) -> str:
     return "\n".join(lines)
 
 
+def _sweep_cells(cells: list, labels: dict[str, str]) -> str:
+    """Which cells of the K sweep one invocation made: the Ks that share a set of agents, and the agents, all
+    of them, all but a few, or by name."""
+    by_k: dict[int, set[str]] = {}
+    for agent, k in cells:
+        by_k.setdefault(k, set()).add(agent)
+    groups: dict[frozenset[str], list[int]] = {}
+    for k, agents in sorted(by_k.items()):
+        groups.setdefault(frozenset(agents), []).append(k)
+
+    def named(agents: frozenset[str]) -> str:
+        missing = [labels[a] for a in labels if a not in agents]
+        if not missing:
+            return "every agent"
+        if len(missing) < len(agents):
+            return "every agent but " + ", ".join(missing)
+        return ", ".join(labels[a] for a in labels if a in agents)
+
+    return "; ".join(f"K = {', '.join(map(str, ks))}: {named(agents)}" for agents, ks in groups.items())
+
+
 def k_sweep_block(data: dict) -> str:
     """HTP and its ablations against the number of targets K (scripts/k_sweep.py): success / SPL per agent
     and K, and the two figures the script draws."""
@@ -582,8 +603,12 @@ def k_sweep_block(data: dict) -> str:
     cells = {(r["agent"], r["k"]): r for r in data["rows"]}
     labels = {r["agent"]: r["label"] for r in data["rows"]}
     n = sorted({r["episodes"] for r in data["rows"]})
+    invocations = data.get("invocations") or [data]
+    made = " and ".join(
+        _made(inv) + (f" ({_sweep_cells(inv['cells'], labels)})" if len(invocations) > 1 else "") for inv in invocations
+    )
     lines = [
-        f"Made by {_made(data)}: one episode in {data['stride']} of each set, "
+        f"Made by {made}: one episode in {data['stride']} of each set, "
         f"{'/'.join(map(str, n))} episodes per cell"
         + (
             ", their episodes run by earlier invocations of the same code (a resumed evaluation refuses other code)"

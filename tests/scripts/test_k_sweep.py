@@ -55,3 +55,73 @@ def test_rows_render_to_a_table_and_two_figures(ks, tmp_path) -> None:
     )
     assert "| agent | K = 4 | K = 8 |" in block
     assert f"| {ks.AGENTS['no_graph'][0]} | 40 / 20.0 | 20 / 10.0 |" in block
+
+
+def _row(ks, agent: str, k: int, success: float, commit: str) -> dict:
+    return {
+        "agent": agent,
+        "label": ks.AGENTS[agent][0],
+        "k": k,
+        "episodes": 25,
+        "success": success,
+        "spl": success / 2,
+        "commit": commit,
+        "resumed": False,
+    }
+
+
+def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, tmp_path) -> None:
+    """A second invocation adds a K and replaces a cell it reran; the first one's command and code stay with
+    the cells it still holds, and the top level names the oldest code (what the README's check reads)."""
+    rf = load_script("readme_figures")
+    first_rows = [_row(ks, a, k, 60.0, "a" * 40) for a in ("gcn", "nearest") for k in (4, 8)]
+    # A sweep written before invocations were recorded: its top level is its one invocation.
+    legacy = {
+        "command": "first",
+        "commit": "a" * 40,
+        "code_id": "old",
+        "when": "w1",
+        "machine": "m",
+        "python": "3.11",
+        "stride": 8,
+        "rows": first_rows,
+        "resumed": True,
+        "seconds": 10.0,
+    }
+    second_rows = [
+        _row(ks, "gcn", 6, 50.0, "b" * 40),
+        _row(ks, "nearest", 6, 40.0, "b" * 40),
+        _row(ks, "gcn", 8, 30.0, "b" * 40),
+    ]
+    second = {
+        "command": "second",
+        "commit": "b" * 40,
+        "code_id": "new",
+        "when": "w2",
+        "machine": "m",
+        "python": "3.11",
+        "resumed": False,
+        "seconds": 5.0,
+        "cells": [[r["agent"], r["k"]] for r in second_rows],
+    }
+    merged = ks.merge(legacy, second_rows, second, 8, tmp_path / "sweep.json")
+    cells = {(r["agent"], r["k"]): r for r in merged["rows"]}
+    assert sorted(cells) == sorted((a, k) for a in ("gcn", "nearest") for k in (4, 6, 8))
+    assert cells["gcn", 8]["success"] == 30.0 and cells["gcn", 8]["commit"] == "b" * 40  # replaced
+    assert cells["nearest", 8]["commit"] == "a" * 40  # kept
+    assert [r["agent"] for r in merged["rows"]][:3] == ["gcn"] * 3  # the agents' order, K within
+    assert merged["code_id"] == "old" and merged["command"] == "first"  # the oldest code
+    assert merged["resumed"] and merged["seconds"] == 15.0
+    first = merged["invocations"][0]
+    assert first["command"] == "first" and ["gcn", 8] not in first["cells"] and ["gcn", 4] in first["cells"]
+    # An invocation all of whose cells were rerun is dropped; the oldest left is then the top level.
+    third_rows = [_row(ks, a, k, 70.0, "c" * 40) for a in ("gcn", "nearest") for k in (4, 8)]
+    third = {**second, "command": "third", "code_id": "newest", "cells": [[r["agent"], r["k"]] for r in third_rows]}
+    again = ks.merge(merged, third_rows, third, 8, tmp_path / "sweep.json")
+    assert [inv["command"] for inv in again["invocations"]] == ["second", "third"]
+    assert again["code_id"] == "new"
+    block = rf.k_sweep_block(again)
+    assert "`second`" in block and "`third`" in block and "| agent | K = 4 | K = 6 | K = 8 |" in block
+    assert f"| {ks.AGENTS['nearest'][0]} | 70 / 35.0 | 40 / 20.0 | 70 / 35.0 |" in block
+    with pytest.raises(ValueError, match="--stride 8, not 4"):
+        ks.merge(again, third_rows, third, 4, tmp_path / "sweep.json")
