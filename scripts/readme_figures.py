@@ -611,7 +611,8 @@ def k_sweep_block(data: dict) -> str:
         f"Made by {made}: one episode in {data['stride']} of each set, "
         f"{'/'.join(map(str, n))} episodes per cell"
         + (
-            ", their episodes run by earlier invocations of the same code (a resumed evaluation refuses other code)"
+            ", the episodes of the invocations marked resumed run in part by earlier invocations of the same code "
+            "(a resumed evaluation refuses other code)"
             if data.get("resumed")
             else ""
         )
