@@ -510,16 +510,26 @@ def objectnav_bench_block(data: dict) -> str:
         "",
         "The vectorised env alone (the trainer's `vec_env`, seeded random moves, no policy) against the "
         "bare-MuJoCo floor summed over its workers, each block of env steps beside a block of bare MuJoCo timed "
-        "right after it (the target: 0.8 or more):",
+        "right after it (the target: 0.8 or more), and beside the same bare block run in as many processes at "
+        "once (one per core used), their rates summed: what bare MuJoCo itself reaches when the workers share "
+        "the machine:",
         "",
-        "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) |",
-        "|---|---|---|---|",
+        "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) "
+        "| bare MuJoCo, processes at once (steps/s) | vec env / that (median, range) |",
+        "|---|---|---|---|---|---|",
     ]
     for r in data["vec_env"]:
         lo, hi = r["ratio_range"]
+        together = "| | |"
+        if "concurrent_floor_steps_per_s" in r:  # benchmarks before the concurrent floor have none
+            clo, chi = r["concurrent_ratio_range"]
+            together = (
+                f"| {r['concurrent_floor_steps_per_s']:.1f} | {r['vec_env_over_concurrent_floor']:.2f} "
+                f"({clo:.2f}-{chi:.2f}) |"
+            )
         lines.append(
             f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
-            f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) |"
+            f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) {together}"
         )
     lines += [
         "",

@@ -16,7 +16,9 @@ Three parts, at the training resolution and on one house of the train dataset:
   by a block of bare MuJoCo in the same house (the same substeps and one render), so each block's env rate is
   compared with a floor measured next to it in time: bare MuJoCo's rate summed over min(workers, cores)
   cores at the block's FORWARD share. This is the throughput target: the vectorised env delivers at least
-  80% of that floor.
+  80% of that floor. Beside it, the same bare block run in min(workers, cores) processes at once, their
+  rates summed (`_ConcurrentFloor`): what bare MuJoCo itself reaches when that many processes share the
+  machine, so the gap between the two floors is the machine's, the rest the vectorised env's.
 - ``split``: where a sample's time goes with 1 worker: physics, render, the rest of the environment step
   (composer, observables, task), observation packing, policy forward passes and policy update.
 
@@ -200,6 +202,73 @@ class _RawFloor:
         self.raw.close()
 
 
+def _concurrent_floor_worker(conn, barrier, settings, substeps: dict[str, int], seed: int) -> None:
+    """One process of `_ConcurrentFloor`: a `_RawFloor` of its own; each ("block", n) waits for the other
+    processes at ``barrier``, runs the block and sends its per-move ms back."""
+    import torch
+
+    torch.set_num_threads(1)
+    raw = _RawFloor(settings, substeps, seed)
+    try:
+        conn.send("ready")
+        while True:
+            message = conn.recv()
+            if message is None:
+                return
+            barrier.wait()
+            conn.send(raw.block(message))
+    finally:
+        raw.close()
+        conn.close()
+
+
+class _ConcurrentFloor:
+    """Bare MuJoCo in ``processes`` processes at once (spawn; each a `_RawFloor` in the same house), the
+    floor of as many workers sharing the machine's cores, memory bandwidth and caches as the vectorised env's
+    workers do. `_floor_steps_per_s` sums single-process rates, which a machine whose cores slow each other
+    down cannot reach even with bare MuJoCo; this measures what it does reach. A block starts in every process
+    together (a barrier) and returns each one's per-move ms."""
+
+    def __init__(self, settings, substeps: dict[str, int], seed: int, processes: int) -> None:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")  # a forked renderer deadlocks
+        barrier = ctx.Barrier(processes)
+        self.conns, self.procs = [], []
+        try:
+            for i in range(processes):
+                mine, theirs = ctx.Pipe()
+                proc = ctx.Process(
+                    target=_concurrent_floor_worker, args=(theirs, barrier, settings, substeps, seed + i), daemon=True
+                )
+                proc.start()
+                theirs.close()
+                self.conns.append(mine)
+                self.procs.append(proc)
+            for conn in self.conns:
+                if conn.recv() != "ready":
+                    raise RuntimeError("a bare-MuJoCo floor process did not start")
+        except BaseException:
+            self.close()
+            raise
+
+    def block(self, n: int) -> list[dict[str, float]]:
+        for conn in self.conns:
+            conn.send(n)
+        return [conn.recv() for conn in self.conns]
+
+    def close(self) -> None:
+        for conn in self.conns:
+            try:
+                conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+        for proc in self.procs:
+            proc.join(timeout=30)
+            if proc.is_alive():
+                proc.terminate()
+
+
 def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: int, substeps: dict[str, int]) -> dict:
     """The trainer's vectorised env with ``workers`` envs stepped with uniform random moves from a generator
     seeded with ``seed``, in ``blocks`` blocks of ``block_steps`` vec steps (after an untimed warm-up), each
@@ -212,6 +281,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     cores = os.cpu_count() or 1
     rng = np.random.default_rng(seed)
     raw = _RawFloor(s, substeps, seed)
+    together = _ConcurrentFloor(s, substeps, seed, min(workers, cores)) if min(workers, cores) > 1 else None
     try:
         env = _ppo_phase(vec_env(_one_house(s, 20 * workers), s), s)
         try:
@@ -220,7 +290,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
             env.reset()
             for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
                 env.step(rng.integers(0, 3, size=workers))
-            rates, floors, shares, spans = [], [], [], []
+            rates, floors, shares, spans, concurrent = [], [], [], [], []
             for _ in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
                 t0 = time.perf_counter()
@@ -233,13 +303,19 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 f = float((actions == 0).mean())
                 rates.append(rate)
                 floors.append(_floor_steps_per_s(workers, f, raw_ms, cores))
+                # The same bare block in every process at once: their rates summed (one process: the floor).
+                each = together.block(block_steps) if together is not None else [raw_ms]
+                concurrent.append(sum(_floor_steps_per_s(1, f, ms, cores) for ms in each))
                 shares.append(f)
                 spans.append(raw.depth_span)
         finally:
             env.close()
     finally:
         raw.close()
+        if together is not None:
+            together.close()
     ratios = np.asarray(rates) / np.asarray(floors)
+    against_concurrent = np.asarray(rates) / np.asarray(concurrent)
     return {
         "workers": workers,
         "env_steps": blocks * block_steps * workers,
@@ -247,6 +323,10 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
         "raw_floor_steps_per_s": round(float(np.median(floors)), 1),
         "vec_env_over_raw_floor": round(float(np.median(ratios)), 3),
         "ratio_range": [round(float(min(ratios)), 3), round(float(max(ratios)), 3)],
+        # bare MuJoCo in min(workers, cores) processes at once, their rates summed (`_ConcurrentFloor`)
+        "concurrent_floor_steps_per_s": round(float(np.median(concurrent)), 1),
+        "vec_env_over_concurrent_floor": round(float(np.median(against_concurrent)), 3),
+        "concurrent_ratio_range": [round(float(min(against_concurrent)), 3), round(float(max(against_concurrent)), 3)],
         "blocks": blocks,
         "forward_share": round(float(np.mean(shares)), 3),
         "raw_depth_span_min_m": round(float(min(spans)), 3),  # > 0: every bare block drew its frames

@@ -43,3 +43,32 @@ def test_the_benchmark_steps_the_env_as_ppo_does() -> None:
         assert env.get_attr("labelling") == [False] and EXPERT_KEY not in infos[0]
     finally:
         env.close()
+
+
+def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> None:
+    """Two floor processes each time a bare block and send back per-move ms of both kinds, about as costly as
+    the in-process floor's (the same house, substeps and render; the machine's sharing may slow them, not
+    make them several times cheaper or dearer)."""
+    from dataclasses import replace
+
+    from policies.learned.bench import _ConcurrentFloor, _RawFloor
+    from policies.learned.objectnav import CPU_DEFAULTS
+
+    s = replace(CPU_DEFAULTS, workers=2)
+    substeps = {"forward": 20, "turn": 20}
+    alone = _RawFloor(s, substeps, 0)
+    try:
+        one = alone.block(12)
+        assert alone.depth_span > 0
+    finally:
+        alone.close()
+    together = _ConcurrentFloor(s, substeps, 0, 2)
+    try:
+        each = together.block(12)
+    finally:
+        together.close()
+    assert len(each) == 2 and all(p.exitcode is not None for p in together.procs)  # closed: both exited
+    for ms in each:
+        assert set(ms) == {"forward", "turn"}
+        for kind in ms:
+            assert 0.25 * one[kind] < ms[kind] < 6 * one[kind], (kind, ms, one)
