@@ -215,7 +215,7 @@ def _concurrent_floor_worker(conn, barrier, settings, substeps: dict[str, int], 
             message = conn.recv()
             if message is None:
                 return
-            barrier.wait()
+            barrier.wait(timeout=120)  # a lost peer breaks the barrier: this process ends, and main's recv fails
             conn.send(raw.block(message))
     finally:
         raw.close()
@@ -255,7 +255,10 @@ class _ConcurrentFloor:
     def block(self, n: int) -> list[dict[str, float]]:
         for conn in self.conns:
             conn.send(n)
-        return [conn.recv() for conn in self.conns]
+        try:
+            return [conn.recv() for conn in self.conns]
+        except EOFError as e:
+            raise RuntimeError("a bare-MuJoCo floor process ended during a block (its error is printed above)") from e
 
     def close(self) -> None:
         for conn in self.conns:
