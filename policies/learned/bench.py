@@ -203,8 +203,10 @@ class _RawFloor:
 
 
 def _concurrent_floor_worker(conn, barrier, settings, substeps: dict[str, int], seed: int) -> None:
-    """One process of `_ConcurrentFloor`: a `_RawFloor` of its own; each ("block", n) waits for the other
-    processes at ``barrier``, runs the block and sends its per-move ms back."""
+    """One process of `_ConcurrentFloor`: a `_RawFloor` of its own; each block size ``n`` it receives waits
+    for the other processes at ``barrier``, runs the block and sends back its per-move ms, the widest depth
+    range it drew (0: black frames) and when it started and ended (`time.monotonic`, one clock for every
+    process on the machine)."""
     import torch
 
     torch.set_num_threads(1)
@@ -215,11 +217,16 @@ def _concurrent_floor_worker(conn, barrier, settings, substeps: dict[str, int], 
             message = conn.recv()
             if message is None:
                 return
-            barrier.wait(timeout=120)  # a lost peer breaks the barrier: this process ends, and main's recv fails
-            conn.send(raw.block(message))
+            barrier.wait(timeout=_FLOOR_TIMEOUT_S)  # a lost peer breaks the barrier: this process ends
+            started = time.monotonic()
+            ms = raw.block(message)
+            conn.send({"ms": ms, "depth_span": raw.depth_span, "started": started, "ended": time.monotonic()})
     finally:
         raw.close()
         conn.close()
+
+
+_FLOOR_TIMEOUT_S = 120.0  # a floor process's start, or one block: far beyond either (a few seconds)
 
 
 class _ConcurrentFloor:
@@ -227,7 +234,7 @@ class _ConcurrentFloor:
     floor of as many workers sharing the machine's cores, memory bandwidth and caches as the vectorised env's
     workers do. `_floor_steps_per_s` sums single-process rates, which a machine whose cores slow each other
     down cannot reach even with bare MuJoCo; this measures what it does reach. A block starts in every process
-    together (a barrier) and returns each one's per-move ms."""
+    together (a barrier); `block` returns each one's report (`_concurrent_floor_worker`)."""
 
     def __init__(self, settings, substeps: dict[str, int], seed: int, processes: int) -> None:
         import multiprocessing as mp
@@ -245,20 +252,34 @@ class _ConcurrentFloor:
                 theirs.close()
                 self.conns.append(mine)
                 self.procs.append(proc)
-            for conn in self.conns:
-                if conn.recv() != "ready":
-                    raise RuntimeError("a bare-MuJoCo floor process did not start")
+            if self._receive("start") != ["ready"] * processes:
+                raise RuntimeError("a bare-MuJoCo floor process did not start")
         except BaseException:
             self.close()
             raise
 
-    def block(self, n: int) -> list[dict[str, float]]:
-        for conn in self.conns:
-            conn.send(n)
-        try:
-            return [conn.recv() for conn in self.conns]
-        except EOFError as e:
-            raise RuntimeError("a bare-MuJoCo floor process ended during a block (its error is printed above)") from e
+    def _receive(self, what: str) -> list:
+        """One message from every process, each within `_FLOOR_TIMEOUT_S`; a process that ended or hung is an
+        error (its own traceback, if any, is printed above)."""
+        out = []
+        for i, conn in enumerate(self.conns):
+            try:
+                if not conn.poll(_FLOOR_TIMEOUT_S):
+                    raise RuntimeError(
+                        f"bare-MuJoCo floor process {i} sent nothing for {_FLOOR_TIMEOUT_S:.0f} s ({what})"
+                    )
+                out.append(conn.recv())
+            except (EOFError, OSError) as e:
+                raise RuntimeError(f"bare-MuJoCo floor process {i} ended ({what}; its error is printed above)") from e
+        return out
+
+    def block(self, n: int) -> list[dict]:
+        for i, conn in enumerate(self.conns):
+            try:
+                conn.send(n)
+            except (BrokenPipeError, OSError) as e:
+                raise RuntimeError(f"bare-MuJoCo floor process {i} ended before a block") from e
+        return self._receive("a block")
 
     def close(self) -> None:
         for conn in self.conns:
@@ -270,6 +291,9 @@ class _ConcurrentFloor:
             proc.join(timeout=30)
             if proc.is_alive():
                 proc.terminate()
+                proc.join(timeout=10)
+        for conn in self.conns:
+            conn.close()
 
 
 def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: int, substeps: dict[str, int]) -> dict:
@@ -284,7 +308,11 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     cores = os.cpu_count() or 1
     rng = np.random.default_rng(seed)
     raw = _RawFloor(s, substeps, seed)
-    together = _ConcurrentFloor(s, substeps, seed, min(workers, cores)) if min(workers, cores) > 1 else None
+    try:
+        together = _ConcurrentFloor(s, substeps, seed, min(workers, cores)) if min(workers, cores) > 1 else None
+    except BaseException:
+        raw.close()
+        raise
     try:
         env = _ppo_phase(vec_env(_one_house(s, 20 * workers), s), s)
         try:
@@ -307,8 +335,9 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 rates.append(rate)
                 floors.append(_floor_steps_per_s(workers, f, raw_ms, cores))
                 # The same bare block in every process at once: their rates summed (one process: the floor).
-                each = together.block(block_steps) if together is not None else [raw_ms]
-                concurrent.append(sum(_floor_steps_per_s(1, f, ms, cores) for ms in each))
+                each = together.block(block_steps) if together is not None else []
+                concurrent.append(sum(_floor_steps_per_s(1, f, r["ms"], cores) for r in each) if each else floors[-1])
+                spans += [r["depth_span"] for r in each]  # the floor processes drew their frames too
                 shares.append(f)
                 spans.append(raw.depth_span)
         finally:

@@ -46,9 +46,9 @@ def test_the_benchmark_steps_the_env_as_ppo_does() -> None:
 
 
 def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> None:
-    """Two floor processes each time a bare block and send back per-move ms of both kinds, about as costly as
-    the in-process floor's (the same house, substeps and render; the machine's sharing may slow them, not
-    make them several times cheaper or dearer)."""
+    """Two floor processes time a bare block each, at the same time (their blocks overlap), drawing frames,
+    each about as costly as the in-process floor's (the same house, substeps and render; sharing the machine
+    may slow them, not make them several times cheaper), and both exit on close."""
     from dataclasses import replace
 
     from policies.learned.bench import _ConcurrentFloor, _RawFloor
@@ -64,11 +64,13 @@ def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> Non
         alone.close()
     together = _ConcurrentFloor(s, substeps, 0, 2)
     try:
-        each = together.block(12)
+        each = together.block(24)
     finally:
         together.close()
-    assert len(each) == 2 and all(p.exitcode is not None for p in together.procs)  # closed: both exited
-    for ms in each:
-        assert set(ms) == {"forward", "turn"}
-        for kind in ms:
-            assert 0.25 * one[kind] < ms[kind] < 6 * one[kind], (kind, ms, one)
+    assert [p.exitcode for p in together.procs] == [0, 0]  # ended by close's message, not terminated
+    assert len(each) == 2
+    assert max(r["started"] for r in each) < min(r["ended"] for r in each)  # at once, not one after the other
+    for r in each:
+        assert r["depth_span"] > 0 and set(r["ms"]) == {"forward", "turn"}
+        for kind, ms in r["ms"].items():
+            assert 0.25 * one[kind] < ms < 6 * one[kind], (kind, r, one)
