@@ -116,6 +116,11 @@ def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Pat
 OWN = ("dataset", "stride", "rows", "resumed", "seconds", "invocations")
 
 
+def cells(rows: list[dict]) -> list[list]:
+    """The sweep's cells that ``rows`` fill: [agent, K] each."""
+    return [[r["agent"], r["k"]] for r in rows]
+
+
 def check_stride(earlier: dict | None, stride: int, out: Path) -> None:
     if earlier is not None and earlier.get("stride") != stride:
         raise ValueError(
@@ -137,7 +142,7 @@ def merge(earlier: dict | None, rows: list[dict], invocation: dict, stride: int,
             **{k: v for k, v in earlier.items() if k not in OWN},
             "resumed": earlier.get("resumed", False),
             "seconds": earlier.get("seconds"),
-            "cells": [[r["agent"], r["k"]] for r in earlier["rows"]],
+            "cells": cells(earlier["rows"]),
         }
     ]
     new = {(r["agent"], r["k"]) for r in rows}
@@ -195,7 +200,9 @@ def main() -> int:
     out = Path(args.out)
     earlier = None if args.fresh or not out.exists() else json.loads(out.read_text())
     check_stride(earlier, args.stride, out)  # before the hours of evaluation, not after
-    rows = sweep(list(dict.fromkeys(args.k)), args.agents, args.stride, args.workers, Path(args.runs))
+    rows = sweep(
+        list(dict.fromkeys(args.k)), list(dict.fromkeys(args.agents)), args.stride, args.workers, Path(args.runs)
+    )
     command = f"python scripts/k_sweep.py --k {' '.join(map(str, args.k))} --agents {' '.join(args.agents)}"
     command += f" --stride {args.stride} --workers {args.workers}"
     invocation = {
@@ -203,8 +210,10 @@ def main() -> int:
         **machine_info(),
         "resumed": any(r["resumed"] for r in rows),
         "seconds": round(time.monotonic() - t0, 1),  # of this invocation (a rerun resumes the evaluations)
-        "cells": [[r["agent"], r["k"]] for r in rows],
+        "cells": cells(rows),
     }
+    # Read again: another invocation may have added its cells while this one evaluated.
+    earlier = None if args.fresh or not out.exists() else json.loads(out.read_text())
     result = merge(earlier, rows, invocation, args.stride, out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")

@@ -842,8 +842,11 @@ LEARNED_NAMES = (
 
 
 def _uses_models(d: dict) -> bool:
-    """Whether a result's agent loaded the shipped checkpoints (its settings name a learned module)."""
-    return any(n in json.dumps([d.get("agent"), d.get("agent_kwargs"), d.get("config")]) for n in LEARNED_NAMES)
+    """Whether a result's agent loaded the shipped checkpoints (its settings name a learned module; a sweep's
+    rows each name their own)."""
+    settings = [d.get("agent"), d.get("agent_kwargs"), d.get("config")]
+    settings += [[r.get("agent"), r.get("config")] for r in d.get("rows", []) if isinstance(r, dict)]
+    return any(n in json.dumps(settings) for n in LEARNED_NAMES)
 
 
 def _file_sha(path: Path) -> str | None:
@@ -864,22 +867,32 @@ def stale_sources(paths: list[Path]) -> list[str]:
             file = d.get("checkpoint", f"{d['module']}.pt")
             if d["checkpoint_sha"] != _file_sha(ROOT / MODELS_PATH / file):
                 problems.append(f"{rel} describes another {file} than the one shipped (export it again)")
-        elif _uses_models(d) and "models" in d:  # per checkpoint: one shipped since could not have been read
-            changed = sorted(n for n, sha in d["models"].items() if shas.get(n) != sha)
-            if changed:
-                problems.append(f"{rel}: made with another {', '.join(changed[:3])} than the one shipped (rerun it)")
-        elif _uses_models(d) and d.get("models_id") != models:
-            problems.append(f"{rel}: made with other shipped checkpoints than these (rerun it)")
-        commit, made_by = d.get("commit"), d.get("code_id")
-        if not made_by:
-            problems.append(f"{rel} records no code version (made before versions were recorded, or outside git)")
-        elif d.get("dirty"):
-            problems.append(f"{rel} was made with uncommitted changes ({', '.join(d.get('dirty_paths', [])[:3])})")
-        elif made_by != current:
-            known = bool(commit) and _git("cat-file", "-e", f"{commit}^{{commit}}").returncode == 0
-            changed = _git("diff", "--name-only", commit, "--", *CODE_PATHS).stdout.split() if known else []
-            where = f": the code differs in {', '.join(changed[:3])}" + (" and more" if len(changed) > 3 else "")
-            problems.append(f"{rel}: made by other code (commit {str(commit)[:10]}){where if changed else ''}")
+        uses_models = "checkpoint_sha" not in d and _uses_models(d)  # a card's checkpoint is checked above
+        # A JSON grown by several invocations (scripts/k_sweep.py) records each one's code and checkpoints.
+        for made in d.get("invocations") or [d]:
+            problems += _provenance_problems(rel, made, uses_models, current, models, shas)
+    return list(dict.fromkeys(problems))
+
+
+def _provenance_problems(rel, d: dict, uses_models: bool, current: str, models: str, shas: dict) -> list[str]:
+    """Why one invocation's provenance ``d`` is not the working tree's code (and shipped checkpoints)."""
+    problems = []
+    if uses_models and "models" in d:  # per checkpoint: one shipped since could not have been read
+        changed = sorted(n for n, sha in d["models"].items() if shas.get(n) != sha)
+        if changed:
+            problems.append(f"{rel}: made with another {', '.join(changed[:3])} than the one shipped (rerun it)")
+    elif uses_models and d.get("models_id") != models:
+        problems.append(f"{rel}: made with other shipped checkpoints than these (rerun it)")
+    commit, made_by = d.get("commit"), d.get("code_id")
+    if not made_by:
+        problems.append(f"{rel} records no code version (made before versions were recorded, or outside git)")
+    elif d.get("dirty"):
+        problems.append(f"{rel} was made with uncommitted changes ({', '.join(d.get('dirty_paths', [])[:3])})")
+    elif made_by != current:
+        known = bool(commit) and _git("cat-file", "-e", f"{commit}^{{commit}}").returncode == 0
+        changed = _git("diff", "--name-only", commit, "--", *CODE_PATHS).stdout.split() if known else []
+        where = f": the code differs in {', '.join(changed[:3])}" + (" and more" if len(changed) > 3 else "")
+        problems.append(f"{rel}: made by other code (commit {str(commit)[:10]}){where if changed else ''}")
     return problems
 
 

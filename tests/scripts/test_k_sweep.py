@@ -123,5 +123,7 @@ def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, 
     block = rf.k_sweep_block(again)
     assert "`second`" in block and "`third`" in block and "| agent | K = 4 | K = 6 | K = 8 |" in block
     assert f"| {ks.AGENTS['nearest'][0]} | 70 / 35.0 | 40 / 20.0 | 70 / 35.0 |" in block
+    fresh = ks.merge(None, third_rows, third, 8, tmp_path / "sweep.json")  # a first sweep, or --fresh
+    assert fresh["invocations"] == [third] and fresh["code_id"] == "newest" and len(fresh["rows"]) == 4
     with pytest.raises(ValueError, match="--stride 8, not 4"):
         ks.merge(again, third_rows, third, 4, tmp_path / "sweep.json")

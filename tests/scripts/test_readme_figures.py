@@ -65,6 +65,23 @@ def test_the_check_names_tables_from_other_code(tmp_path, rf, monkeypatch) -> No
     assert any("differs from its JSON" in p for p in rf.check(empty))
 
 
+def test_a_sweep_grown_by_invocations_is_checked_invocation_by_invocation(tmp_path, rf) -> None:
+    """A JSON that several invocations made (scripts/k_sweep.py) is current only when every one of them ran
+    the tree's code: a later invocation with uncommitted changes is named though the top level is current."""
+    from mjhot.bench.common import code_digest
+
+    head = _git("rev-parse", "HEAD").strip()
+    this = {"commit": head, "dirty": False, "code_id": code_digest(ROOT)}
+    dirty = {**this, "dirty": True, "dirty_paths": ["policies/x.py"]}
+    sweep = {**this, "rows": [], "invocations": [{**this, "cells": []}, {**dirty, "cells": []}]}
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps(sweep))
+    (problem,) = rf.stale_sources([path])
+    assert "uncommitted changes (policies/x.py)" in problem
+    path.write_text(json.dumps({**sweep, "invocations": [{**this, "cells": []}] * 2}))
+    assert rf.stale_sources([path]) == []
+
+
 def test_a_checkpoint_shipped_later_leaves_earlier_results_current(tmp_path, rf, monkeypatch) -> None:
     """A learned agent's result names each checkpoint it could have read: one shipped after it changes
     nothing, a change to one it names makes it stale."""
