@@ -21,8 +21,8 @@ the palette (the paper instead reused the training colours for the added targets
 A rerun resumes the evaluations in ``--runs``; the test sets are written there too. An invocation adds its
 cells to the ones ``--out`` already holds at the same stride (a cell it reruns replaces the old one), so a
 sweep can grow by K or by agent one invocation at a time; ``--fresh`` starts the JSON over. Each invocation's
-command and code stay in the JSON (``invocations``, with the cells it made), and its top-level provenance is
-the oldest of them, so the README's check names the oldest code a figure comes from.
+command and code stay in the JSON (``invocations``, with the cells it made; the README's check reads every
+one), and its top-level provenance is the oldest of them.
 """
 
 from __future__ import annotations
@@ -121,6 +121,11 @@ def cells(rows: list[dict]) -> list[list]:
     return [[r["agent"], r["k"]] for r in rows]
 
 
+def _earlier(out: Path, fresh: bool) -> dict | None:
+    """The sweep ``out`` holds, or None for a first sweep or ``--fresh``."""
+    return None if fresh or not out.exists() else json.loads(out.read_text())
+
+
 def check_stride(earlier: dict | None, stride: int, out: Path) -> None:
     if earlier is not None and earlier.get("stride") != stride:
         raise ValueError(
@@ -198,8 +203,7 @@ def main() -> int:
         check_k(k)
     t0 = time.monotonic()
     out = Path(args.out)
-    earlier = None if args.fresh or not out.exists() else json.loads(out.read_text())
-    check_stride(earlier, args.stride, out)  # before the hours of evaluation, not after
+    check_stride(_earlier(out, args.fresh), args.stride, out)  # before the hours of evaluation, not after
     rows = sweep(
         list(dict.fromkeys(args.k)), list(dict.fromkeys(args.agents)), args.stride, args.workers, Path(args.runs)
     )
@@ -213,8 +217,7 @@ def main() -> int:
         "cells": cells(rows),
     }
     # Read again: another invocation may have added its cells while this one evaluated.
-    earlier = None if args.fresh or not out.exists() else json.loads(out.read_text())
-    result = merge(earlier, rows, invocation, args.stride, out)
+    result = merge(_earlier(out, args.fresh), rows, invocation, args.stride, out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
     rows = result["rows"]

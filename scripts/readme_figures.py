@@ -520,16 +520,12 @@ def objectnav_bench_block(data: dict) -> str:
     ]
     for r in data["vec_env"]:
         lo, hi = r["ratio_range"]
-        together = "| | |"
-        if "concurrent_floor_steps_per_s" in r:  # benchmarks before the concurrent floor have none
-            clo, chi = r["concurrent_ratio_range"]
-            together = (
-                f"| {r['concurrent_floor_steps_per_s']:.1f} | {r['vec_env_over_concurrent_floor']:.2f} "
-                f"({clo:.2f}-{chi:.2f}) |"
-            )
+        clo, chi = r["concurrent_ratio_range"]
         lines.append(
             f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
-            f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) {together}"
+            f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) | "
+            f"{r['concurrent_floor_steps_per_s']:.1f} | {r['vec_env_over_concurrent_floor']:.2f} "
+            f"({clo:.2f}-{chi:.2f}) |"
         )
     lines += [
         "",

@@ -72,7 +72,7 @@ def _row(ks, agent: str, k: int, success: float, commit: str) -> dict:
 
 def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, tmp_path) -> None:
     """A second invocation adds a K and replaces a cell it reran; the first one's command and code stay with
-    the cells it still holds, and the top level names the oldest code (what the README's check reads)."""
+    the cells it still holds, and the top level names the oldest code."""
     rf = load_script("readme_figures")
     first_rows = [_row(ks, a, k, 60.0, "a" * 40) for a in ("gcn", "nearest") for k in (4, 8)]
     # A sweep written before invocations were recorded: its top level is its one invocation.
@@ -102,7 +102,7 @@ def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, 
         "python": "3.11",
         "resumed": False,
         "seconds": 5.0,
-        "cells": [[r["agent"], r["k"]] for r in second_rows],
+        "cells": ks.cells(second_rows),
     }
     merged = ks.merge(legacy, second_rows, second, 8, tmp_path / "sweep.json")
     cells = {(r["agent"], r["k"]): r for r in merged["rows"]}
@@ -116,7 +116,7 @@ def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, 
     assert first["command"] == "first" and ["gcn", 8] not in first["cells"] and ["gcn", 4] in first["cells"]
     # An invocation all of whose cells were rerun is dropped; the oldest left is then the top level.
     third_rows = [_row(ks, a, k, 70.0, "c" * 40) for a in ("gcn", "nearest") for k in (4, 8)]
-    third = {**second, "command": "third", "code_id": "newest", "cells": [[r["agent"], r["k"]] for r in third_rows]}
+    third = {**second, "command": "third", "code_id": "newest", "cells": ks.cells(third_rows)}
     again = ks.merge(merged, third_rows, third, 8, tmp_path / "sweep.json")
     assert [inv["command"] for inv in again["invocations"]] == ["second", "third"]
     assert again["code_id"] == "new"
