@@ -18,8 +18,6 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -122,7 +120,9 @@ def main(argv: list[str] | None = None) -> dict:
         for job in jobs:
             records += run_house(*job)
     else:
-        with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
+        from mjhot.parallel import process_pool
+
+        with process_pool(args.workers) as pool:
             for recs in pool.map(run_house, *zip(*jobs, strict=True)):
                 records += recs
     wall = time.perf_counter() - t0

@@ -6,19 +6,21 @@ Three parts, at the training resolution and on one house of the train dataset:
   render of the same camera (`mjhot.bench.world.steps_against_raw`, per move kind), the bare cost split into
   physics and render, and the Gymnasium adapter's observation packing (channel-first RGB, depth to uint8).
 - ``ppo``: SB3 PPO learning with the CPU default's hyper-parameters and the trainer's thread schedule
-  (`sb3_run.phase_threads`) for a few rollouts with 1 and 2
-  `SubprocVecEnv` workers (1: in-process `DummyVecEnv`) and 4: samples/s in all, env steps/s while
+  (`sb3_run.phase_threads`) for a few rollouts with 1, 2 and 4 workers (envs; 1: in-process `DummyVecEnv`,
+  more: one subprocess a core, each stepping its group, `sb3_run.vec_env`): samples/s in all, env steps/s while
   collecting rollouts (policy forward passes included), the time of the policy updates, and the ratio of the
   rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
   the rollouts took.
-- ``vec_env``: the trainer's vectorised env alone (`objectnav.vec_env`: 1 worker in-process, more in
-  `SubprocVecEnv` subprocesses) stepped with seeded uniform random moves, no policy, in blocks, each followed
-  by a block of bare MuJoCo in the same house (the same substeps and one render), so each block's env rate is
-  compared with a floor measured next to it in time: bare MuJoCo's rate summed over min(workers, cores)
-  cores at the block's FORWARD share. This is the throughput target: the vectorised env delivers at least
-  80% of that floor. Beside it, the same bare block run in min(workers, cores) processes at once, their
-  rates summed (`_ConcurrentFloor`): what bare MuJoCo itself reaches when that many processes share the
-  machine, so the gap between the two floors is the machine's, the rest the vectorised env's.
+- ``vec_env``: the trainer's vectorised env alone (`objectnav.vec_env`: 1 worker in-process, more in one
+  subprocess a core, `GroupedSubprocVecEnv`) stepped with seeded uniform random moves, no policy, in blocks,
+  each followed by a block of bare MuJoCo in the same house (the same substeps and one render), so each
+  block's env rate is compared with a floor measured next to it in time: bare MuJoCo's rate summed over
+  min(workers, cores) cores at the block's FORWARD share. This is the throughput target: the vectorised env
+  delivers at least 80% of that floor. Beside it, the same bare block run in min(workers, cores) processes at
+  once, their rates summed (`_ConcurrentFloor`): what bare MuJoCo itself reaches when that many processes
+  share the machine, so the gap between the two floors is the machine's, the rest the vectorised env's. With
+  more workers than cores, the same envs one a process as well (SB3's `SubprocVecEnv` layout): what the
+  grouping gains.
 - ``split``: where a sample's time goes with 1 worker: physics, render, the rest of the environment step
   (composer, observables, task), observation packing, policy forward passes and policy update.
 
@@ -300,7 +302,9 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     """The trainer's vectorised env with ``workers`` envs stepped with uniform random moves from a generator
     seeded with ``seed``, in ``blocks`` blocks of ``block_steps`` vec steps (after an untimed warm-up), each
     followed by a block of bare MuJoCo (`_RawFloor`) timed right after it: per block, the env steps/s over the
-    floor summed over the workers at the block's FORWARD share; the median and range over blocks."""
+    floor summed over the workers at the block's FORWARD share; the median and range over blocks. With more
+    workers than cores (a process steps a group of envs), the same envs one a process (SB3's usual layout)
+    step the same moves in a block of their own after each: the grouping's gain, as the median ratio."""
     from mjhot.bench.world import _make_env_gl_current
     from policies.learned.objectnav import vec_env
 
@@ -313,21 +317,31 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     except BaseException:
         raw.close()
         raise
+    episodes = _one_house(s, 20 * workers)
     try:
-        env = _ppo_phase(vec_env(_one_house(s, 20 * workers), s), s)
+        env, apart = _ppo_phase(vec_env(episodes, s), s), None
         try:
+            processes = len(getattr(env.venv, "remotes", [None]))  # one in-process DummyVecEnv, or the groups
+            if workers > processes:
+                apart = _ppo_phase(vec_env(episodes, s, processes=workers), s)
             # A single worker runs in-process (DummyVecEnv): its GL context is made current again after raw work.
             local = list(getattr(env.venv, "envs", []))
-            env.reset()
-            for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
-                env.step(rng.integers(0, 3, size=workers))
-            rates, floors, shares, spans, concurrent = [], [], [], [], []
+            for e in (env, apart) if apart is not None else (env,):
+                e.reset()
+                for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
+                    e.step(rng.integers(0, 3, size=workers))
+            rates, floors, shares, spans, concurrent, grouping = [], [], [], [], [], []
             for _ in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
                 t0 = time.perf_counter()
                 for a in actions:
                     env.step(a)
                 rate = block_steps * workers / (time.perf_counter() - t0)
+                if apart is not None:
+                    t0 = time.perf_counter()
+                    for a in actions:
+                        apart.step(a)
+                    grouping.append(rate * (time.perf_counter() - t0) / (block_steps * workers))
                 raw_ms = raw.block(block_steps)
                 for e in local:
                     _make_env_gl_current(e.unwrapped.dm_env.physics)  # the current physics: a reset may rebuild it
@@ -342,14 +356,26 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 spans.append(raw.depth_span)
         finally:
             env.close()
+            if apart is not None:
+                apart.close()
     finally:
         raw.close()
         if together is not None:
             together.close()
     ratios = np.asarray(rates) / np.asarray(floors)
     against_concurrent = np.asarray(rates) / np.asarray(concurrent)
+    if grouping:  # the same moves, one env a process: the grouped env's rate over theirs, per block
+        apart_rate = np.asarray(rates) / np.asarray(grouping)
+        apart_fields = {
+            "one_env_a_process_steps_per_s": round(float(np.median(apart_rate)), 1),
+            "grouped_over_one_env_a_process": round(float(np.median(grouping)), 3),
+            "grouped_ratio_range": [round(float(min(grouping)), 3), round(float(max(grouping)), 3)],
+        }
+    else:
+        apart_fields = {}
     return {
         "workers": workers,
+        "processes": processes,
         "env_steps": blocks * block_steps * workers,
         "env_steps_per_s": round(float(np.median(rates)), 1),
         "raw_floor_steps_per_s": round(float(np.median(floors)), 1),
@@ -362,6 +388,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
         "blocks": blocks,
         "forward_share": round(float(np.mean(shares)), 3),
         "raw_depth_span_min_m": round(float(min(spans)), 3),  # > 0: every bare block drew its frames
+        **apart_fields,
     }
 
 

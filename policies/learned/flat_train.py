@@ -2,8 +2,9 @@
 (`policies.learned.baselines`, `policies.learned.waypoints`) trained with sb3-contrib's RecurrentPPO on
 Long-HOT episodes of a train-split dataset, at the default level.
 
-Environments: ``--workers`` `SubprocVecEnv` workers (spawn, one torch thread each), each playing its own
-houses of ``--train`` one after another (a new house costs an MJCF compile), episodes cut at ``--max-steps``.
+Environments: ``--workers`` envs in one subprocess a core (`sb3_run.vec_env`; spawn, one torch thread each),
+each playing its own houses of ``--train`` one after another (a new house costs an MJCF compile), episodes
+cut at ``--max-steps``.
 Val: the first episode of each of ``--val-episodes`` houses of ``--val`` (val split, spread from small to
 large), actions sampled with a seeded generator, the LSTM state carried through the episode, the same step
 limit; success, progress and SPL every ``--eval-every`` steps and at the end. The run folder

@@ -5,8 +5,8 @@ Episodes: ``--per-house`` starts 1-5 m from one object of each scene of a Long-H
 split for training, val split for the periodic evaluation), sampled once in the main process from
 ``--seed``; ``--starts in_view`` puts the object in sight and in the picture at every start (the starts
 HTP's pick-drop hands over from; `mjhot.tasks.objectnav`; the CPU default), ``any`` faces anywhere, and
-``--export`` measures the policy from both. Environments: ``--workers`` `SubprocVecEnv` workers started
-with ``spawn`` (a forked renderer deadlocks), one torch thread each. Observations are SB3 images
+``--export`` measures the policy from both. Environments: ``--workers`` envs in one subprocess a core
+(`sb3_run.vec_env`; ``spawn``: a forked renderer deadlocks), one torch thread each. Observations are SB3 images
 (`mjhot.gym`): RGB and depth as channel-first uint8 at ``--resolution``, and the one-hot object;
 `MultiInputPolicy` gives each image a NatureCNN.
 
@@ -251,7 +251,7 @@ class PreviousAction(gym.ObservationWrapper):
         return {**observation, self._key: previous_action(self._last, self._n)}
 
 
-def vec_env(episodes: list, settings: ObjectNavTrainSettings):
+def vec_env(episodes: list, settings: ObjectNavTrainSettings, processes: int | None = None):
     from policies.learned import sb3_run
 
     shards = sb3_run.house_shards(episodes, settings.workers, settings.seed)
@@ -262,7 +262,7 @@ def vec_env(episodes: list, settings: ObjectNavTrainSettings):
         EnvFactory(make_env, shards[i], settings, settings.seed * 1000 + i, expert, len({_house(e) for e in shards[i]}))
         for i in range(settings.workers)
     ]
-    return sb3_run.vec_env(factories)
+    return sb3_run.vec_env(factories, processes=processes)
 
 
 def algorithm(settings: ObjectNavTrainSettings):
@@ -566,7 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--houses", type=int, default=d.houses, help="only the first N houses of each dataset (0: all)")
     p.add_argument("--resolution", type=int, default=d.resolution, help="camera width = height, px")
     p.add_argument("--max-steps", type=int, default=d.max_steps, help="episode step limit")
-    p.add_argument("--workers", type=int, default=d.workers)
+    p.add_argument("--workers", type=int, default=d.workers, help="envs (the policy's batch), in one subprocess a core")
     p.add_argument("--n-steps", type=int, default=d.n_steps, help="rollout length per worker")
     p.add_argument("--batch", type=int, default=d.batch)
     p.add_argument("--epochs", type=int, default=d.epochs)

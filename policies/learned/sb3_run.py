@@ -64,7 +64,7 @@ def open_run(out: str | Path, settings: Any, module: str, fresh: bool) -> Path:
 
 
 class EnvFactory:
-    """A picklable env constructor for `SubprocVecEnv` workers: one torch thread, headless EGL."""
+    """A picklable env constructor for the vectorised env's subprocesses: one torch thread, headless EGL."""
 
     def __init__(self, make: Callable[..., Any], *args: Any) -> None:
         self.make, self.args = make, args
@@ -77,11 +77,20 @@ class EnvFactory:
         return self.make(*self.args)
 
 
-def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("success",)):
-    """The workers in subprocesses (``spawn``: a forked renderer deadlocks), or in-process for one."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("success",), processes: int | None = None):
+    """The envs of ``factories``: in-process for one; else in ``processes`` subprocesses (default: one a core,
+    at most one an env), each stepping its group of envs one after another (`GroupedSubprocVecEnv`; ``spawn``:
+    a forked renderer deadlocks). A group pays one round of messages for all its envs, where `SubprocVecEnv`
+    (one env a process) pays one an env (docs/design.md, "Training throughput")."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
-    venv = DummyVecEnv(factories) if len(factories) == 1 else SubprocVecEnv(factories, start_method="spawn")
+    from policies.learned.grouped_vec_env import GroupedSubprocVecEnv
+
+    n = len(factories)
+    if n == 1:
+        venv = DummyVecEnv(factories)
+    else:
+        venv = GroupedSubprocVecEnv(factories, processes or min(n, os.cpu_count() or 1))
     return VecMonitor(venv, info_keywords=info_keywords)
 
 
