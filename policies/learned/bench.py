@@ -304,7 +304,9 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     followed by a block of bare MuJoCo (`_RawFloor`) timed right after it: per block, the env steps/s over the
     floor summed over the workers at the block's FORWARD share; the median and range over blocks. With more
     workers than cores (a process steps a group of envs), the same envs one a process (SB3's usual layout)
-    step the same moves in a block of their own after each: the grouping's gain, as the median ratio."""
+    take the same warm-up and the same moves in a block of their own beside each (which of the two goes
+    first alternates, so a drift of the machine's speed favours neither; the floor is timed after both): the
+    grouping's gain, as the median ratio of the two rates."""
     from mjhot.bench.world import _make_env_gl_current
     from policies.learned.objectnav import vec_env
 
@@ -326,22 +328,24 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 apart = _ppo_phase(vec_env(episodes, s, processes=workers), s)
             # A single worker runs in-process (DummyVecEnv): its GL context is made current again after raw work.
             local = list(getattr(env.venv, "envs", []))
-            for e in (env, apart) if apart is not None else (env,):
+            both = (env,) if apart is None else (env, apart)
+            warm_up = rng.integers(0, 3, size=(20, workers))  # the first frames, the first episodes' geodesic fields
+            for e in both:
                 e.reset()
-                for _ in range(20):  # warm-up: the first frames, the first episode's geodesic fields
-                    e.step(rng.integers(0, 3, size=workers))
+                for a in warm_up:
+                    e.step(a)
             rates, floors, shares, spans, concurrent, grouping = [], [], [], [], [], []
-            for _ in range(blocks):
+            for b in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
-                t0 = time.perf_counter()
-                for a in actions:
-                    env.step(a)
-                rate = block_steps * workers / (time.perf_counter() - t0)
-                if apart is not None:
+                measured = {}
+                for e in both if b % 2 == 0 else both[::-1]:
                     t0 = time.perf_counter()
                     for a in actions:
-                        apart.step(a)
-                    grouping.append(rate * (time.perf_counter() - t0) / (block_steps * workers))
+                        e.step(a)
+                    measured[id(e)] = block_steps * workers / (time.perf_counter() - t0)
+                rate = measured[id(env)]
+                if apart is not None:
+                    grouping.append(rate / measured[id(apart)])
                 raw_ms = raw.block(block_steps)
                 for e in local:
                     _make_env_gl_current(e.unwrapped.dm_env.physics)  # the current physics: a reset may rebuild it
@@ -355,9 +359,11 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 shares.append(f)
                 spans.append(raw.depth_span)
         finally:
-            env.close()
-            if apart is not None:
-                apart.close()
+            try:
+                env.close()
+            finally:
+                if apart is not None:
+                    apart.close()
     finally:
         raw.close()
         if together is not None:
@@ -416,8 +422,8 @@ def run_benchmark(
     rollouts: int = 3,
     seed: int = 0,
     workers: tuple[int, ...] = (1, 2, 4),
-    vec_steps: int = 1200,
-    vec_blocks: int = 6,
+    vec_steps: int = 4800,
+    vec_blocks: int = 8,
 ) -> dict:
     from policies.learned.objectnav import CPU_DEFAULTS
 

@@ -7,15 +7,20 @@ each step pays a round of pipe messages and the gap between the slowest env and 
 that steps its envs one after another pays one round of messages for all of them, and the sum of a group's
 step times varies less than one env's. Each process runs SB3's own `DummyVecEnv` over its group, so the
 auto-reset, the terminal observation and the reset infos are SB3's; the parent only splits the actions,
-indices, seeds and options over the groups and joins what comes back, in env order. The envs see the same
-actions and seeds as under `SubprocVecEnv`, so a run is the same step for step.
+indices, seeds and options over the groups and joins what comes back, in env order. What comes back is what
+the same envs give in one `DummyVecEnv` (SB3's in-process env, the trainers' one-worker case): observations
+in the space's dtype, float32 rewards (`SubprocVecEnv` stacks Python floats into float64; PPO's buffer keeps
+float32 either way) and lists of infos.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import pickle
+import time
 import traceback
 from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
 from typing import Any
 
 import gymnasium as gym
@@ -36,16 +41,31 @@ class _Failure:
         self.error, self.trace = error, trace
 
 
-def _group_worker(remote, parent_remote, env_fns: CloudpickleWrapper) -> None:
+def _failure(error: BaseException) -> _Failure:
+    """``error`` as it can cross the pipe: itself if it survives pickling both ways, else a RuntimeError
+    naming it (an exception whose ``__init__`` takes other arguments than it passes on does not unpickle)."""
+    trace = traceback.format_exc()
+    try:
+        pickle.loads(pickle.dumps(error))
+    except Exception:
+        error = RuntimeError(f"{type(error).__name__}: {error}")
+    return _Failure(error, trace)
+
+
+def _group_worker(remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper) -> None:
     """One process: a `DummyVecEnv` over its group; each message names one of its methods and the arguments.
-    An exception goes back to the parent (`_Failure`) instead of ending the process."""
+    An exception goes back to the parent (`_failure`) as the answer, and the process serves on."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     parent_remote.close()
     try:
         envs = DummyVecEnv(env_fns.var)
-    except Exception as e:  # the parent's first question (the spaces) gets the error
-        remote.send(_Failure(e, traceback.format_exc()))
+    except Exception as e:
+        try:
+            remote.recv()  # the parent's first question (the spaces) gets the error, then the process ends
+            remote.send(_failure(e))
+        except (EOFError, OSError):
+            pass
         remote.close()
         return
     try:
@@ -64,18 +84,21 @@ def _group_worker(remote, parent_remote, env_fns: CloudpickleWrapper) -> None:
                     envs._seeds, envs._options = args  # what `VecEnv.reset` reads, then clears
                     answer = (envs.reset(), envs.reset_infos)
                 elif cmd == "spaces":
-                    answer = (envs.observation_space, envs.action_space, envs.render_mode)
+                    answer = (envs.observation_space, envs.action_space)
                 else:
                     answer = getattr(envs, cmd)(*args, **kwargs)
             except Exception as e:
-                answer = _Failure(e, traceback.format_exc())
+                answer = _failure(e)
             try:
                 remote.send(answer)
-            except Exception as e:  # an answer or an error that does not pickle
-                remote.send(_Failure(RuntimeError(f"{cmd}: {e!r}"), traceback.format_exc()))
+            except Exception as e:  # an answer that does not pickle
+                remote.send(_failure(RuntimeError(f"{cmd}: its answer does not pickle: {e!r}")))
     finally:
         envs.close()
         remote.close()
+
+
+CLOSE_TIMEOUT_S = 30.0  # for every group's envs to close and its process to end, after which it is terminated
 
 
 def group_sizes(n_envs: int, processes: int) -> list[int]:
@@ -90,43 +113,50 @@ def group_sizes(n_envs: int, processes: int) -> list[int]:
 class GroupedSubprocVecEnv(VecEnv):
     """``env_fns`` stepped in groups of consecutive envs (`group_sizes`), one subprocess a group (``spawn``
     by default: a forked renderer deadlocks). Env ``i`` is the ``i``-th of ``env_fns`` everywhere: in the
-    stacked observations, in ``indices`` and in what `env_method` and `get_attr` return."""
+    stacked observations, in ``indices`` and in what `env_method` and `get_attr` return. An exception in a
+    group's process is raised in the parent with the process's traceback as a note."""
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], processes: int, start_method: str = "spawn") -> None:
         sizes = group_sizes(len(env_fns), processes)
         self.starts = np.cumsum([0, *sizes])
         ctx = mp.get_context(start_method)
-        self.remotes, self.processes = [], []
+        self.remotes: list[Connection] = []
+        self.processes: list = []
         self.waiting = self.closed = False
         try:
             for g in range(len(sizes)):
                 remote, work_remote = ctx.Pipe()
-                group = env_fns[self.starts[g] : self.starts[g + 1]]
-                process = ctx.Process(
-                    target=_group_worker, args=(work_remote, remote, CloudpickleWrapper(group)), daemon=True
-                )
-                process.start()
-                work_remote.close()
                 self.remotes.append(remote)
+                group = env_fns[self.starts[g] : self.starts[g + 1]]
+                try:
+                    process = ctx.Process(
+                        target=_group_worker, args=(work_remote, remote, CloudpickleWrapper(group)), daemon=True
+                    )
+                    process.start()
+                finally:
+                    work_remote.close()
                 self.processes.append(process)
             for remote in self.remotes:  # every group answers once its envs are built (or with their error)
                 remote.send(("spaces", (), {}))
-            observation_space, action_space, render_mode = self._recv(range(len(sizes)))[0]
+            observation_space, action_space = self._recv(range(len(sizes)))[0]
+            super().__init__(len(env_fns), observation_space, action_space)
         except BaseException:
             self.close()
             raise
-        super().__init__(len(env_fns), observation_space, action_space)
-        self.render_mode = render_mode
 
     def _recv(self, groups: Sequence[int]) -> list[Any]:
-        """The answer of each of ``groups``, all read before a failure among them is raised (the pipes stay in
-        step with their questions)."""
-        answers = [self.remotes[g].recv() for g in groups]
+        """The answer of each of ``groups``, every one read before a failure among them is raised (the pipes
+        stay in step with their questions)."""
+        answers: list[Any] = []
+        for g in groups:
+            try:
+                answers.append(self.remotes[g].recv())
+            except Exception as e:  # a dead process, or an answer that does not unpickle here
+                answers.append(_Failure(e, ""))
         for g, answer in zip(groups, answers, strict=True):
             if isinstance(answer, _Failure):
-                answer.error.add_note(
-                    f"in the process of envs {self.starts[g]}..{self.starts[g + 1] - 1}:\n{answer.trace}"
-                )
+                where = f"in the process of envs {self.starts[g]}..{self.starts[g + 1] - 1}"
+                answer.error.add_note(f"{where}:\n{answer.trace}" if answer.trace else where)
                 raise answer.error
         return answers
 
@@ -142,11 +172,11 @@ class GroupedSubprocVecEnv(VecEnv):
                 out.append((g, [local for _, local in mine], [pos for pos, _ in mine]))
         return out
 
-    def _call(self, method: str, indices: VecEnvIndices, *args: Any, **kwargs: Any) -> list[Any]:
+    def _call(self, method: str, indices: VecEnvIndices, args: tuple = (), kwargs: dict | None = None) -> list[Any]:
         """``method`` of each group's `DummyVecEnv` on its share of ``indices``; the answers in their order."""
         groups = self._groups(indices)
         for g, local, _ in groups:
-            self.remotes[g].send((method, args, {**kwargs, "indices": local}))
+            self.remotes[g].send((method, args, {**(kwargs or {}), "indices": local}))
         out: list[Any] = [None] * sum(len(local) for _, local, _ in groups)
         for (_, local, positions), answers in zip(groups, self._recv([g for g, _, _ in groups]), strict=True):
             for pos, answer in zip(positions, [None] * len(local) if answers is None else answers, strict=True):
@@ -189,6 +219,7 @@ class GroupedSubprocVecEnv(VecEnv):
         return self._join(obs)
 
     def close(self) -> None:
+        """Close every group's envs and end its process: within `CLOSE_TIMEOUT_S` in all, then terminated."""
         if self.closed:
             return
         self.closed = True
@@ -196,17 +227,20 @@ class GroupedSubprocVecEnv(VecEnv):
             for remote in self.remotes:
                 try:
                     remote.recv()
-                except (EOFError, OSError):
+                except Exception:
                     pass
         for remote in self.remotes:
             try:
                 remote.send(("close", (), {}))
-            except (BrokenPipeError, OSError):
+            except OSError:
                 pass
+        deadline = time.monotonic() + CLOSE_TIMEOUT_S
         for process in self.processes:
-            process.join(timeout=30)
+            process.join(timeout=max(0.0, deadline - time.monotonic()))
+        for process in self.processes:
             if process.is_alive():
                 process.terminate()
+                process.join(timeout=5)
         for remote in self.remotes:
             remote.close()
 
@@ -215,14 +249,22 @@ class GroupedSubprocVecEnv(VecEnv):
             remote.send(("get_images", (), {}))
         return [image for part in self._recv(range(len(self.remotes))) for image in part]
 
+    def has_attr(self, attr_name: str) -> bool:
+        """Asked in every group's process, so an attribute whose value does not pickle counts too."""
+        for remote in self.remotes:
+            remote.send(("has_attr", (attr_name,), {}))
+        return all(self._recv(range(len(self.remotes))))
+
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return self._call("get_attr", indices, attr_name)
+        return self._call("get_attr", indices, (attr_name,))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        self._call("set_attr", indices, attr_name, value)
+        self._call("set_attr", indices, (attr_name, value))
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any):
-        return self._call("env_method", indices, method_name, *method_args, **method_kwargs)
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        return self._call("env_method", indices, (method_name, *method_args), method_kwargs)
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
-        return self._call("env_is_wrapped", indices, wrapper_class)
+        return self._call("env_is_wrapped", indices, (wrapper_class,))

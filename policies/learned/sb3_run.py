@@ -78,10 +78,11 @@ class EnvFactory:
 
 
 def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("success",), processes: int | None = None):
-    """The envs of ``factories``: in-process for one; else in ``processes`` subprocesses (default: one a core,
-    at most one an env), each stepping its group of envs one after another (`GroupedSubprocVecEnv`; ``spawn``:
-    a forked renderer deadlocks). A group pays one round of messages for all its envs, where `SubprocVecEnv`
-    (one env a process) pays one an env (docs/design.md, "Training throughput")."""
+    """The envs of ``factories``: in-process for one; else in at most ``processes`` subprocesses (default:
+    `cores`), each stepping its group of consecutive envs one after another (`GroupedSubprocVecEnv`, groups as
+    even as lock-step wants; ``spawn``: a forked renderer deadlocks). A group pays one round of messages for
+    all its envs, where `SubprocVecEnv` (one env a process) pays one an env (docs/design.md, "Training
+    throughput")."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
     from policies.learned.grouped_vec_env import GroupedSubprocVecEnv
@@ -90,7 +91,7 @@ def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("succ
     if n == 1:
         venv = DummyVecEnv(factories)
     else:
-        venv = GroupedSubprocVecEnv(factories, processes or min(n, os.cpu_count() or 1))
+        venv = GroupedSubprocVecEnv(factories, processes or cores())
     return VecMonitor(venv, info_keywords=info_keywords)
 
 
@@ -312,10 +313,13 @@ def side_callback(
 
 
 def cores() -> int:
-    """Torch threads for the heavy phases (policy updates, fits): ``OMP_NUM_THREADS`` where it is set (the
-    usual cap, e.g. for test workers sharing the cores), else one per core."""
+    """The cores a trainer uses: torch threads for the heavy phases (policy updates, fits) and the vectorised
+    env's processes. ``OMP_NUM_THREADS`` where it is set (the usual cap, e.g. for test workers sharing the
+    cores), else the cores this process may run on."""
     cap = os.environ.get("OMP_NUM_THREADS", "").strip()
-    return max(1, int(cap)) if cap.isdigit() else max(1, os.cpu_count() or 1)
+    if cap.isdigit():
+        return max(1, int(cap))
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
 def phase_threads(update_threads: int | None = None):

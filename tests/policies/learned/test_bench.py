@@ -74,3 +74,20 @@ def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> Non
         assert r["depth_span"] > 0 and set(r["ms"]) == {"forward", "turn"}
         for kind, ms in r["ms"].items():
             assert 0.25 * one[kind] < ms < 6 * one[kind], (kind, r, one)
+
+
+@pytest.mark.slow
+def test_the_vec_env_part_times_grouped_envs_beside_one_env_a_process(monkeypatch) -> None:
+    from dataclasses import replace
+
+    from policies.learned.bench import bench_vec_env
+    from policies.learned.objectnav import CPU_DEFAULTS
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # the trainers' one core: two envs in one process
+    settings = replace(CPU_DEFAULTS, resolution=40)
+    row = bench_vec_env(settings, 2, blocks=2, block_steps=6, seed=0, substeps={"forward": 20, "turn": 14})
+    assert row["processes"] == 1 and row["env_steps"] == 24, row
+    rates = row["env_steps_per_s"], row["one_env_a_process_steps_per_s"]
+    assert all(r > 0 for r in rates), row
+    low, high = row["grouped_ratio_range"]
+    assert 0 < low <= row["grouped_over_one_env_a_process"] <= high, row

@@ -26,7 +26,7 @@ def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> No
     assert torch.get_num_threads() == before
 
 
-def test_the_heavy_phases_take_omp_num_threads_as_their_cap(monkeypatch) -> None:
+def test_the_trainers_take_omp_num_threads_as_their_cap(monkeypatch) -> None:
     import os
 
     from policies.learned.sb3_run import cores
@@ -34,7 +34,7 @@ def test_the_heavy_phases_take_omp_num_threads_as_their_cap(monkeypatch) -> None
     monkeypatch.setenv("OMP_NUM_THREADS", "1")
     assert cores() == 1
     monkeypatch.delenv("OMP_NUM_THREADS")
-    assert cores() == max(1, os.cpu_count() or 1)
+    assert cores() == len(os.sched_getaffinity(0))  # the cores this process may run on
 
 
 def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> None:
@@ -50,3 +50,15 @@ def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> No
     assert runs_code([{"run": "old"}, {"code": b}]) == {**b, "unrecorded": 1}
     assert runs_code([{"run": "old"}]) == {**invocation_code(), "unrecorded": 1, "stand_in": True}
     assert runs_code([]) == invocation_code()
+
+
+def test_several_envs_share_one_process_a_core(monkeypatch) -> None:
+    from policies.learned.sb3_run import vec_env
+    from tests.policies.learned.test_grouped_vec_env import _fns
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")  # the trainers' core count (`cores`)
+    env = vec_env(_fns(5), info_keywords=())
+    try:
+        assert [len(env.venv.remotes), env.num_envs] == [2, 5]
+    finally:
+        env.close()
