@@ -514,19 +514,33 @@ def objectnav_bench_block(data: dict) -> str:
         "once (one per core used), their rates summed: what bare MuJoCo itself reaches when the workers share "
         "the machine:",
         "",
-        "| workers | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range over blocks) "
-        "| bare MuJoCo, processes at once (steps/s) | vec env / that (median, range) |",
-        "|---|---|---|---|---|---|",
+        "| workers (envs) | processes | env steps/s | bare-MuJoCo floor (steps/s) | vec env / floor (median, range "
+        "over blocks) | bare MuJoCo, processes at once (steps/s) | vec env / that (median, range) |",
+        "|---|---|---|---|---|---|---|",
     ]
+    grouped = []
     for r in data["vec_env"]:
         lo, hi = r["ratio_range"]
         clo, chi = r["concurrent_ratio_range"]
+        if "one_env_a_process_steps_per_s" in r:
+            grouped.append(r)
         lines.append(
-            f"| {r['workers']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
+            f"| {r['workers']} | {r['processes']} | {r['env_steps_per_s']:.1f} | {r['raw_floor_steps_per_s']:.1f} | "
             f"{r['vec_env_over_raw_floor']:.2f} ({lo:.2f}-{hi:.2f}, {r['blocks']} blocks) | "
             f"{r['concurrent_floor_steps_per_s']:.1f} | {r['vec_env_over_concurrent_floor']:.2f} "
             f"({clo:.2f}-{chi:.2f}) |"
         )
+    for r in grouped:
+        glo, ghi = r["grouped_ratio_range"]
+        lines += [
+            "",
+            f"With {r['workers']} envs in {r['processes']} processes (each stepping its group one env after another, "
+            f"`GroupedSubprocVecEnv`), the same envs one a process (SB3's `SubprocVecEnv` layout), given the same "
+            f"moves in blocks beside them, ran {r['one_env_a_process_steps_per_s']:.1f} env steps/s: grouped over "
+            f"one a process {r['grouped_over_one_env_a_process']:.2f} (median over {r['blocks']} blocks, range "
+            f"{glo:.2f}-{ghi:.2f}). Their subprocesses held {r['workers_rss_mb']:.0f} MB of memory together "
+            f"against {r['one_env_a_process_rss_mb']:.0f} MB one env a process.",
+        ]
     lines += [
         "",
         "PPO learning with the same env (policy forward passes and updates included):",

@@ -298,6 +298,22 @@ class _ConcurrentFloor:
             conn.close()
 
 
+def _workers_rss_mb(venv) -> float | None:
+    """The resident memory (MB) of a vectorised env's subprocesses together, from /proc (None: in-process,
+    or not Linux)."""
+    processes = getattr(venv, "processes", None)
+    if not processes:
+        return None
+    total = 0.0
+    try:
+        for process in processes:
+            with open(f"/proc/{process.pid}/status") as f:
+                total += next(int(line.split()[1]) for line in f if line.startswith("VmRSS:")) / 1024
+    except (OSError, StopIteration):
+        return None
+    return round(total, 1)
+
+
 def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: int, substeps: dict[str, int]) -> dict:
     """The trainer's vectorised env with ``workers`` envs stepped with uniform random moves from a generator
     seeded with ``seed``, in ``blocks`` blocks of ``block_steps`` vec steps (after an untimed warm-up), each
@@ -334,6 +350,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 e.reset()
                 for a in warm_up:
                     e.step(a)
+            rss = [_workers_rss_mb(e.venv) for e in both]  # the houses built, the first frames drawn
             rates, floors, shares, spans, concurrent, grouping = [], [], [], [], [], []
             for b in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
@@ -376,12 +393,14 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
             "one_env_a_process_steps_per_s": round(float(np.median(apart_rate)), 1),
             "grouped_over_one_env_a_process": round(float(np.median(grouping)), 3),
             "grouped_ratio_range": [round(float(min(grouping)), 3), round(float(max(grouping)), 3)],
+            "one_env_a_process_rss_mb": rss[1],
         }
     else:
         apart_fields = {}
     return {
         "workers": workers,
         "processes": processes,
+        "workers_rss_mb": rss[0],  # the subprocesses' resident memory together (None: in-process)
         "env_steps": blocks * block_steps * workers,
         "env_steps_per_s": round(float(np.median(rates)), 1),
         "raw_floor_steps_per_s": round(float(np.median(floors)), 1),

@@ -89,5 +89,6 @@ def test_the_vec_env_part_times_grouped_envs_beside_one_env_a_process(monkeypatc
     assert row["processes"] == 1 and row["env_steps"] == 24, row
     rates = row["env_steps_per_s"], row["one_env_a_process_steps_per_s"]
     assert all(r > 0 for r in rates), row
+    assert row["workers_rss_mb"] > 0 and row["one_env_a_process_rss_mb"] > 0, row
     low, high = row["grouped_ratio_range"]
     assert 0 < low <= row["grouped_over_one_env_a_process"] <= high, row
