@@ -79,8 +79,8 @@ class EnvFactory:
 
 def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("success",), processes: int | None = None):
     """The envs of ``factories``: in-process for one; else in at most ``processes`` subprocesses (default:
-    `cores`), each stepping its group of consecutive envs one after another (`GroupedSubprocVecEnv`, groups as
-    even as lock-step wants; ``spawn``: a forked renderer deadlocks). A group pays one round of messages for
+    `usable_cores`), each stepping its group of consecutive envs one after another (`GroupedSubprocVecEnv`,
+    groups as even as lock-step wants; ``spawn``: a forked renderer deadlocks). A group pays one round of messages for
     all its envs, where `SubprocVecEnv` (one env a process) pays one an env (docs/design.md, "Training
     throughput")."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
@@ -91,7 +91,7 @@ def vec_env(factories: list[EnvFactory], info_keywords: tuple[str, ...] = ("succ
     if n == 1:
         venv = DummyVecEnv(factories)
     else:
-        venv = GroupedSubprocVecEnv(factories, processes or cores())
+        venv = GroupedSubprocVecEnv(factories, processes or usable_cores())
     return VecMonitor(venv, info_keywords=info_keywords)
 
 
@@ -312,14 +312,18 @@ def side_callback(
     return Side()
 
 
-def cores() -> int:
-    """The cores a trainer uses: torch threads for the heavy phases (policy updates, fits) and the vectorised
-    env's processes. ``OMP_NUM_THREADS`` where it is set (the usual cap, e.g. for test workers sharing the
-    cores), else the cores this process may run on."""
-    cap = os.environ.get("OMP_NUM_THREADS", "").strip()
-    if cap.isdigit():
-        return max(1, int(cap))
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the OS has one): the vectorised env's
+    processes. Not capped by ``OMP_NUM_THREADS``, which caps torch's threads a process (`cores`): a user who
+    sets it to 1 to keep torch off the env workers' cores still wants a process a core."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+def cores() -> int:
+    """Torch threads for the heavy phases (policy updates, fits): ``OMP_NUM_THREADS`` where it is set (the
+    usual cap, e.g. for test workers sharing the cores), else `usable_cores`."""
+    cap = os.environ.get("OMP_NUM_THREADS", "").strip()
+    return max(1, int(cap)) if cap.isdigit() else usable_cores()
 
 
 def phase_threads(update_threads: int | None = None):

@@ -80,10 +80,11 @@ def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> Non
 def test_the_vec_env_part_times_grouped_envs_beside_one_env_a_process(monkeypatch) -> None:
     from dataclasses import replace
 
+    from policies.learned import sb3_run
     from policies.learned.bench import bench_vec_env
     from policies.learned.objectnav import CPU_DEFAULTS
 
-    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # the trainers' one core: two envs in one process
+    monkeypatch.setattr(sb3_run, "usable_cores", lambda: 1)  # one core: two envs in one process
     settings = replace(CPU_DEFAULTS, resolution=40)
     row = bench_vec_env(settings, 2, blocks=2, block_steps=6, seed=0, substeps={"forward": 20, "turn": 14})
     assert row["processes"] == 1 and row["env_steps"] == 24, row

@@ -29,12 +29,12 @@ def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> No
 def test_the_trainers_take_omp_num_threads_as_their_cap(monkeypatch) -> None:
     import os
 
-    from policies.learned.sb3_run import cores
+    from policies.learned.sb3_run import cores, usable_cores
 
     monkeypatch.setenv("OMP_NUM_THREADS", "1")
     assert cores() == 1
     monkeypatch.delenv("OMP_NUM_THREADS")
-    assert cores() == len(os.sched_getaffinity(0))  # the cores this process may run on
+    assert cores() == usable_cores() == len(os.sched_getaffinity(0))  # the cores this process may run on
 
 
 def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> None:
@@ -53,11 +53,12 @@ def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> No
 
 
 def test_several_envs_share_one_process_a_core(monkeypatch) -> None:
-    from policies.learned.sb3_run import vec_env
+    from policies.learned import sb3_run
     from tests.policies.learned.test_grouped_vec_env import _fns
 
-    monkeypatch.setenv("OMP_NUM_THREADS", "2")  # the trainers' core count (`cores`)
-    env = vec_env(_fns(5), info_keywords=())
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # torch's cap, not the env processes'
+    monkeypatch.setattr(sb3_run, "usable_cores", lambda: 2)
+    env = sb3_run.vec_env(_fns(5), info_keywords=())
     try:
         assert [len(env.venv.remotes), env.num_envs] == [2, 5]
     finally:
