@@ -532,14 +532,19 @@ def objectnav_bench_block(data: dict) -> str:
         )
     for r in grouped:
         glo, ghi = r["grouped_ratio_range"]
+
+        def mb(value: float | None) -> str:
+            return "n/a" if value is None else f"{value:.0f} MB"
+
         lines += [
             "",
             f"With {r['workers']} envs in {r['processes']} processes (each stepping its group one env after another, "
-            f"`GroupedSubprocVecEnv`), the same envs one a process (SB3's `SubprocVecEnv` layout), given the same "
-            f"moves in blocks beside them, ran {r['one_env_a_process_steps_per_s']:.1f} env steps/s: grouped over "
-            f"one a process {r['grouped_over_one_env_a_process']:.2f} (median over {r['blocks']} blocks, range "
-            f"{glo:.2f}-{ghi:.2f}). Their subprocesses held {r['workers_rss_mb']:.0f} MB of memory together "
-            f"against {r['one_env_a_process_rss_mb']:.0f} MB one env a process.",
+            f"`GroupedSubprocVecEnv`), the same envs one a process ({r['one_env_a_process_processes']} processes, "
+            f"SB3's `SubprocVecEnv` layout), given the same moves in blocks beside them, ran "
+            f"{r['one_env_a_process_steps_per_s']:.1f} env steps/s (median over blocks); block by block, grouped "
+            f"over one a process: median {r['grouped_over_one_env_a_process']:.2f}, range {glo:.2f}-{ghi:.2f} over "
+            f"{r['blocks']} blocks. Memory of the subprocesses together (proportional set sizes): "
+            f"{mb(r['workers_pss_mb'])} grouped against {mb(r['one_env_a_process_pss_mb'])} one env a process.",
         ]
     lines += [
         "",

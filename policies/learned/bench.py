@@ -29,11 +29,12 @@ The machine is noisy: medians, and ratios of interleaved timings; run it alone.
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import replace
 
 import numpy as np
+
+from policies.learned.sb3_run import usable_cores
 
 
 def _one_house(settings, per_house: int) -> list:
@@ -298,18 +299,19 @@ class _ConcurrentFloor:
             conn.close()
 
 
-def _workers_rss_mb(venv) -> float | None:
-    """The resident memory (MB) of a vectorised env's subprocesses together, from /proc (None: in-process,
-    or not Linux)."""
+def _workers_pss_mb(venv) -> float | None:
+    """The memory (MB) of a vectorised env's subprocesses together: their proportional set sizes, from
+    /proc/PID/smaps_rollup, so the pages they share (torch's, MuJoCo's and the renderer's libraries) count
+    once in all rather than once a process as resident sizes would (None: in-process, or not Linux)."""
     processes = getattr(venv, "processes", None)
     if not processes:
         return None
     total = 0.0
     try:
         for process in processes:
-            with open(f"/proc/{process.pid}/status") as f:
-                total += next(int(line.split()[1]) for line in f if line.startswith("VmRSS:")) / 1024
-    except (OSError, StopIteration):
+            with open(f"/proc/{process.pid}/smaps_rollup") as f:
+                total += next(int(line.split()[1]) for line in f if line.startswith("Pss:")) / 1024
+    except (OSError, StopIteration, ValueError):
         return None
     return round(total, 1)
 
@@ -327,7 +329,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     from policies.learned.objectnav import vec_env
 
     s = replace(settings, workers=workers)
-    cores = os.cpu_count() or 1
+    cores = usable_cores()  # as the vectorised env counts them
     rng = np.random.default_rng(seed)
     raw = _RawFloor(s, substeps, seed)
     try:
@@ -337,11 +339,13 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
         raise
     episodes = _one_house(s, 20 * workers)
     try:
-        env, apart = _ppo_phase(vec_env(episodes, s), s), None
+        env, apart = vec_env(episodes, s), None
         try:
+            _ppo_phase(env, s)
             processes = len(getattr(env.venv, "remotes", [None]))  # one in-process DummyVecEnv, or the groups
             if workers > processes:
-                apart = _ppo_phase(vec_env(episodes, s, processes=workers), s)
+                apart = vec_env(episodes, s, processes=workers)
+                _ppo_phase(apart, s)
             # A single worker runs in-process (DummyVecEnv): its GL context is made current again after raw work.
             local = list(getattr(env.venv, "envs", []))
             both = (env,) if apart is None else (env, apart)
@@ -350,7 +354,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
                 e.reset()
                 for a in warm_up:
                     e.step(a)
-            rss = [_workers_rss_mb(e.venv) for e in both]  # the houses built, the first frames drawn
+            memory = [_workers_pss_mb(e.venv) for e in both]  # the houses built, the first frames drawn
             rates, floors, shares, spans, concurrent, grouping = [], [], [], [], [], []
             for b in range(blocks):
                 actions = rng.integers(0, 3, size=(block_steps, workers))
@@ -393,14 +397,15 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
             "one_env_a_process_steps_per_s": round(float(np.median(apart_rate)), 1),
             "grouped_over_one_env_a_process": round(float(np.median(grouping)), 3),
             "grouped_ratio_range": [round(float(min(grouping)), 3), round(float(max(grouping)), 3)],
-            "one_env_a_process_rss_mb": rss[1],
+            "one_env_a_process_processes": len(apart.venv.remotes),
+            "one_env_a_process_pss_mb": memory[1],
         }
     else:
         apart_fields = {}
     return {
         "workers": workers,
         "processes": processes,
-        "workers_rss_mb": rss[0],  # the subprocesses' resident memory together (None: in-process)
+        "workers_pss_mb": memory[0],  # the subprocesses' memory together (`_workers_pss_mb`; None: in-process)
         "env_steps": blocks * block_steps * workers,
         "env_steps_per_s": round(float(np.median(rates)), 1),
         "raw_floor_steps_per_s": round(float(np.median(floors)), 1),
@@ -453,7 +458,7 @@ def run_benchmark(
         bench_vec_env(settings, w, vec_blocks, max(1, vec_steps // (vec_blocks * w)), seed, substeps) for w in workers
     ]
     ppo = [bench_ppo(settings, w, rollouts) for w in workers]
-    cores = os.cpu_count() or 1
+    cores = usable_cores()
     raw_ms = {k: env[k]["raw_mujoco_ms"] for k in ("forward", "turn")}
     env_ms = {k: env[k]["env_step_ms"] for k in ("forward", "turn")}
     for row in ppo:

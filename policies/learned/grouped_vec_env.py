@@ -223,10 +223,12 @@ class GroupedSubprocVecEnv(VecEnv):
         if self.closed:
             return
         self.closed = True
+        deadline = time.monotonic() + CLOSE_TIMEOUT_S
         if self.waiting:  # a step was sent: take its answers (or the failure) before closing
             for remote in self.remotes:
                 try:
-                    remote.recv()
+                    if remote.poll(max(0.0, deadline - time.monotonic())):
+                        remote.recv()
                 except Exception:
                     pass
         for remote in self.remotes:
@@ -234,7 +236,6 @@ class GroupedSubprocVecEnv(VecEnv):
                 remote.send(("close", (), {}))
             except OSError:
                 pass
-        deadline = time.monotonic() + CLOSE_TIMEOUT_S
         for process in self.processes:
             process.join(timeout=max(0.0, deadline - time.monotonic()))
         for process in self.processes:

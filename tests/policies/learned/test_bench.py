@@ -2,6 +2,7 @@
 benchmark gives (speed targets are measured by the command, not asserted here)."""
 
 import json
+import multiprocessing
 
 import pytest
 
@@ -86,10 +87,10 @@ def test_the_vec_env_part_times_grouped_envs_beside_one_env_a_process(monkeypatc
 
     monkeypatch.setattr(sb3_run, "usable_cores", lambda: 1)  # one core: two envs in one process
     settings = replace(CPU_DEFAULTS, resolution=40)
+    before = set(multiprocessing.active_children())
     row = bench_vec_env(settings, 2, blocks=2, block_steps=6, seed=0, substeps={"forward": 20, "turn": 14})
-    assert row["processes"] == 1 and row["env_steps"] == 24, row
-    rates = row["env_steps_per_s"], row["one_env_a_process_steps_per_s"]
-    assert all(r > 0 for r in rates), row
-    assert row["workers_rss_mb"] > 0 and row["one_env_a_process_rss_mb"] > 0, row
-    low, high = row["grouped_ratio_range"]
-    assert 0 < low <= row["grouped_over_one_env_a_process"] <= high, row
+    assert not set(multiprocessing.active_children()) - before  # every env and floor process ended
+    assert row["processes"] == 1 and row["one_env_a_process_processes"] == 2 and row["env_steps"] == 24, row
+    assert row["workers_pss_mb"] > 0 and row["one_env_a_process_pss_mb"] > 0, row
+    # The separate layout's rate comes from the per-block ratios: grouped rate / ratio, a figure of its own.
+    assert row["one_env_a_process_steps_per_s"] != row["env_steps_per_s"], row

@@ -4,6 +4,7 @@ and errors raised in the parent; the ObjectNav env's frames are the same whether
 not."""
 
 import multiprocessing
+import os
 from functools import partial
 
 import gymnasium
@@ -52,6 +53,9 @@ class _Counter(gymnasium.Env):
 
     def refuse_oddly(self) -> None:
         raise _OddError("two", "arguments")
+
+    def die(self) -> None:
+        os._exit(3)
 
     def echo(self, method=None, args=None) -> tuple:
         return method, args
@@ -157,6 +161,17 @@ def test_indices_answer_in_the_callers_order_and_errors_reach_the_parent():
     finally:
         grouped.close()
     grouped.close()  # closing twice is harmless
+    assert not any(p.is_alive() for p in grouped.processes)
+
+
+def test_a_process_that_dies_is_an_error_naming_its_envs_and_close_still_ends():
+    grouped = GroupedSubprocVecEnv(_fns(4), processes=2)
+    try:
+        with pytest.raises(EOFError) as caught:
+            grouped.env_method("die", indices=[1])
+        assert any("envs 0..1" in note for note in caught.value.__notes__)
+    finally:
+        grouped.close()
     assert not any(p.is_alive() for p in grouped.processes)
 
 
