@@ -145,25 +145,25 @@ class RoomCulling:
             self.last_visible = set(range(len(self._rects)))
             return np.zeros(0, dtype=np.int64)
         self.last_visible = set(rooms)
+        spans = [(room, lo, hi) for room, seen in rooms.items() for lo, hi in seen]
+        room_of = np.array([r for r, _, _ in spans])
+        # Only a geom of a seen room can be drawn: the bearings below are worked out for those alone, so the
+        # cost follows the rooms in view rather than the house (the same geoms hidden as testing them all).
+        near = np.nonzero(self._touches[:, room_of].any(axis=1))[0]
         # Each geom's bearings from the camera: the span of its bounding box's corners, or all round when
         # the box holds the camera or spans the direction behind it.
-        rel = self._corners - xy[None, None, :]
+        rel = self._corners[near] - xy[None, None, :]
         ang = np.arctan2(rel[..., 1], rel[..., 0]) - yaw
         ang = (ang + math.pi) % (2 * math.pi) - math.pi
         amin, amax = ang.min(axis=1), ang.max(axis=1)
-        holds = (
-            (self._lo[:, 0] <= xy[0])
-            & (xy[0] <= self._hi[:, 0])
-            & (self._lo[:, 1] <= xy[1])
-            & (xy[1] <= self._hi[:, 1])
-        )
+        box_lo, box_hi = self._lo[near], self._hi[near]
+        holds = (box_lo[:, 0] <= xy[0]) & (xy[0] <= box_hi[:, 0]) & (box_lo[:, 1] <= xy[1]) & (xy[1] <= box_hi[:, 1])
         everywhere = holds | (amax - amin > math.pi)
-        spans = [(room, lo, hi) for room, seen in rooms.items() for lo, hi in seen]
-        room_of = np.array([r for r, _, _ in spans])
         lo = np.array([v for _, v, _ in spans]) - _MARGIN
         hi = np.array([v for _, _, v in spans]) + _MARGIN
         overlaps = everywhere[:, None] | ((amin[:, None] <= hi[None, :]) & (amax[:, None] >= lo[None, :]))
-        drawn = (self._touches[:, room_of] & overlaps).any(axis=1)
+        drawn = np.zeros(len(self._geoms), dtype=bool)
+        drawn[near] = (self._touches[near][:, room_of] & overlaps).any(axis=1)
         return self._geoms[~drawn]
 
     def render_culled(self, model: mujoco.MjModel, hide: np.ndarray, render) -> None:

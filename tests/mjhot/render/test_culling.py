@@ -75,3 +75,23 @@ def test_geom_groups_are_restored_after_a_culled_render():
         camera.culling.render_culled(model, hide, fails)
     assert np.array_equal(model.geom_group, before)  # and back after a failing render too
     env.close()
+
+
+def test_every_geom_of_the_rooms_out_of_view_is_hidden():
+    """The bearing test runs only on the geoms of rooms in view: the rest are hidden without it."""
+    env = make_roam_env(5, "medium", camera=CameraConfig(width=64, height=64))
+    env.reset()
+    task, physics = env.task, env.physics
+    camera, culling = task.robot.camera, task.robot.camera.culling
+    model, data = physics.model.ptr, physics.data.ptr
+    rng = np.random.default_rng(1)
+    out_of_view_rooms = 0
+    for x, y, yaw in _poses(task.house, rng, 15, 3):
+        task.robot.place(physics, x, y, yaw)
+        hidden = set(culling.hidden(model, data, camera._camera.fixedcamid, 90.0, 1.0).tolist())
+        seen = sorted(culling.last_visible)
+        elsewhere = culling._geoms[~culling._touches[:, seen].any(axis=1)]
+        out_of_view_rooms += len(elsewhere) > 0
+        assert set(elsewhere.tolist()) <= hidden, f"a geom of a room out of view drawn at ({x:.2f}, {y:.2f})"
+    assert out_of_view_rooms > 10  # the poses left rooms out of view
+    env.close()
