@@ -98,18 +98,18 @@ def test_groups_are_as_even_as_lock_step_wants():
 
 
 def test_steps_as_the_same_envs_in_process_and_one_a_process():
-    ref, apart = DummyVecEnv(_fns(5)), SubprocVecEnv(_fns(5), start_method="spawn")
-    grouped = GroupedSubprocVecEnv(_fns(5), processes=2)
+    ref, apart = DummyVecEnv(_fns(3)), SubprocVecEnv(_fns(3), start_method="spawn")
+    grouped = GroupedSubprocVecEnv(_fns(3), processes=2)  # groups of 2 and 1
     try:
         assert len(grouped.remotes) == 2
         for venv in (ref, apart, grouped):
             venv.seed(7)
-            venv.set_options([{"k": i} for i in range(5)])
+            venv.set_options([{"k": i} for i in range(3)])
         first = ref.reset()
         for venv in (apart, grouped):
             _same(first, venv.reset())
             assert list(venv.reset_infos) == list(ref.reset_infos)
-        actions = np.random.default_rng(0).integers(0, 3, size=(30, 5))
+        actions = np.random.default_rng(0).integers(0, 3, size=(30, 3))
         ended = 0
         for a in actions:
             obs_r, rew_r, done_r, info_r = ref.step(a)
@@ -121,7 +121,7 @@ def test_steps_as_the_same_envs_in_process_and_one_a_process():
             _same(rew_r, rew_s.astype(np.float32))  # SubprocVecEnv stacks Python floats into float64
             _same(done_r, done_g)
             _same(done_r, done_s)
-            assert len(info_r) == len(info_s) == len(info_g) == 5
+            assert len(info_r) == len(info_s) == len(info_g) == 3
             for ir, i_s, ig in zip(info_r, info_s, info_g, strict=True):
                 _same(ir, ig)  # the terminal observation of an ended episode included
                 _same(ir, i_s)
@@ -183,25 +183,25 @@ def test_an_env_that_cannot_be_built_is_an_error_at_construction():
     assert not set(multiprocessing.active_children()) - before  # no process left behind
 
 
-def test_objectnav_frames_are_the_same_in_one_process_and_in_two():
+def test_objectnav_frames_are_the_same_for_envs_sharing_a_process_and_for_each_alone():
     from policies.learned import objectnav as on
     from policies.learned.sb3_run import EnvFactory
 
     settings = on.ObjectNavTrainSettings(train="train_mini", houses=1, per_house=4, max_steps=8, resolution=40)
     episodes = on._episodes(settings.train, settings.per_house, settings.seed, houses=1)
-
-    def factories() -> list:
-        return [EnvFactory(on.make_env, episodes[i::2], settings, i) for i in range(2)]
-
-    together, apart = GroupedSubprocVecEnv(factories(), processes=1), GroupedSubprocVecEnv(factories(), processes=2)
+    factories = [EnvFactory(on.make_env, episodes[i::2], settings, i) for i in range(2)]
+    actions = np.random.default_rng(0).integers(0, 3, size=(12, 2))
+    together = GroupedSubprocVecEnv(factories, processes=1)  # both envs in one subprocess
     try:
-        _same(together.reset(), apart.reset())
-        for a in np.random.default_rng(0).integers(0, 3, size=(12, 2)):
-            (obs_t, rew_t, done_t, _), (obs_a, rew_a, done_a, _) = together.step(a), apart.step(a)
-            _same(obs_t, obs_a)
-            _same(rew_t, rew_a)
-            _same(done_t, done_a)
-        assert obs_t["robot/rgb"].std() > 5  # frames were drawn
+        shared = [together.reset()] + [together.step(a)[0] for a in actions]
     finally:
         together.close()
-        apart.close()
+    for i, factory in enumerate(factories):  # each env alone, here
+        alone = DummyVecEnv([factory])
+        try:
+            frames = [alone.reset()] + [alone.step(a[i : i + 1])[0] for a in actions]
+        finally:
+            alone.close()
+        for mine, theirs in zip(frames, shared, strict=True):
+            _same(mine, {k: v[i : i + 1] for k, v in theirs.items()})
+    assert shared[-1]["robot/rgb"].std() > 5  # frames were drawn
