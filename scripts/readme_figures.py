@@ -530,12 +530,12 @@ def objectnav_bench_block(data: dict) -> str:
             f"{r['concurrent_floor_steps_per_s']:.1f} | {r['vec_env_over_concurrent_floor']:.2f} "
             f"({clo:.2f}-{chi:.2f}) |"
         )
+
+    def mb(value: float | None) -> str:
+        return "n/a" if value is None else f"{value:.0f} MB"
+
     for r in grouped:
         glo, ghi = r["grouped_ratio_range"]
-
-        def mb(value: float | None) -> str:
-            return "n/a" if value is None else f"{value:.0f} MB"
-
         lines += [
             "",
             f"With {r['workers']} envs in {r['processes']} processes (each stepping its group one env after another, "
