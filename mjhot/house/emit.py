@@ -62,11 +62,20 @@ def world_settings_xml(center: tuple[float, float, float] = (0.0, 0.0, 0.0), ext
 
     MuJoCo scales the near and far planes by the model extent: extent 10 with znear 0.002 / zfar 3 gives
     2 cm and 30 m, so a wall 0.3 m ahead stays visible in a 45 m house.
+
+    The sleep flag is on for what comes with it: MuJoCo poses the static geoms (the world body's, every
+    wall and piece of furniture) once instead of in every substep's kinematics, which in a large house cost
+    more than the rest of the substep's kinematics together. Nothing here can fall asleep: the robot's tree
+    never sleeps (it is actuated, and its MJCF says so), the props are mocap bodies, which count as awake,
+    and there is no other moving body. So every substep, contact and frame is the same as without the flag
+    (tests/mjhot/house/test_emit.py).
     """
     return "\n".join(
         [
             '  <compiler angle="radian" autolimits="true"/>',
-            '  <option timestep="0.01" integrator="implicitfast" cone="pyramidal" noslip_iterations="0"/>',
+            '  <option timestep="0.01" integrator="implicitfast" cone="pyramidal" noslip_iterations="0">',
+            '    <flag sleep="enable"/>',
+            "  </option>",
             f'  <statistic extent="{_f(extent)}" center="{_v(center)}"/>',
             "  <visual>",
             '    <global offwidth="1024" offheight="768"/>',

@@ -34,7 +34,9 @@
   </asset>
 
   <worldbody>
-    <body name="base" childclass="diffdrive">
+    <!-- sleep="never": the house enables MuJoCo's sleeping for its static geoms, and the robot must be
+         simulated in every substep (an actuated tree never sleeps anyway; this says it outright). -->
+    <body name="base" childclass="diffdrive" sleep="never">
       <!-- A wheeled base on a flat floor: it slides in x, y, z and turns about z, but cannot roll or pitch.
            With a free joint, bumping a chair back at 0.7 m tipped the 1 m body back 5 degrees (the push
            times its height beats the weight times the caster lever), and caster impacts made it hop. -->
