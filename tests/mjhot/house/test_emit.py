@@ -32,25 +32,12 @@ def _static_geom_follows_its_model_pose(env) -> bool:
         m.geom_pos[g, 0] -= 1.0
 
 
-def test_the_house_poses_its_static_geoms_once_and_the_robot_never_sleeps():
-    env = _roam(sleep=True)
-    try:
-        m = env.physics.model.ptr
-        assert m.opt.enableflags & SLEEP
-        assert m.ntree == 1 and int(m.tree_sleep_policy[0]) == int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER)
-        assert not _static_geom_follows_its_model_pose(env)
-    finally:
-        env.close()
-    env = _roam(sleep=False)
-    try:
-        assert _static_geom_follows_its_model_pose(env)  # the probe tells the two apart
-    finally:
-        env.close()
-
-
-def test_steps_and_frames_are_the_same_as_without_sleeping():
+def test_static_geoms_are_posed_once_and_steps_and_frames_are_the_same_as_without_sleeping():
     envs = [_roam(sleep=True), _roam(sleep=False)]
     try:
+        m = envs[0].physics.model.ptr
+        assert m.opt.enableflags & SLEEP
+        assert m.ntree == 1 and int(m.tree_sleep_policy[0]) == int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER)
         rng = np.random.default_rng(0)
         for _ in range(40):
             move = int(Move.FORWARD if rng.uniform() < 0.6 else Move(int(rng.integers(1, 3))))
@@ -61,6 +48,9 @@ def test_steps_and_frames_are_the_same_as_without_sleeping():
             for key in ("robot/rgb", "robot/depth"):
                 np.testing.assert_array_equal(steps[0].observation[key], steps[1].observation[key])
             assert int(a.tree_asleep[0]) < 0  # awake
+        # What the flag changes: a wall moved in the model is not re-posed with it, and is without it.
+        assert not _static_geom_follows_its_model_pose(envs[0])
+        assert _static_geom_follows_its_model_pose(envs[1])
     finally:
         for env in envs:
             env.close()
