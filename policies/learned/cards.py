@@ -379,6 +379,18 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
     series["val success"] = [r["success"] for r in val]
     xs["val progress"] = xs["val success"] = [r["steps"] for r in val]
     maps = " + ".join(m.split("/")[-1] for m in spec.maps) or "none"
+    # How val was measured: one rule for every row, or (a card measured again by `mjhot train <baseline>
+    # --remeasure`, flat_train.remeasure) the run's rule for its rows and the shipped weights' own.
+    run_rule = card.get("val_actions", "the most probable action")
+    shipped_rule = card.get("val_shipped_actions", run_rule)
+    val_rule, run_tag, shipped_tag = run_rule, "", ""
+    if shipped_rule != run_rule:
+        again = card.get("remeasured", {})
+        val_rule = (
+            f"the run's rows with {run_rule}; the shipped weights' row with {shipped_rule}, measured again by "
+            f"`{again.get('command', '?')}` ({again.get('when', '?')}, code {str(again.get('commit'))[:7]})"
+        )
+        run_tag, shipped_tag = f", {run_rule}", f", {shipped_rule.split(' from ')[0]}"
     if spec.images:
         inputs = (
             f"{s['resolution']} x {s['resolution']} px RGB-D (the paper: 256 x 256), hand and goal state, previous "
@@ -411,8 +423,7 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
         f"- Train episodes: `{s['train']}` (train split, default level), each cut at {s['max_steps']} steps "
         "(the benchmark's T is 2,500)",
         f"- Val episodes: the first episode of each of {len(card['val_houses'])} houses of `{s['val']}` "
-        f"({', '.join(card['val_houses'])}), {card.get('val_actions', 'the most probable action')}, cut at "
-        f"{s['max_steps']} steps",
+        f"({', '.join(card['val_houses'])}), {val_rule}, cut at {s['max_steps']} steps",
         f"- Machine: {card.get('machine', {}).get('machine')}; code: {_code_text(code)}",
         "",
         "## Quality on val",
@@ -423,8 +434,8 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
             f"| {who} | {r['steps']:,} | {r['episodes']} | {r['success']:.3f} | {r['progress']:.3f} "
             f"| {r['spl']:.3f} | {r['picked']:.2f} | {r['mean_steps']:.1f} |"
             for who, r in (
-                ("the run's float32 weights (the curve below)", card["val"]),
-                ("the shipped float16 weights", card["val_shipped"]),
+                (f"the run's float32 weights (the curve below){run_tag}", card["val"]),
+                (f"the shipped float16 weights{shipped_tag}", card["val_shipped"]),
             )
         ],
         "",
@@ -439,7 +450,8 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_shipped", "val_curve")
-    _write_record(card, spec.name, (*keys, "settings"), checkpoint, path)
+    again = tuple(k for k in ("val_actions", "val_shipped_actions", "remeasured") if k in card)
+    _write_record(card, spec.name, (*keys, *again, "settings"), checkpoint, path)
 
 
 def write_baselines_curve(cards: dict[str, dict], path: Path) -> None:

@@ -258,7 +258,7 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
         "val_curve": val,
         "train_curve": curve,
         "val_houses": [f"{e.house_size} {e.house_seed}" for e in val_eps],
-        "val_actions": "actions sampled from a generator seeded by the run's seed",  # cards before: the argmax
+        "val_actions": SAMPLED,  # of every row (the cards before measured the argmax: see remeasure)
         "minutes": sb3_run.minutes(out),
         "runs": jsonl(out / "runs.jsonl"),
         "code": sb3_run.runs_code(jsonl(out / "runs.jsonl")),
@@ -271,6 +271,54 @@ def export(out: str | Path, command: str, card_path: Path | None, dest: Path | N
 
         write_flat_card(card, dest, Path(card_path))
     return dest
+
+
+SAMPLED = "actions sampled from a generator seeded by the run's seed"
+ARGMAX = "the most probable action"  # what cards exported before the baselines sampled measured
+
+
+def remeasure(baseline: str, command: str, card_path: Path | None, checkpoint: str | Path | None = None) -> Path:
+    """Measure a shipped checkpoint's val figures again as its agent acts (actions sampled from the run's
+    seeded generator), with no run folder: the cards exported before the flat baselines sampled measured the
+    most probable action. The card's ``val_shipped`` row is replaced and says how it was measured
+    (``val_shipped_actions``, ``remeasured``: the command, machine and code); the run's own rows (its float32
+    weights, the learning curve) keep the rule they were measured with. The weights are written back
+    unchanged, tensor for tensor; only the card in the file changes."""
+    import torch
+
+    from mjhot.bench.common import code_version
+    from policies.learned import sb3_run, store
+
+    path = store.resolve(baseline, checkpoint)
+    actor, card = store.load(baseline, path)
+    if card.get("settings", {}).get("baseline") != baseline:
+        raise ValueError(
+            f"{path}'s card names no {baseline} training run: export it from one with `mjhot train {baseline} --export`"
+        )
+    run = FlatTrainSettings(**card["settings"])
+    val_eps = val_episodes(run)
+    houses = [f"{e.house_size} {e.house_seed}" for e in val_eps]
+    if houses != card["val_houses"]:
+        raise ValueError(
+            f"{path}'s card was measured on val houses {card['val_houses']}, {run.val} now gives {houses}: "
+            f"the val set changed since; retrain and export with `mjhot train {baseline} --export`"
+        )
+    packed = torch.load(path, map_location="cpu", weights_only=True)
+    card.setdefault("val_actions", ARGMAX)  # the rule of the run's rows (absent on cards that predate it)
+    card["val_shipped"] = {"steps": int(card["steps"]), **evaluate_model(actor, val_eps, run)}
+    card["val_shipped_actions"] = SAMPLED
+    version = code_version()
+    card["remeasured"] = {
+        "command": command,
+        **sb3_run.card_machine(),
+        **{k: version[k] for k in ("commit", "dirty", "code_id")},
+    }
+    store.save(path, {**packed, "card": card})
+    if card_path is not None:
+        from policies.learned.cards import write_flat_card
+
+        write_flat_card(card, path, Path(card_path))
+    return path
 
 
 def build_parser(baseline: str = "nomap") -> argparse.ArgumentParser:
@@ -286,12 +334,32 @@ def build_parser(baseline: str = "nomap") -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="run folder (default runs/train/<baseline>); a rerun resumes")
     p.add_argument("--fresh", action="store_true", help="start over instead of resuming")
     p.add_argument("--export", action="store_true", help="ship the finished policy in the package, with its card")
-    p.add_argument("--card", default=f"docs/models/{baseline}.md", help="card path for --export")
+    p.add_argument("--card", default=f"docs/models/{baseline}.md", help="card path for --export and --remeasure")
+    p.add_argument(
+        "--remeasure",
+        action="store_true",
+        help="train nothing: measure the shipped checkpoint (or --checkpoint) on its card's val episodes again, "
+        "actions sampled as the agent acts, and rewrite its card (the weights stay as they are)",
+    )
+    p.add_argument("--checkpoint", default=None, help="for --remeasure: a checkpoint other than the shipped one")
     return p
 
 
 def main(baseline: str, argv: list[str] | None = None) -> int:
-    args = build_parser(baseline).parse_args(sys.argv[2:] if argv is None else argv)
+    argv = sys.argv[2:] if argv is None else argv
+    args = build_parser(baseline).parse_args(argv)
+    if args.remeasure:
+        import shlex
+
+        if args.checkpoint is not None and args.card == f"docs/models/{baseline}.md":
+            raise SystemExit(
+                f"--remeasure --checkpoint {args.checkpoint}: name its card with --card (default: the shipped card)"
+            )
+
+        path = remeasure(baseline, shlex.join(["mjhot", "train", baseline, *argv]), Path(args.card), args.checkpoint)
+        card = json.loads(Path(args.card).with_suffix(".json").read_text())
+        print(json.dumps({"remeasured": str(path), "card": args.card, "val_shipped": card["val_shipped"]}, indent=2))
+        return 0
     values = {k: v for k, v in vars(args).items() if k in FlatTrainSettings.__dataclass_fields__}
     settings = FlatTrainSettings(baseline=baseline, **values)
     out = args.out or f"runs/train/{baseline}"
@@ -299,7 +367,7 @@ def main(baseline: str, argv: list[str] | None = None) -> int:
     if args.export and summary["finished"]:
         import shlex
 
-        command = shlex.join(["mjhot", "train", baseline, *(sys.argv[2:] if argv is None else argv)])
+        command = shlex.join(["mjhot", "train", baseline, *argv])
         summary["exported"] = str(export(out, command, Path(args.card)))
         summary["card"] = args.card
     print(json.dumps({**summary, "settings": asdict(settings)}, indent=2))

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from torch import nn
 
 from policies.learned import baselines as bl
+from policies.learned import store
 from policies.learned.models import FlatActor
 
 
@@ -101,6 +102,24 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
     assert "actions sampled" in (tmp_path / "card.md").read_text()  # val measured as the agent acts
     from_store = bl.OracleMapOccObjAgent(checkpoint=str(shipped))
     assert from_store.card["steps"] == 96
+
+    # --remeasure: a card exported before the baselines sampled (no val_actions) gets its shipped row measured
+    # again as the agent acts, the same figures the export measured; the weights are written back unchanged.
+    packed = torch.load(shipped, weights_only=True)
+    old = {k: v for k, v in packed["card"].items() if k != "val_actions"}
+    old["val_shipped"] = {**old["val_shipped"], "success": -1.0}  # a stale figure, to be replaced
+    store.save(shipped, {**packed, "card": old})
+    ft.remeasure("oraclemap-occobj", "mjhot train oraclemap-occobj --remeasure (test)", tmp_path / "again.md", shipped)
+    again = torch.load(shipped, weights_only=True)
+    assert again["state_dict"].keys() == packed["state_dict"].keys()
+    assert all(torch.equal(v, packed["state_dict"][k]) for k, v in again["state_dict"].items())
+    assert again["card"]["val_shipped"] == record["val_shipped"]
+    assert again["card"]["val_actions"] == ft.ARGMAX and again["card"]["val_shipped_actions"] == ft.SAMPLED
+    text = (tmp_path / "again.md").read_text()
+    assert "the run's rows with the most probable action" in text and "--remeasure (test)" in text
+    store.save(shipped, {**again, "card": {**again["card"], "val_houses": ["small 1"]}})
+    with pytest.raises(ValueError, match="the val set changed since"):
+        ft.remeasure("oraclemap-occobj", "x", None, shipped)
 
     # The agent's most probable action is SB3's deterministic one, step after step (the LSTM state carried
     # alike); sampled, two agents seeded alike act alike, and a different seed acts otherwise somewhere.
