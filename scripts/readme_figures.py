@@ -568,6 +568,10 @@ def objectnav_bench_block(data: dict) -> str:
     return "\n".join(lines)
 
 
+# The per-frame networks mjhot bench htp times alone, by checkpoint name.
+NETWORK_LABELS = {"closeness": "F_O", "exploration": "the exploration CNN", "autoencoder": "F_A"}
+
+
 def htp_bench_block(data: dict) -> str:
     rows = data["agents"]
     first = next(iter(rows.values()))
@@ -577,14 +581,17 @@ def htp_bench_block(data: dict) -> str:
         f"houses of `{data['setup']['dataset']}`, beside env.step (physics + one RGB-D render) in the same run "
         f"(target: agent / env at most {data['target']['agent_over_env_median_max']:g}).",
         "",
-        "| variant | agent call median (ms) | p90 | p99 | env.step median (ms) | agent / env (median) |",
-        "|---|---|---|---|---|---|",
+        "| variant | agent call median (ms) | p90 | p99 | env.step median (ms) | agent / env (median) "
+        "| its per-frame networks alone (ms) | networks alone / env |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, r in rows.items():
         a, e = r["agent_call_ms"], r["env_step_ms"]
+        nets = [n for n in r["networks_ms"] if n != "input"]
+        alone = f"{r['networks_floor_ms']:.1f} ({', '.join(NETWORK_LABELS[n] for n in nets)} and their input)"
         lines.append(
             f"| {name} | {a['median']:.1f} | {a['p90']:.1f} | {a['p99']:.1f} | {e['median']:.1f} | "
-            f"{r['agent_over_env_median']:.2f} |"
+            f"{r['agent_over_env_median']:.2f} | {alone if nets else 'none'} | {r['networks_floor_over_env']:.2f} |"
         )
     stages = list(first["stages_ms"])
     lines += [

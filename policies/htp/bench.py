@@ -8,6 +8,12 @@ graph, frontiers, scoring, acting) from the agent's profiler; the learned networ
 stage (F_O's closeness, F_A's node feature) and the scoring stage (the exploration CNN, the GCN). Beside
 each, the cost of the same steps in the simulator alone (``env.step``: physics substeps plus one RGB-D
 render), measured in the same run.
+
+Right after each variant's run, the per-frame networks it runs (F_O, the exploration CNN, F_A; not the GCN,
+whose pass is over the graph) are timed alone on frames of that run: the frame's resize and scaling to each
+network's input once, then each network's forward pass. Their sum (``networks_floor_ms``) is what every step of
+that variant costs before any of its other work, and its ratio to the env step (``networks_floor_over_env``) a
+floor under ``agent_over_env_median``.
 """
 
 from __future__ import annotations
@@ -88,6 +94,7 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
     env_s: list[float] = []
     stages: dict[str, list[float]] = {}
     played = []
+    frames: list[tuple[np.ndarray, np.ndarray]] = []  # every FRAME_EVERY-th observation, for _time_networks
     agent: HTPAgent | None = None
     info = None
     for ep in episodes:
@@ -104,6 +111,8 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
         n = 0
         try:
             while not ts.last() and n < steps:
+                if n % FRAME_EVERY == 0:
+                    frames.append((np.array(ts.observation["robot/rgb"]), np.array(ts.observation["robot/depth"])))
                 t0 = time.perf_counter()
                 action = agent(ts)
                 t1 = time.perf_counter()
@@ -132,6 +141,8 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
         )
     assert agent is not None and info is not None
     cfg = agent.config
+    networks = _time_networks(_frame_networks(agent), frames)
+    floor = sum(v["median"] for v in networks.values()) / 1e3 if networks else 0.0
     return {
         "description": f"{type(agent).__name__}: scorer {_slot(cfg.scorer)}, closeness {_slot(cfg.closeness)}, "
         f"encoder {_slot(cfg.encoder)}, object_nav {_slot(cfg.object_nav)}, planner {_slot(cfg.planner)}",
@@ -140,8 +151,60 @@ def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
         "env_step_ms": _ms(env_s),
         "agent_over_env_median": round(float(np.median(agent_s) / np.median(env_s)), 3),
         "stages_ms": {k: _ms(v) for k, v in stages.items()},
+        "networks_ms": networks,
+        "networks_floor_ms": round(floor * 1e3, 3),
+        "networks_floor_over_env": round(float(floor / np.median(env_s)), 3),
         "episodes": played,
     }
+
+
+FRAME_EVERY = 10  # the networks are timed on every 10th frame of a variant's run
+
+
+def _frame_networks(agent) -> dict:
+    """The networks ``agent`` runs on every frame, by checkpoint name, each as (`FrameModel`, its forward):
+    F_O (a learned closeness source), the exploration CNN (a CNN scorer) and F_A (an auto-encoder encoder, run
+    only for a scorer that reads node features, as `HTPAgent.step` does)."""
+    from policies.learned.infer import FrameModel
+
+    found = {}
+    for module, forward in (
+        (agent.closeness_source, "forward"),
+        (agent.scorer, "forward"),
+        (agent.encoder, "encode" if getattr(agent.scorer, "reads_features", False) else None),
+    ):
+        net = getattr(module, "net", None)
+        if forward and isinstance(net, FrameModel):
+            found[net.name] = (net, getattr(net.model, forward))
+    return found
+
+
+def _time_networks(networks: dict, frames: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, dict[str, float]]:
+    """Per frame: the input (resize and scaling, once per resolution, as the agent's modules share it) and
+    each network's forward pass on it, one thread, as `FrameModel` runs them."""
+    if not networks:
+        return {}
+    import torch
+
+    from policies.learned.frames import frame_input, network_input
+
+    samples: dict[str, list[float]] = {"input": [], **{name: [] for name in networks}}
+    with torch.inference_mode():
+        for rgb, depth in frames:
+            inputs, prep = {}, 0.0
+            for net, _ in networks.values():
+                if net.resolution not in inputs:
+                    t0 = time.perf_counter()
+                    inputs[net.resolution] = torch.from_numpy(
+                        network_input(*frame_input(rgb, depth, net.resolution))[None]
+                    )
+                    prep += time.perf_counter() - t0
+            samples["input"].append(prep)
+            for name, (net, forward) in networks.items():
+                t0 = time.perf_counter()
+                forward(inputs[net.resolution])
+                samples[name].append(time.perf_counter() - t0)
+    return {name: _ms(v) for name, v in samples.items()}
 
 
 def _slot(spec) -> str:
