@@ -588,7 +588,8 @@ def htp_bench_block(data: dict) -> str:
     for name, r in rows.items():
         a, e = r["agent_call_ms"], r["env_step_ms"]
         nets = [n for n in r["networks_ms"] if n != "input"]
-        alone = f"{r['networks_floor_ms']:.1f} ({', '.join(NETWORK_LABELS[n] for n in nets)} and their input)"
+        its = "its" if len(nets) == 1 else "their"
+        alone = f"{r['networks_floor_ms']:.1f} ({', '.join(NETWORK_LABELS[n] for n in nets)} and {its} input)"
         lines.append(
             f"| {name} | {a['median']:.1f} | {a['p90']:.1f} | {a['p99']:.1f} | {e['median']:.1f} | "
             f"{r['agent_over_env_median']:.2f} | {alone if nets else 'none'} | {r['networks_floor_over_env']:.2f} |"

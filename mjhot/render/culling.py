@@ -149,7 +149,8 @@ class RoomCulling:
         room_of = np.array([r for r, _, _ in spans])
         # Only a geom of a seen room can be drawn: the bearings below are worked out for those alone, so the
         # cost follows the rooms in view rather than the house (the same geoms hidden as testing them all).
-        near = np.nonzero(self._touches[:, room_of].any(axis=1))[0]
+        touches = self._touches[:, room_of]  # (geoms, spans): the geom lies in the span's room
+        near = np.nonzero(touches.any(axis=1))[0]
         # Each geom's bearings from the camera: the span of its bounding box's corners, or all round when
         # the box holds the camera or spans the direction behind it.
         rel = self._corners[near] - xy[None, None, :]
@@ -163,7 +164,7 @@ class RoomCulling:
         hi = np.array([v for _, _, v in spans]) + _MARGIN
         overlaps = everywhere[:, None] | ((amin[:, None] <= hi[None, :]) & (amax[:, None] >= lo[None, :]))
         drawn = np.zeros(len(self._geoms), dtype=bool)
-        drawn[near] = (self._touches[near][:, room_of] & overlaps).any(axis=1)
+        drawn[near] = (touches[near] & overlaps).any(axis=1)
         return self._geoms[~drawn]
 
     def render_culled(self, model: mujoco.MjModel, hide: np.ndarray, render) -> None:
