@@ -837,6 +837,10 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "a1": (_glob("docs/results/a1_*.json"), _many(a1_block)),
     "k-sweep": (_file("docs/results/k_sweep.json"), _one(k_sweep_block, "docs/results/k_sweep.json")),
     "paired": (_file("docs/results/paired_standard.json"), _one(paired_block, "docs/results/paired_standard.json")),
+    "paired-large": (
+        _file("docs/results/paired_large_default.json"),
+        _one(paired_block, "docs/results/paired_large_default.json"),
+    ),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),
     "models": (_glob("docs/models/*.json"), _many(models_block)),
