@@ -12,6 +12,11 @@ seeded): its interval widens where a house favours one agent throughout.
 
     python scripts/paired_variants.py [--agents htp-nearest-paper htp-gcn htp-cnn] [--dataset standard]
         [--stride 2] [--workers 2] [--runs runs/standard_stride2] [--out docs/results/paired_standard.json]
+        [--variant LABEL AGENT KWARGS_JSON ...]
+
+``--variant`` adds an agent configured by keyword arguments (what ``mjhot evaluate --agent-kwargs`` takes)
+under its own label, e.g. HTP with the privileged oracle scorer, an upper bound for the scorer slot:
+``--variant htp-oracle-scorer htp '{"config": {"preset": "nearest_paper", "scorer": "oracle"}}'``.
 
 A rerun resumes the evaluations in ``--runs`` (``<runs>/<agent>``; a resumed evaluation refuses other code).
 The test split is for reporting: nothing here is tuned.
@@ -81,14 +86,39 @@ def same_episodes(order: dict[str, list[str]]) -> list[str]:
     return ids
 
 
-def run(agents: list[str], dataset: str, stride: int, workers: int, runs: Path, command: str) -> tuple:
-    """Evaluate (or resume) each agent; (summary rows, per-episode figures by agent, episode ids, houses)."""
+def parse_variants(given: list[list[str]]) -> dict[str, tuple[str, dict]]:
+    """``--variant LABEL AGENT KWARGS_JSON`` triples -> {label: (agent, keyword arguments)}."""
+    variants = {}
+    for label, name, text in given:
+        try:
+            kwargs = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"--variant {label}: KWARGS_JSON is not JSON ({e})") from None
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"--variant {label}: KWARGS_JSON must be a JSON object of keyword arguments")
+        variants[label] = (name, kwargs)
+    return variants
+
+
+def run(
+    agents: list[str],
+    dataset: str,
+    stride: int,
+    workers: int,
+    runs: Path,
+    command: str,
+    variants: dict[str, tuple[str, dict]] | None = None,
+) -> tuple:
+    """Evaluate (or resume) each agent; (summary rows, per-episode figures by agent, episode ids, houses).
+    ``variants``: label -> (registered agent, its keyword arguments), for labels in ``agents``."""
     from mjhot.evaluate import evaluate
 
+    variants = variants or {}
     rows, per_episode, order, houses = [], {}, {}, {}
     for agent in agents:
         out = runs / agent
-        s = evaluate(agent, dataset, out, stride=stride, workers=workers, command=command)
+        name, kwargs = variants.get(agent, (agent, None))
+        s = evaluate(name, dataset, out, stride=stride, workers=workers, command=command, agent_kwargs=kwargs)
         results = {r["episode_id"]: r for r in map(json.loads, (out / "results.jsonl").read_text().splitlines())}
         order[agent] = ids = list(s["episode_ids"])
         houses.update({i: results[i]["house"] for i in ids})
@@ -123,16 +153,34 @@ def main() -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--runs", default="runs/standard_stride2", help="the evaluations, one folder per agent")
     p.add_argument("--out", default="docs/results/paired_standard.json")
+    p.add_argument(
+        "--variant",
+        nargs=3,
+        action="append",
+        default=[],
+        metavar=("LABEL", "AGENT", "KWARGS_JSON"),
+        help="also an agent configured by keyword arguments, under LABEL (repeatable)",
+    )
     args = p.parse_args()
-    agents = list(dict.fromkeys(args.agents))
+    try:
+        variants = parse_variants(args.variant)
+    except ValueError as e:
+        p.error(str(e))
+    agents = list(dict.fromkeys([*args.agents, *variants]))
     if len(agents) < 2:
         p.error("--agents: name at least two agents to compare")
     from mjhot.bench.common import machine_info
 
     t0 = time.monotonic()
-    command = f"python scripts/paired_variants.py --agents {' '.join(agents)} --dataset {args.dataset}"
+    registered = [a for a in agents if a not in variants]
+    command = f"python scripts/paired_variants.py --agents {' '.join(registered)} --dataset {args.dataset}"
     command += f" --stride {args.stride} --workers {args.workers} --runs {args.runs}"
-    rows, per_episode, ids, houses = run(agents, args.dataset, args.stride, args.workers, Path(args.runs), command)
+    command += "".join(f" --variant {label} {name} '{json.dumps(kw)}'" for label, (name, kw) in variants.items())
+    if args.out != p.get_default("out"):
+        command += f" --out {args.out}"
+    rows, per_episode, ids, houses = run(
+        agents, args.dataset, args.stride, args.workers, Path(args.runs), command, variants
+    )
     pairs = [
         {"a": a, "b": b, **paired(per_episode[a], per_episode[b], houses)} for a, b in itertools.combinations(agents, 2)
     ]

@@ -196,6 +196,7 @@ HTP_NAMES = {
     "htp-nearest-paper": "HTP-NearestFrontier (paper)",
     "htp-cnn": "HTP-CNN",
     "htp-gcn": "HTP-GCN",
+    "htp-oracle-scorer": "HTP with the oracle scorer (privileged)",  # paired_variants.py --variant's label
 }
 # The appendix A.1 ablations (HTP's presets of the same names), in the order of the paper's appendix Fig. 1,
 # as a row's label goes on after its variant's name.
@@ -840,6 +841,14 @@ BLOCKS: dict[str, tuple[Callable[[], list[Path]], Callable[[], str]]] = {
     "paired-large": (
         _file("docs/results/paired_large_default.json"),
         _one(paired_block, "docs/results/paired_large_default.json"),
+    ),
+    "paired-oracle": (
+        _file("docs/results/paired_oracle_standard.json"),
+        _one(paired_block, "docs/results/paired_oracle_standard.json"),
+    ),
+    "paired-oracle-large": (
+        _file("docs/results/paired_oracle_large_default.json"),
+        _one(paired_block, "docs/results/paired_oracle_large_default.json"),
     ),
     "htp-bench": (_file("docs/bench/htp.json"), _one(htp_bench_block, "docs/bench/htp.json")),
     "objectnav-bench": (_file("docs/bench/objectnav.json"), _one(objectnav_bench_block, "docs/bench/objectnav.json")),

@@ -1,6 +1,7 @@
 """`HTPAgent`: the hierarchical transport policy assembled from modules (paper section 4, appendix B.3).
 
-Per step: read the observations (RGB-D, odometry pose, hand and goal state; never a privileged one);
+Per step: read the observations (RGB-D, odometry pose, hand and goal state; a privileged one only for a
+module that declares ``requires_privileged``, the oracle scorer, which is an upper bound and no agent);
 segment the props by colour; add the depth frame to the agent's map (prop pixels left out); localise on the
 topological graph and store the encoder's feature and the closeness source's scores at the current
 node-direction; recompute the frontiers and their parents, and the scorer's exploration scores; let the
@@ -69,6 +70,8 @@ class HTPAgent(AgentBase):
         self.encoder = build(cfg.encoder, ENCODERS, "encoder", seed=seed)
         self.closeness_source = build(cfg.closeness, CLOSENESS, "closeness", seed=seed)
         self.scorer = build(cfg.scorer, SCORERS, "scorer", seed=seed)
+        # The harness reads this on the instance: the privileged environment only for a scorer that needs it.
+        self.requires_privileged = bool(getattr(self.scorer, "requires_privileged", False))
         self.controller = build(cfg.planner, PLANNERS, "planner", seed=seed)
         self.memory = build(cfg.memory, MEMORY, "memory", seed=seed)
         nav = build(cfg.object_nav, OBJECT_NAV, "object_nav", seed=seed)
@@ -122,6 +125,8 @@ class HTPAgent(AgentBase):
         camera_changed = self.info is None or self.info.camera != info.camera
         super().configure(info)
         self.controller.set_moves(info.forward_m, info.turn_deg)
+        if self.requires_privileged:
+            self.scorer.configure(info)
         self.full_turn = max(1, round(360.0 / info.turn_deg))  # turns in a full circle
         if camera_changed or self.map is None:
             self.map = EgoMap(info.camera, size_m=self.config.map_size_m, max_depth=self.config.max_depth)
@@ -242,6 +247,10 @@ class HTPAgent(AgentBase):
         layers = (frontier[r0:r1, c0:c1], standable[r0:r1, c0:c1])
         ctx.frontiers = self.tracker.update(self.map.window(box), box[:2], ctx.loc, pose, graph, layers)
         clock.lap("frontiers")
+        if self.requires_privileged:
+            ctx.privileged = {key: np.asarray(v) for key, v in obs.items() if key.startswith("privileged/")}
+        if getattr(self.scorer, "reads_knowledge", False):
+            ctx.known = self.memory.discovered(ctx, self.config.discover_threshold)[0]
         graph.exploration = self.scorer.scores(ctx)
         clock.lap("scoring")
         self.ctx = ctx

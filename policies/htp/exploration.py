@@ -20,6 +20,8 @@ every step. Scorers:
     frontier's score loses ``distance_weight`` per metre of the nearest-frontier path distance to it. The
     paper picks the highest score alone; on val houses that sent the robot to far frontiers, and the weight
     was chosen there (scripts/tune_distance_weight.py).
+``OracleScorer`` (an upper bound, privileged): the nearest-frontier distance plus the true geodesic distance
+    from the frontier to the nearest object still to be found.
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -193,7 +195,11 @@ class GCNScorer(DistanceWeightedScorer):
     keeps a ``commit`` bonus, as the other scorers' do, and a node-direction's Q-value loses ``distance_weight``
     per metre of the nearest-frontier path distance to its representative frontier, as HTP-CNN's score does
     (chosen on val houses, scripts/tune_distance_weight.py; the Q-learning trainer acts and measures with 0,
-    the Q-values alone). ``net`` gives the network itself (the trainer's)."""
+    the Q-values alone). ``net`` gives the network itself (the trainer's). ``hold`` > 0 keeps each choice,
+    epsilon's random one or the greedy one, for ``hold`` calls while its frontier lasts, and draws epsilon
+    only when it chooses afresh (``decided``): the Q-learning trainer's decisions with ``--held-decisions``,
+    so the node-direction a transition records is the one HTP followed until the next decision. 0 (the
+    default, and how HTP-GCN runs): a fresh choice every call."""
 
     name = "gcn"
     reads_features = True  # the agent encodes frames (F_A) only for a scorer that reads the node features
@@ -205,9 +211,13 @@ class GCNScorer(DistanceWeightedScorer):
         epsilon: float = 0.0,
         commit: float = 0.05,
         distance_weight: float = 0.0,
+        hold: int = 0,
         seed: int = 0,
     ) -> None:
         super().__init__(distance_weight, seed)
+        if not (isinstance(hold, int) and hold >= 0):
+            raise ValueError(f"hold is a number of scorer calls to keep a choice for, >= 0; got {hold!r}")
+        self.hold = hold
         if net is None:
             import torch
 
@@ -225,13 +235,23 @@ class GCNScorer(DistanceWeightedScorer):
     def reset(self) -> None:
         super().reset()
         self.last_choice: tuple[int, int] | None = None
-        self.explored = False  # whether the last scores were epsilon's random ones
+        self.explored = False  # whether the last choice was epsilon's random one
+        self.decided = False  # whether the last call chose afresh (always, unless ``hold``)
+        self._held = 0  # calls the last choice has been kept for
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         g = ctx.graph
         out = np.full((g.num_nodes, g.d), -np.inf)
+        self.decided = False
         if not g.frontier_mask.any():
             return out
+        c = self.last_choice
+        if self.hold and self._held < self.hold and c is not None and c[0] < g.num_nodes and g.frontier_mask[c]:
+            self._held += 1  # kept: every other frontier scores 0 (none was scored this call), below it
+            out[g.frontier_mask] = 0.0
+            out[c] = 1.0
+            return out
+        self.decided, self._held = True, 1
         if g.feature_dim != self.net.feature_dim or g.d != self.net.directions:
             raise ValueError(
                 f"the GCN scorer was trained on {self.net.directions} node-directions of {self.net.feature_dim}-d "
@@ -247,6 +267,70 @@ class GCNScorer(DistanceWeightedScorer):
             out[self.last_choice] += self.commit
         i, j = np.unravel_index(int(np.argmax(out)), out.shape)
         self.last_choice = (int(i), int(j))
+        return out
+
+
+class OracleScorer(Module):
+    """An upper bound for the scorer slot, not an agent of the benchmark: it reads the privileged
+    observations (``requires_privileged``: the true pose and the objects' states) and the house's
+    ground-truth grid, and scores a node-direction by minus the length of the way through its frontier to
+    the nearest object HTP still has to find: the nearest-frontier path distance to the representative
+    frontier plus the geodesic distance, on the true grid, from there to that object. Sought are the targets
+    and the container still on the floor and the goal, each while the memory does not count it as discovered
+    (``reads_knowledge``); with none sought it scores as the nearest frontier. What a learned scorer could
+    gain over the nearest frontier, at most, with the rest of HTP as it is."""
+
+    name = "oracle"
+    requires_privileged = True
+    reads_knowledge = True
+
+    def __init__(self, seed: int = 0) -> None:
+        super().__init__(seed)
+        from policies.privileged import GroundTruthHouse
+
+        self.nearest = NearestFrontierScorer(seed=seed)
+        self._ground_truth = GroundTruthHouse("the oracle scorer", "mjhot evaluate (HTP asks for it)")
+        self._geodesics = None
+        self._info = None
+
+    def configure(self, info) -> None:
+        self._info = info
+
+    def reset(self) -> None:
+        self.nearest.reset()
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.nearest.seed(seed)
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        from mjhot.geodesic import GeodesicCache
+
+        near = self.nearest.scores(ctx)  # minus the path distance where a frontier is, -inf elsewhere
+        if ctx.privileged is None or ctx.known is None:
+            raise ValueError("the oracle scorer needs the privileged observations: run it inside HTPAgent")
+        house = self._ground_truth(self._info, ctx.privileged)
+        if self._geodesics is None or self._geodesics.grid is not house.grid:
+            self._geodesics = GeodesicCache(house.grid, house.reachable)
+        objects = np.asarray(ctx.privileged["privileged/objects"], dtype=np.float64)  # (K+2, 3): x, y, where
+        on_floor = objects[:, 2] == 0.0
+        on_floor[ctx.goal] = True  # the goal's row is always "on the floor"
+        sought = np.flatnonzero(on_floor & ~np.asarray(ctx.known, dtype=bool))
+        idx = np.argwhere(np.isfinite(near))
+        if sought.size == 0 or idx.size == 0:
+            return near
+        # The agent's map is in its odometry frame: the true pose maps it onto the house's at this step.
+        true = np.asarray(ctx.privileged["privileged/pose"], dtype=np.float64)
+        turn = true[2] - ctx.pose[2]
+        rot = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+        fields = [self._geodesics.field(tuple(objects[o, :2])) for o in sought]
+        out = np.full_like(near, -np.inf)
+        for i, j in idx:
+            xy = rot @ (ctx.graph.representative[i, j] - ctx.pose[:2]) + true[:2]
+            beyond = min(f.at_nearest(tuple(xy), search_m=0.5) for f in fields)
+            if not np.isfinite(beyond):  # a frontier off the reachable grid: the straight line to the nearest
+                beyond = float(np.min(np.hypot(*(objects[sought, :2] - xy).T)))
+            out[i, j] = near[i, j] - beyond
         return out
 
 

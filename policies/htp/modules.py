@@ -1,7 +1,10 @@
 """The one small protocol HTP's modules share, and the per-step context the agent hands them.
 
 The context carries only what the agent derived from its permitted observations (RGB-D, odometry, hand and
-goal state); no module sees the raw observation dict, so none can reach a privileged entry.
+goal state); no module sees the raw observation dict, so none can reach a privileged entry. The one exception
+is declared: a module with a true ``requires_privileged`` (the oracle exploration scorer, an upper bound, not
+an agent of the benchmark) makes the agent ask the harness for the privileged environment and hand the
+privileged observations over in ``StepContext.privileged``; every other module sees None there.
 
 Every module (node encoder, closeness source, exploration scorer, object-navigation policy, low-level
 controller) has a ``name``, ``reset()`` (a new episode) and ``seed(int)`` (evaluation seeds each episode),
@@ -60,6 +63,11 @@ class StepContext:
     closeness: np.ndarray = field(default_factory=lambda: np.zeros(0))  # this view's, set by the closeness source
     frontiers: list[TrackedFrontier] = field(default_factory=list)
     controller: LowLevelController | None = None
+    # The privileged observations (`mjhot.tasks.longhot`'s "privileged/..." entries), only for an agent whose
+    # modules declare ``requires_privileged``; and the objects the memory counts as discovered, only for a
+    # scorer that ``reads_knowledge`` (both None otherwise).
+    privileged: dict[str, np.ndarray] | None = None
+    known: np.ndarray | None = None
 
     @property
     def full_turn(self) -> int:
@@ -119,7 +127,9 @@ class ClosenessSource(HTPModule, Protocol):
 class ExplorationScorer(HTPModule, Protocol):
     """F_E: an exploration score per node-direction, (N, D), -inf where no frontier has it as parent. A scorer
     that reads the graph's node features says so with a true ``reads_features`` attribute: the agent runs
-    the encoder F_A only then (it costs a network pass a step, and nothing else reads the features)."""
+    the encoder F_A only then (it costs a network pass a step, and nothing else reads the features). One
+    that reads ``StepContext.known`` says so with ``reads_knowledge``, and one that reads the privileged
+    observations with ``requires_privileged`` (it then takes the environment's `EnvInfo` in ``configure``)."""
 
     def scores(self, ctx: StepContext) -> np.ndarray: ...
 

@@ -10,7 +10,10 @@ evaluated in. ``distances`` gives the network the distance features (`policies.l
 Long-HOT episodes of a train-split dataset, each cut after ``episode_steps`` steps (finding the objects is the
 first part of an episode). Every ``decide_every`` steps in which HTP explores and a frontier exists, the graph,
 its frontier mask and the node-direction the scorer chose are a decision; between two decisions the reward
-sums:
+sums the terms below. By default the scorer chooses afresh at every step in between, epsilon's random draw
+included, as the shipped GCN was trained; ``held_decisions`` keeps each decision's node-direction, random or
+greedy, until the next one (`GCNScorer`'s ``hold``), so a transition's action is the one HTP followed for its
+steps and epsilon explores a frontier at a time:
 
 - ``found_bonus`` for each of the K + 2 objects (targets, container, goal) seen for the first time in view and
   within 5 m (the simulator's segmentation render, `policies.learned.frames.true_view`: the closeness
@@ -75,6 +78,7 @@ class GCNTrainSettings:
     # --distances` trained worse on val (docs/design.md, "The GCN exploration scorer").
     composition: str = "colour"  # a key of COMPOSITIONS
     distances: bool = False
+    held_decisions: bool = False  # keep each decision's node-direction until the next (module docstring)
 
     RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 
@@ -226,6 +230,8 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
             p.unlink(missing_ok=True)
     elif settings_path.exists() and ckpt_path.exists():
         old = json.loads(settings_path.read_text())
+        # A key newer than the run took its default, which is what runs did before it (held_decisions).
+        old = {**{k: v for k, v in asdict(GCNTrainSettings()).items() if k not in old}, **old}
         mine = {k: v for k, v in asdict(settings).items() if k not in settings.RESUMABLE}
         if mine != {k: v for k, v in old.items() if k not in settings.RESUMABLE}:
             raise ValueError(f"{out} holds a gcn run with other settings; use another --out or --fresh")
@@ -250,7 +256,10 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
         state = saved["state"]
     else:
         target.load_state_dict(online.state_dict())
-    scorer = GCNScorer(net=online, epsilon=settings.epsilon(state["steps"]), distance_weight=0.0, seed=settings.seed)
+    hold = settings.decide_every if settings.held_decisions else 0
+    scorer = GCNScorer(
+        net=online, epsilon=settings.epsilon(state["steps"]), distance_weight=0.0, hold=hold, seed=settings.seed
+    )
     agent.scorer = scorer
     replay = Replay(settings.buffer, settings.seed + state["episodes"])
     writer = SummaryWriter(str(out / "tb"))
@@ -283,7 +292,7 @@ def train(settings: GCNTrainSettings, out: str | Path, fresh: bool = False, max_
                 action = agent(ts)
                 g = agent.graph
                 decide = (
-                    t % settings.decide_every == 0
+                    (scorer.decided if hold else t % settings.decide_every == 0)
                     and agent.subtask is not None
                     and agent.subtask.kind is Kind.EXPLORE
                     and g is not None

@@ -19,6 +19,17 @@ def test_the_sign_test_is_exact_and_two_sided(pv) -> None:
     assert pv.sign_test(3, 3) == 1.0 and pv.sign_test(0, 0) == 1.0
 
 
+def test_a_variant_is_an_agent_with_keyword_arguments_under_its_own_label(pv) -> None:
+    given = [["htp-oracle-scorer", "htp", '{"config": {"preset": "nearest_paper", "scorer": "oracle"}}']]
+    assert pv.parse_variants(given) == {
+        "htp-oracle-scorer": ("htp", {"config": {"preset": "nearest_paper", "scorer": "oracle"}})
+    }
+    with pytest.raises(ValueError, match="x: KWARGS_JSON is not JSON"):
+        pv.parse_variants([["x", "htp", "{config"]])
+    with pytest.raises(ValueError, match="a JSON object"):
+        pv.parse_variants([["x", "htp", "[1]"]])
+
+
 def test_pairs_count_the_episodes_each_solved_alone_and_bound_the_spl_difference(pv) -> None:
     a = {"success": [True, True, False, False, True], "spl": [0.5, 0.4, 0.0, 0.0, 0.3]}
     b = {"success": [True, False, True, False, True], "spl": [0.3, 0.0, 0.2, 0.0, 0.3]}

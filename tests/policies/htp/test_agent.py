@@ -215,6 +215,14 @@ def test_an_episode_succeeds_without_privileged_observations(episode_env) -> Non
     assert {"explore", "pickup_object", "drop"} <= kinds
 
 
+def test_only_the_oracle_scorer_asks_for_the_privileged_environment() -> None:
+    """HTP reads no privileged observation (the test above runs without them) unless its scorer is the
+    oracle, an upper bound: then the harness is asked for the privileged environment."""
+    assert HTPAgent().requires_privileged is False
+    assert HTPAgent(scorer="random").requires_privileged is False
+    assert HTPAgent(scorer="oracle").requires_privileged is True
+
+
 def test_random_object_nav_replaces_half_the_actions() -> None:
     class Forward:
         name = "forward"

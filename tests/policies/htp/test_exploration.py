@@ -78,3 +78,65 @@ def test_random_scores_are_redrawn_as_configured() -> None:
     assert np.allclose(b[0], b[1]) and np.allclose(b[1], b[2])
     assert all(((0 <= x) & (x < 1)).all() for x in a + b)
     assert np.isinf(every.scores(_ctx(g, amap, (0, 0, 0), 3))[0, 0])
+
+
+def test_the_oracle_scorer_heads_for_the_frontier_nearest_an_object_still_to_find() -> None:
+    """Two frontiers at the same path distance: the oracle prefers the one the nearest sought object lies
+    beyond (geodesic on the true grid), in the agent's odometry frame however it sits on the house's; an
+    object the memory has discovered, or one held, is no longer sought; with none sought it scores as the
+    nearest frontier; outside HTP (no privileged observations) it names what it needs."""
+    import math
+    from types import SimpleNamespace
+
+    import pytest
+
+    from mjhot.geodesic import GeodesicCache
+    from mjhot.house import generate_house
+    from mjhot.tasks.base import house_key
+    from policies.htp.exploration import OracleScorer
+
+    house = generate_house(2, "medium")
+    rng = np.random.default_rng(0)
+    robot, a, b, obj = house.sample_reachable(rng, 4)
+    geo = GeodesicCache(house.grid, house.reachable)
+    # The object lies nearer frontier a than b (redraw b until the two differ clearly).
+    while abs(geo.distance(tuple(obj), tuple(a)) - geo.distance(tuple(obj), tuple(b))) < 2.0:
+        b = house.sample_reachable(rng, 1)[0]
+    near_obj = a if geo.distance(tuple(obj), tuple(a)) < geo.distance(tuple(obj), tuple(b)) else b
+    # The odometry frame: the robot starts at the origin heading 0, while it truly stands at robot, heading 0.7.
+    true_pose = np.array([*robot, 0.7])
+    odom_pose = np.array([0.0, 0.0, 0.0])
+    turn = -(true_pose[2] - odom_pose[2])
+    back = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+
+    g = TopoGraph(num_objects=K + 2, feature_dim=1)
+    g.localise((0.0, 0.0, 0.0), 0)
+    g.frontier_mask[0, 2] = g.frontier_mask[0, 5] = True
+    g.representative[0, 2] = back @ (a - robot)
+    g.representative[0, 5] = back @ (b - robot)
+    objects = np.zeros((K + 2, 3))
+    objects[:, :2] = house.sample_reachable(rng, K + 2)
+    objects[:, 2] = 2.0  # targets delivered ...
+    objects[0, :2], objects[0, 2] = obj, 0.0  # ... but target 0, on the floor
+    objects[K, 2] = 1.0  # the container held
+    scorer = OracleScorer()
+    scorer.configure(SimpleNamespace(house=house.spec))
+    scorer.nearest.scores = lambda ctx: np.where(g.frontier_mask, -3.0, -np.inf)  # equally far
+    ctx = make_ctx(g, odom_pose, 10)
+    with pytest.raises(ValueError, match="privileged"):
+        scorer.scores(ctx)
+    ctx.privileged = {
+        "privileged/objects": objects,
+        "privileged/pose": true_pose,
+        "privileged/house": house_key(house),
+    }
+    known = np.zeros(K + 2, dtype=bool)
+    known[K + 1] = True  # the goal is discovered: only target 0 is sought
+    ctx.known = known
+    s = scorer.scores(ctx)
+    assert np.isneginf(s[~g.frontier_mask]).all()
+    best = np.unravel_index(int(np.argmax(s)), s.shape)
+    assert np.allclose(g.representative[best], back @ (near_obj - robot))
+    assert s[best] == pytest.approx(-3.0 - geo.field(tuple(obj)).at_nearest(tuple(near_obj), 0.5), abs=1e-6)
+    ctx.known = np.ones(K + 2, dtype=bool)  # everything discovered: the nearest frontier's scores
+    assert np.array_equal(scorer.scores(ctx), np.where(g.frontier_mask, -3.0, -np.inf))

@@ -122,3 +122,37 @@ def test_the_scorer_takes_the_distance_weight_off_the_q_values() -> None:
     random = GCNScorer(net=net, epsilon=1.0, distance_weight=0.1, seed=3)
     drawn = random.scores(ctx)
     assert random.explored and ((drawn[g.frontier_mask] >= 0) & (drawn[g.frontier_mask] < 1)).all()
+
+
+def test_a_held_choice_is_kept_until_the_next_decision() -> None:
+    """With ``hold``, a choice (epsilon's random one here) is kept for that many calls while its frontier
+    lasts, and epsilon is drawn only when the scorer chooses afresh; without it, every call chooses."""
+    import dataclasses
+
+    from policies.htp.exploration import GCNScorer
+    from tests.policies.htp.contexts import make_ctx
+
+    g = _graph()
+    g.frontier_mask[0, :] = g.frontier_mask[2, :] = True  # many frontiers: random choices differ
+    ctx = dataclasses.replace(make_ctx(g, (6.0, 3.0, 0.0), 40), max_steps=100)
+    net = GCNQNet(feature_dim=8, hidden=16).eval()
+    with pytest.raises(ValueError, match="hold"):
+        GCNScorer(net=net, hold=-1)
+    held = GCNScorer(net=net, epsilon=1.0, hold=3, seed=0)
+    choices, decided = [], []
+    for _ in range(7):
+        s = held.scores(ctx)
+        choices.append(held.last_choice)
+        decided.append(held.decided)
+        assert held.last_choice == tuple(int(v) for v in np.unravel_index(np.argmax(s), s.shape))
+        assert np.isneginf(s[~g.frontier_mask]).all()
+    assert decided == [True, False, False, True, False, False, True]
+    assert choices[0] == choices[1] == choices[2] and choices[3] == choices[4] == choices[5]
+    assert len(set(choices)) > 1  # the draws at the decisions differ
+    g.frontier_mask[held.last_choice] = False  # the held frontier is gone: a fresh choice at once
+    held.scores(ctx)
+    assert held.decided and g.frontier_mask[held.last_choice]
+    every = GCNScorer(net=net, epsilon=1.0, seed=0)
+    for _ in range(3):
+        every.scores(ctx)
+        assert every.decided

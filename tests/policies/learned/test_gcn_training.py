@@ -22,6 +22,7 @@ TINY = dict(
     target_every=5,
     epsilon_steps=60,
     val_episodes=0,
+    held_decisions=True,
 )
 
 
@@ -53,6 +54,7 @@ def test_the_actor_runs_the_composition_it_is_told() -> None:
     args = gt.build_parser().parse_args(["--distances", "--composition", "paper"])
     assert args.distances is True and args.composition == "paper"
     assert gt.build_parser().parse_args([]).distances is False
+    assert gt.build_parser().parse_args(["--held-decisions"]).held_decisions is True
 
 
 def test_train_resume_and_reload(tmp_path, monkeypatch) -> None:
@@ -97,6 +99,7 @@ def test_train_resume_and_reload(tmp_path, monkeypatch) -> None:
     assert f"- Checkpoint: `{dest.resolve()}`" in card  # written outside the package: its own path
     assert "mjhot train gcn --steps 180" in card and "| nearest frontier | 1 |" in card
     assert "distances to the frontiers, the learned closeness F_O and PPO object navigation" in card
+    assert "a decision every 2 exploring steps, each held until the next" in card
     assert (tmp_path / "card" / "gcn_curve.png").stat().st_size > 0
     assert json.loads((tmp_path / "card" / "gcn.json").read_text())["checkpoint_bytes"] == dest.stat().st_size
     g = _graph(features=32)

@@ -63,13 +63,14 @@ def test_shipped_checkpoints_are_small() -> None:
 
 def test_the_gcn_trainer_defaults_are_the_shipped_gcns_recipe() -> None:
     """`mjhot train gcn --export` (the card's command) makes the shipped GCN: the trainer's defaults equal the
-    settings its card stored, field for field (the first card predates `composition` and `distances`, whose
-    defaults then are what it ran: the colour agent, no distance features)."""
+    settings its card stored, field for field (the first card predates `composition`, `distances` and
+    `held_decisions`, whose defaults then are what it ran: the colour agent, no distance features, a fresh
+    choice every step)."""
     from dataclasses import asdict
 
     from policies.learned.gcn_train import GCNTrainSettings
 
     _, card = store.load("gcn")
-    stored = {"composition": "colour", "distances": False, **card["settings"]}
+    stored = {"composition": "colour", "distances": False, "held_decisions": False, **card["settings"]}
     assert card["command"] == "mjhot train gcn --export"
     assert asdict(GCNTrainSettings()) == stored
