@@ -35,11 +35,32 @@ OBJECT_NAV = default_stem("objectnav")  # the object-nav checkpoint HTP loads un
 
 
 def _commit(d: dict) -> str:
-    """The short commit a result was made at, as its block prints it."""
+    """The short commit a result was made at, as its block prints it. A commit this history lacks (made by
+    a session whose work landed later as one commit of the same code) is printed with the code digest it
+    recorded and the commit of this history that holds the same code, so a reader can still check it out."""
     c = d.get("commit")
     if not c:
         return "commit unknown"
-    return f"commit `{c[:10]}`" + (" with uncommitted changes" if d.get("dirty") else "")
+    dirty = " with uncommitted changes" if d.get("dirty") else ""
+    if _git("cat-file", "-e", f"{c}^{{commit}}").returncode == 0 or not d.get("code_id"):
+        return f"commit `{c[:10]}`{dirty}"
+    same = _commit_with_code(d["code_id"])
+    where = f"the code of `{same[:7]}`" if same else "in no commit of this history"
+    return f"commit `{c[:10]}`{dirty} (not in this history; code digest `{d['code_id']}`, {where})"
+
+
+def _commit_with_code(code_id: str, depth: int = 200) -> str | None:
+    """The oldest of the last ``depth`` commits whose code under `CODE_PATHS` has digest ``code_id``
+    (`mjhot.bench.common.code_digest` of a clean checkout of it), or None."""
+    found = None
+    for commit in _git("rev-list", f"--max-count={depth}", "HEAD").stdout.split():
+        tree = _git("ls-tree", "-r", commit, "--", *CODE_PATHS).stdout.splitlines()
+        kept = "\n".join(line for line in tree if not line.split("\t", 1)[-1].startswith(MODELS_PATH + "/"))
+        if hashlib.sha256(kept.encode()).hexdigest()[:16] == code_id:
+            found = commit
+        elif found:
+            break  # the digest held for a run of commits up to here
+    return found
 
 
 def _made(d: dict, default_command: str = "") -> str:

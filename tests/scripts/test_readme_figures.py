@@ -102,3 +102,21 @@ def test_a_checkpoint_shipped_later_leaves_earlier_results_current(tmp_path, rf,
     assert rf.stale_sources([result]) == []
     (folder / "nomap.pt").write_bytes(b"retrained")
     assert "another nomap.pt" in rf.stale_sources([result])[0]
+
+
+def test_a_commit_this_history_lacks_is_printed_with_the_commit_of_the_same_code(rf) -> None:
+    """A result whose commit is not in this history (a session's commits that landed squashed) names its
+    code digest and the commit here that holds that code; an unknown digest says no commit holds it."""
+    from mjhot.bench.common import CODE_PATHS, code_digest
+
+    head = _git("rev-parse", "HEAD").strip()
+    assert rf._commit({"commit": head}) == f"commit `{head[:10]}`"
+    lost = "f" * 40
+    assert rf._commit({"commit": lost, "code_id": "0" * 16}).endswith("in no commit of this history)")
+    if _git("status", "--porcelain", "--", *CODE_PATHS).strip():
+        pytest.skip("the code has uncommitted changes: HEAD's digest is not the working tree's")
+    digest = code_digest(ROOT)
+    same = rf._commit_with_code(digest)
+    assert same is not None and _git("diff", "--name-only", same, "HEAD", "--", *CODE_PATHS).strip() == ""
+    named = rf._commit({"commit": lost, "code_id": digest})
+    assert named == f"commit `ffffffffff` (not in this history; code digest `{digest}`, the code of `{same[:7]}`)"
