@@ -154,7 +154,8 @@ def _replay(model, settings, agents: list, steps: int) -> tuple[list[int], list[
     return wanted, acted
 
 
-@pytest.mark.parametrize("name", ["nomap", "oraclemap-occ"])
+# OracleMap (Occ) is slow for CI time: NoMap covers the path by default, OracleMap (Occ+Obj) the privileged maps.
+@pytest.mark.parametrize("name", ["nomap", pytest.param("oraclemap-occ", marks=pytest.mark.slow)])
 def test_the_other_image_baselines_train_and_reload(tmp_path, name: str) -> None:
     """NoMap and OracleMap (Occ), each trained a rollout from its command: the weights move, and the saved
     checkpoint as its agent takes the trained model's most probable actions."""

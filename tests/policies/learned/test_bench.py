@@ -46,6 +46,7 @@ def test_the_benchmark_steps_the_env_as_ppo_does() -> None:
         env.close()
 
 
+@pytest.mark.slow  # for CI time: the floor's in-process twin is checked by default; this spawns two processes
 def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> None:
     """Two floor processes time a bare block each, at the same time (their blocks overlap), drawing frames,
     each about as costly as the in-process floor's (the same house, substeps and render; sharing the machine

@@ -205,6 +205,7 @@ def test_sequences_are_one_envs_consecutive_frames():
     assert imitation.sequences(data, 6).shape == (0, 6)
 
 
+@pytest.mark.slow  # for CI time: the recurrent objnav run is not shipped; RecurrentPPO baselines train by default
 def test_recurrent_run_fits_stretches_and_ships_a_policy_that_carries_its_state(tmp_path):
     """A tiny run with an LSTM policy: the DAgger rounds record each env's stream, the fit lowers the
     cross-entropy on its stretches, and the shipped actor stepping frame by frame gives the probabilities the
