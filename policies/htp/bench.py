@@ -181,12 +181,12 @@ def _frame_networks(agent) -> dict:
 
 def _time_networks(networks: dict, frames: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, dict[str, float]]:
     """Per frame: the input (resize and scaling, once per resolution, as the agent's modules share it) and
-    each network's forward pass on it, one thread, as `FrameModel` runs them."""
+    each network's forward pass on it, one thread, as `FrameModel` runs them (`frame_tensor`)."""
     if not networks:
         return {}
     import torch
 
-    from policies.learned.frames import frame_input, network_input
+    from policies.learned.infer import frame_tensor
 
     samples: dict[str, list[float]] = {"input": [], **{name: [] for name in networks}}
     with torch.inference_mode():
@@ -195,9 +195,7 @@ def _time_networks(networks: dict, frames: list[tuple[np.ndarray, np.ndarray]]) 
             for net, _ in networks.values():
                 if net.resolution not in inputs:
                     t0 = time.perf_counter()
-                    inputs[net.resolution] = torch.from_numpy(
-                        network_input(*frame_input(rgb, depth, net.resolution))[None]
-                    )
+                    inputs[net.resolution] = frame_tensor(rgb, depth, net.resolution)
                     prep += time.perf_counter() - t0
             samples["input"].append(prep)
             for name, (net, forward) in networks.items():

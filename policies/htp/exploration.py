@@ -29,14 +29,19 @@ every step. Scorers:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import skfmm
 
+from mjhot.geodesic import GeodesicCache
 from mjhot.geometry import bearing
 from mjhot.robot import RADIUS
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
+
+if TYPE_CHECKING:
+    from mjhot.agents import EnvInfo
 
 
 class NearestFrontierScorer(Module):
@@ -291,9 +296,9 @@ class OracleScorer(Module):
         self.nearest = NearestFrontierScorer(seed=seed)
         self._ground_truth = GroundTruthHouse("the oracle scorer", "mjhot evaluate (HTP asks for it)")
         self._geodesics = None
-        self._info = None
+        self._info: EnvInfo | None = None
 
-    def configure(self, info) -> None:
+    def configure(self, info: EnvInfo) -> None:
         self._info = info
 
     def reset(self) -> None:
@@ -304,8 +309,6 @@ class OracleScorer(Module):
         self.nearest.seed(seed)
 
     def scores(self, ctx: StepContext) -> np.ndarray:
-        from mjhot.geodesic import GeodesicCache
-
         near = self.nearest.scores(ctx)  # minus the path distance where a frontier is, -inf elsewhere
         if ctx.privileged is None or ctx.known is None:
             raise ValueError("the oracle scorer needs the privileged observations: run it inside HTPAgent")
@@ -313,8 +316,7 @@ class OracleScorer(Module):
         if self._geodesics is None or self._geodesics.grid is not house.grid:
             self._geodesics = GeodesicCache(house.grid, house.reachable)
         objects = np.asarray(ctx.privileged["privileged/objects"], dtype=np.float64)  # (K+2, 3): x, y, where
-        on_floor = objects[:, 2] == 0.0
-        on_floor[ctx.goal] = True  # the goal's row is always "on the floor"
+        on_floor = objects[:, 2] == 0.0  # the goal's row is always 0 ("floor")
         sought = np.flatnonzero(on_floor & ~np.asarray(ctx.known, dtype=bool))
         idx = np.argwhere(np.isfinite(near))
         if sought.size == 0 or idx.size == 0:

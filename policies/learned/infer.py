@@ -9,6 +9,13 @@ import numpy as np
 from policies.learned.frames import frame_input, network_input
 
 
+def frame_tensor(rgb: np.ndarray, depth: np.ndarray, resolution: int):
+    """One camera frame as the networks take it: resized to ``resolution``, scaled, a (1, 4, R, R) tensor."""
+    import torch
+
+    return torch.from_numpy(network_input(*frame_input(rgb, depth, resolution))[None])
+
+
 class FrameModel:
     """Checkpoint ``name`` (`policies.learned.store`) as a function of one RGB-D frame at the camera's size.
 
@@ -37,7 +44,7 @@ class FrameModel:
             and np.array_equal(_last[1], depth, equal_nan=True)
         ):
             return _last[3]
-        x = self._torch.from_numpy(network_input(*frame_input(rgb, depth, self.resolution))[None])
+        x = frame_tensor(rgb, depth, self.resolution)
         _last = (rgb.copy(), depth.copy(), self.resolution, x)
         return x
 
