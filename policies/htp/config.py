@@ -17,7 +17,14 @@ from typing import Any
 from policies.htp.closeness import CNNCloseness, ColourCloseness, RandomCloseness
 from policies.htp.controller import PlannerController
 from policies.htp.encoders import AutoEncoderEncoder, ColourHistogramEncoder, ThumbnailEncoder
-from policies.htp.exploration import CNNScorer, GCNScorer, NearestFrontierScorer, OracleScorer, RandomScorer
+from policies.htp.exploration import (
+    CNNScorer,
+    GCNScorer,
+    NearestFrontierScorer,
+    OracleScorer,
+    RandomScorer,
+    RegionPriorScorer,
+)
 from policies.htp.memory import GraphMemory, ViewMemory
 from policies.htp.objectnav import PPOObjectNav, ServoObjectNav
 from policies.htp.perception import closeness_of, distance_of
@@ -37,6 +44,7 @@ SCORERS: dict[str, Callable[..., Any]] = {
     "gcn": GCNScorer,
     "random": RandomScorer,
     "oracle": OracleScorer,  # privileged: an upper bound for the slot, not an agent of the benchmark
+    "region_prior": RegionPriorScorer,  # the datasets' sampling rule as a prior (no privileged input)
 }
 OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav, "ppo": PPOObjectNav}
 MEMORY: dict[str, Callable[..., Any]] = {"graph": GraphMemory, "view": ViewMemory}

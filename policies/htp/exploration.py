@@ -336,6 +336,51 @@ class OracleScorer(Module):
         return out
 
 
+class RegionPriorScorer(Module):
+    """The nearest frontier inside the region the episode's objects can lie in, as the dataset samples them:
+    every object, the container and the start lie within ``reach_m`` (geodesic) of the goal, so with the
+    goal discovered (``reads_knowledge``; where its best view was) a frontier loses ``weight`` per metre
+    it lies beyond ``reach_m`` of it, and before that per metre beyond 2 ``reach_m`` of the start. No
+    privileged input: the prior a scorer trained on the benchmark's episodes could learn."""
+
+    name = "region_prior"
+    reads_knowledge = True
+
+    def __init__(self, reach_m: float = 15.0, weight: float = 10.0, seed: int = 0) -> None:
+        super().__init__(seed)
+        if not reach_m > 0 or not weight >= 0:
+            raise ValueError(f"reach_m must be > 0 and weight >= 0 (metres, score per metre); got {reach_m}, {weight}")
+        self.reach_m, self.weight = float(reach_m), float(weight)
+        self.nearest = NearestFrontierScorer(seed=seed)
+        self._start: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.nearest.reset()
+        self._start = None
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.nearest.seed(seed)
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        if self._start is None:
+            self._start = ctx.pose[:2].copy()
+        near = self.nearest.scores(ctx)
+        g = ctx.graph
+        anchor, limit = self._start, 2.0 * self.reach_m
+        if ctx.known is not None and ctx.known[ctx.goal]:
+            i, j, _ = g.best_closeness(ctx.goal)
+            seen = g.sightings[i, j, ctx.goal]
+            anchor, limit = (seen if np.isfinite(seen).all() else g.node_xy[i]), self.reach_m
+        idx = np.argwhere(np.isfinite(near))
+        if idx.size == 0:
+            return near
+        far = np.hypot(*(g.representative[idx[:, 0], idx[:, 1]] - anchor).T) - limit
+        out = near.copy()
+        out[idx[:, 0], idx[:, 1]] -= self.weight * np.maximum(far, 0.0)
+        return out
+
+
 class RandomScorer(Module):
     """Uniform random scores for the node-directions with a frontier, drawn afresh every ``redraw_every``
     steps (default 1: every step, as the ablation replaces a predictor that is re-run every step, the GCN
