@@ -140,3 +140,34 @@ def test_the_oracle_scorer_heads_for_the_frontier_nearest_an_object_still_to_fin
     assert s[best] == pytest.approx(-3.0 - geo.field(tuple(obj)).at_nearest(tuple(near_obj), 0.5), abs=1e-6)
     ctx.known = np.ones(K + 2, dtype=bool)  # everything discovered: the nearest frontier's scores
     assert np.array_equal(scorer.scores(ctx), np.where(g.frontier_mask, -3.0, -np.inf))
+
+
+def test_the_region_prior_keeps_to_the_frontiers_the_objects_can_lie_beyond() -> None:
+    """Before the goal is discovered a frontier loses ``weight`` per metre beyond 2 ``reach_m`` of the
+    start (the first pose it scored from), after it per metre beyond ``reach_m`` of the goal's best view;
+    inside the region it scores as the nearest frontier."""
+    import pytest
+
+    from policies.htp.exploration import RegionPriorScorer
+
+    g = TopoGraph(num_objects=K + 2, feature_dim=1)
+    g.localise((0.0, 0.0, 0.0), 0)
+    g.frontier_mask[0, 0] = g.frontier_mask[0, 6] = True
+    g.representative[0, 0] = (9.0, 0.0)  # 3 m beyond 2 x 3 m of the start
+    g.representative[0, 6] = (-4.0, 0.0)  # inside it
+    scorer = RegionPriorScorer(reach_m=3.0, weight=2.0)
+    scorer.nearest.scores = lambda ctx: np.where(g.frontier_mask, -1.0, -np.inf)  # equally far
+    ctx = make_ctx(g, np.zeros(3), 0)
+    ctx.known = np.zeros(K + 2, dtype=bool)
+    s = scorer.scores(ctx)
+    assert s[0, 6] == -1.0 and s[0, 0] == pytest.approx(-1.0 - 2.0 * 3.0) and np.isneginf(s[0, 1:6]).all()
+    ctx.pose = np.array([5.0, 0.0, 0.0])  # later, elsewhere: the start stays where it scored first
+    assert scorer.scores(ctx)[0, 0] == pytest.approx(-7.0)
+    g.closeness[0, 3, K + 1] = 0.9  # the goal, discovered, seen from node 0 at (8, 0)
+    g.sightings[0, 3, K + 1] = (8.0, 0.0)
+    ctx.known[K + 1] = True
+    s = scorer.scores(ctx)
+    assert s[0, 0] == -1.0 and s[0, 6] == pytest.approx(-1.0 - 2.0 * 9.0)
+    scorer.reset()
+    with pytest.raises(ValueError, match="reach_m"):
+        RegionPriorScorer(reach_m=0.0)
