@@ -290,6 +290,7 @@ class HTPAgent(AgentBase):
             current=self.subtask,
             capacity=info.capacity,
             step_m=info.forward_m,
+            drop_before_search=self.config.drop_before_search,
         )
 
     def _act(self, ctx: StepContext) -> int:

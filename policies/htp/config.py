@@ -79,6 +79,9 @@ class HTPConfig:
     t_p: int = 30  # object-nav steps before the pick-drop module gives control back (chosen on val)
     approach: str = "sighting"  # pick-drop: drive to the stored sighting ("sighting") or the node ("node")
     initial_scan: bool = True  # turn a full circle at the start
+    # The controller delivers what it holds before searching on once it holds at least this many targets, the
+    # goal is known and no remaining target is (policies.htp.fsm; 0: only when nothing more can be gained first).
+    drop_before_search: int = 0
     # The colour segmenter's ranges (policies.htp.perception.ColourSegmenter): hue within hue_tol of the
     # paint's (OpenCV units, 2 degrees), saturation at least the paint's minus sat_tol, value at least
     # value_frac of the paint's, and at least min_pixels pixels. Fitted on train houses, realistic visuals
@@ -111,6 +114,9 @@ class HTPConfig:
         for m in ("pick_margin", "drop_margin"):
             if not getattr(self, m) >= 0.0:
                 raise ValueError(f"{m} must be >= 0 m, got {getattr(self, m)}")
+        n = self.drop_before_search
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ValueError(f"drop_before_search is a count of held targets, >= 0 (0: off); got {n!r}")
         if self.t_p < 1:
             raise ValueError(f"t_p must be >= 1, got {self.t_p}")
 

@@ -11,7 +11,8 @@ Appendix B.3, and where it is silent (marked *):
   not take turns);
 * * Drop also when something is held, the goal is known, and nothing more can be gained first: every
   remaining target is held, or exploration is exhausted with no target known, or the steps left barely
-  cover the way to the goal;
+  cover the way to the goal; or (``drop_before_search`` N > 0) at least N targets are held and no remaining
+  target is known, so that a search for the rest, which can outlast the episode, starts with them banked;
 * otherwise Explore.
 
 "Discovered" means a closeness score above the discovery threshold at some node-direction. The agent
@@ -57,6 +58,7 @@ class Knowledge:
     step_m: float  # metres of one FORWARD (the environment's)
     exploration_done: bool = False
     current: SubTask | None = None
+    drop_before_search: int = 0  # HTPConfig's: 0 off
 
 
 def decide(s: Knowledge) -> SubTask:
@@ -77,7 +79,8 @@ def decide(s: Knowledge) -> SubTask:
     if held and goal_known:
         # Steps to the goal: about 1.5 steps per 0.25 m (turns), plus a margin for the last metre.
         need = 1.5 * float(s.distance[k + 1]) / s.step_m + 30 if math.isfinite(s.distance[k + 1]) else 0.0
-        if not remaining or (s.exploration_done and not known_targets) or s.steps_left <= need:
+        searching = not known_targets and 0 < s.drop_before_search <= held
+        if not remaining or (s.exploration_done and not known_targets) or s.steps_left <= need or searching:
             return drop
     if not has_container and held == 0 and known[k] and len(remaining) > s.capacity:
         return SubTask(Kind.PICKUP_CONTAINER, k)

@@ -81,6 +81,8 @@ def test_bad_configuration_is_named() -> None:
         HTPAgent(scorer={"name": "nearest_frontier", "speed": 3})
     with pytest.raises(ValueError, match="random_object_nav"):
         HTPAgent(random_object_nav=1.5)
+    with pytest.raises(ValueError, match="drop_before_search"):
+        HTPAgent(drop_before_search=-1)
 
 
 # -- the high-level controller inside the agent, on synthetic frames ------------------------------------

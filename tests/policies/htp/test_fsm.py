@@ -87,3 +87,18 @@ def test_drop_when_exploration_is_exhausted_or_time_runs_out() -> None:
     far = [np.inf] * (K + 1) + [20.0]  # 20 m: ~120 steps plus a margin
     assert decide(know(held=(0,), known=(G,), distance=far, steps_left=1000)) == EXPLORE
     assert decide(know(held=(0,), known=(G,), distance=far, steps_left=100)) == DROP
+
+
+def test_drop_before_search_banks_what_is_held_before_searching_on() -> None:
+    """With ``drop_before_search`` N, N or more held targets go to the known goal before a search for the
+    rest; fewer held, a remaining target known, or the goal unknown, and the controller does as before."""
+    from dataclasses import replace
+
+    loaded = know(held=(0, 2), container_held=True, known=(G,))
+    assert decide(loaded) == EXPLORE  # off (0): the container carries on searching
+    assert decide(replace(loaded, drop_before_search=2)) == DROP
+    assert decide(replace(loaded, drop_before_search=3)) == EXPLORE
+    one_known = know(held=(0, 2), container_held=True, known=(1, G))
+    assert decide(replace(one_known, drop_before_search=2)) == SubTask(Kind.PICKUP_OBJECT, 1)
+    no_goal = know(held=(0, 2), container_held=True)
+    assert decide(replace(no_goal, drop_before_search=2)) == EXPLORE
