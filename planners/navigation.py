@@ -166,6 +166,11 @@ class NavigatorConfig:
     unknown_is_free: bool = True  # plan optimistically through unknown cells (a map built as it goes)
     snap_radius: float | None = 0.4  # how far an endpoint near an obstacle may move (None: the body radius)
     pullback: tuple[float, ...] = (0.3, 0.6)  # m: closer points to try when the goal cannot be reached
+    # A start wedged at a margin (closer than body radius + margin to an obstacle, nothing free within the
+    # snap radius): True tries the narrower margins (no other goal frees it, so a wedged margin is not tried
+    # again that plan). False, as the shipped results were made: the narrower margins are skipped too, so a
+    # robot wedged at the widest margin plans nothing until it wiggles free (docs/design.md).
+    wedged_tries_narrower: bool = False
     lookahead: float = 0.4  # m along the path for the follower's aim point
     replan_every: int = 20  # steps (0: only when needed)
     goal_moved: float = 0.5  # m
@@ -275,16 +280,21 @@ class Navigator:
         grids = nav_map.planning_grids(pose, goal)
         d = float(np.hypot(*(goal - pose[:2])))
         candidates = [goal] + [pose[:2] + (goal - pose[:2]) * (1 - b / d) for b in self.config.pullback if d > b + 0.3]
+        wedged: set[int] = set()  # margins at which the start is wedged: another goal will not free it
         for target in candidates:
             for grid in grids:
-                for margin, planner in zip(self.config.margins, self._planners, strict=True):
+                for i, (margin, planner) in enumerate(zip(self.config.margins, self._planners, strict=True)):
+                    if i in wedged:
+                        continue
                     path = planner.plan(grid, pose[:2], target)
                     if path is not None:
                         self._margin = margin
                         return path
                     reason = planner.last_failure.reason.value if planner.last_failure else ""
                     if reason.startswith("start"):
-                        break  # the start is wedged: a narrower margin might free it, another goal will not
+                        if not self.config.wedged_tries_narrower:
+                            break  # the narrower margins are left untried (see NavigatorConfig)
+                        wedged.add(i)
         self.stats["no_path"] += 1
         return None
 

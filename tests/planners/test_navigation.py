@@ -116,3 +116,21 @@ def test_bad_configuration_is_named() -> None:
         NavigatorConfig(planner="dijkstra")
     with pytest.raises(ValueError, match="margins"):
         NavigatorConfig(margins=())
+
+
+def test_a_start_wedged_at_the_widest_margin_plans_at_a_narrower_one_when_asked() -> None:
+    """In a corridor 0.5 m wide the body radius plus the widest margin (0.18 + 0.12 m) fits nowhere, plus
+    0.06 m it does: ``wedged_tries_narrower`` plans there; off (as the shipped results were made), the
+    narrower margins are skipped and the loop finds no path."""
+    grid = OccupancyGrid.empty((0.0, 0.0), (40, 100), 0.05, OCCUPIED)
+    grid.data[12:22, 4:96] = FREE  # y in [0.6, 1.1), x in [0.2, 4.8)
+    grid.invalidate()
+    pose, goal = np.array([1.0, 0.85, 0.0]), np.array([4.0, 0.85])
+    opts = {"unknown_is_free": False, "pullback": ()}
+    stuck = Navigator(NavigatorConfig(**opts))
+    stuck.act(FixedMap(grid), pose, goal, 0)
+    assert stuck.no_path
+    freed = Navigator(NavigatorConfig(**opts, wedged_tries_narrower=True))
+    assert freed.act(FixedMap(grid), pose, goal, 0) == FORWARD and not freed.no_path
+    reached, t = _simulate(Navigator(NavigatorConfig(**opts, wedged_tries_narrower=True)), grid, pose, goal)
+    assert t is not None and float(np.hypot(*(reached[:2] - goal))) <= 0.3
