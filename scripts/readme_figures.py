@@ -17,6 +17,7 @@ full one -- unless the block is marked as kept on purpose, with the reason:
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import re
@@ -49,14 +50,13 @@ def _commit(d: dict) -> str:
     return f"commit `{c[:10]}`{dirty} (not in this history; code digest `{d['code_id']}`, {where})"
 
 
+@functools.cache  # a block is rendered and checked in one run, and git's answer does not change meanwhile
 def _commit_with_code(code_id: str, depth: int = 200) -> str | None:
     """The oldest of the last ``depth`` commits whose code under `CODE_PATHS` has digest ``code_id``
     (`mjhot.bench.common.code_digest` of a clean checkout of it), or None."""
     found = None
     for commit in _git("rev-list", f"--max-count={depth}", "HEAD").stdout.split():
-        tree = _git("ls-tree", "-r", commit, "--", *CODE_PATHS).stdout.splitlines()
-        kept = "\n".join(line for line in tree if not line.split("\t", 1)[-1].startswith(MODELS_PATH + "/"))
-        if hashlib.sha256(kept.encode()).hexdigest()[:16] == code_id:
+        if code_digest(ROOT, commit) == code_id:
             found = commit
         elif found:
             break  # the digest held for a run of commits up to here

@@ -105,13 +105,16 @@ def _git(root: Path, *args: str) -> str:
     return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, check=True).stdout
 
 
-def code_digest(root: Path) -> str:
+def code_digest(root: Path, commit: str | None = None) -> str:
     """A digest of the code under `CODE_PATHS` in the working tree at ``root``: the trees HEAD holds there,
     the uncommitted changes to them, and untracked files' contents, all but the shipped checkpoints
-    (`MODELS_PATH`). A shallow clone computes it too."""
+    (`MODELS_PATH`). A shallow clone computes it too. With ``commit``: that commit's trees alone, the digest
+    a clean checkout of it has."""
     h = hashlib.sha256()
-    tree = _git(root, "ls-tree", "-r", "HEAD", "--", *CODE_PATHS).splitlines()
+    tree = _git(root, "ls-tree", "-r", commit or "HEAD", "--", *CODE_PATHS).splitlines()
     h.update("\n".join(line for line in tree if not line.split("\t", 1)[-1].startswith(MODELS_PATH + "/")).encode())
+    if commit is not None:
+        return h.hexdigest()[:16]
     h.update(_git(root, "diff", "HEAD", "--binary", "--", *CODE_PATHS, _NOT_MODELS).encode())
     untracked = _git(root, "ls-files", "--others", "--exclude-standard", "--", *CODE_PATHS, _NOT_MODELS).split()
     for rel in sorted(untracked):

@@ -22,6 +22,8 @@ every step. Scorers:
     was chosen there (scripts/tune_distance_weight.py).
 ``OracleScorer`` (an upper bound, privileged): the nearest-frontier distance plus the true geodesic distance
     from the frontier to the nearest object still to be found.
+``RegionPriorScorer`` (a probe, off in every preset): the nearest frontier within the region the datasets
+    place the objects in, around the discovered goal or else the start.
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -275,7 +277,22 @@ class GCNScorer(DistanceWeightedScorer):
         return out
 
 
-class OracleScorer(Module):
+class _OnNearestFrontier(Module):
+    """A scorer that adjusts the nearest frontier's scores: it owns one, resets and seeds it with itself."""
+
+    def __init__(self, seed: int = 0) -> None:
+        super().__init__(seed)
+        self.nearest = NearestFrontierScorer(seed=seed)
+
+    def reset(self) -> None:
+        self.nearest.reset()
+
+    def seed(self, seed: int) -> None:
+        super().seed(seed)
+        self.nearest.seed(seed)
+
+
+class OracleScorer(_OnNearestFrontier):
     """An upper bound for the scorer slot, not an agent of the benchmark: it reads the privileged
     observations (``requires_privileged``: the true pose and the objects' states) and the house's
     ground-truth grid, and scores a node-direction by minus the length of the way through its frontier to
@@ -293,20 +310,12 @@ class OracleScorer(Module):
         super().__init__(seed)
         from policies.privileged import GroundTruthHouse
 
-        self.nearest = NearestFrontierScorer(seed=seed)
         self._ground_truth = GroundTruthHouse("the oracle scorer", "mjhot evaluate (HTP asks for it)")
         self._geodesics = None
         self._info: EnvInfo | None = None
 
     def configure(self, info: EnvInfo) -> None:
         self._info = info
-
-    def reset(self) -> None:
-        self.nearest.reset()
-
-    def seed(self, seed: int) -> None:
-        super().seed(seed)
-        self.nearest.seed(seed)
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         near = self.nearest.scores(ctx)  # minus the path distance where a frontier is, -inf elsewhere
@@ -336,7 +345,7 @@ class OracleScorer(Module):
         return out
 
 
-class RegionPriorScorer(Module):
+class RegionPriorScorer(_OnNearestFrontier):
     """The nearest frontier inside the region the episode's objects can lie in, as the dataset samples them:
     every object, the container and the start lie within ``reach_m`` (geodesic) of the goal, so with the
     goal discovered (``reads_knowledge``; where its best view was) a frontier loses ``weight`` per metre
@@ -351,16 +360,11 @@ class RegionPriorScorer(Module):
         if not reach_m > 0 or not weight >= 0:
             raise ValueError(f"reach_m must be > 0 and weight >= 0 (metres, score per metre); got {reach_m}, {weight}")
         self.reach_m, self.weight = float(reach_m), float(weight)
-        self.nearest = NearestFrontierScorer(seed=seed)
         self._start: np.ndarray | None = None
 
     def reset(self) -> None:
-        self.nearest.reset()
+        super().reset()
         self._start = None
-
-    def seed(self, seed: int) -> None:
-        super().seed(seed)
-        self.nearest.seed(seed)
 
     def scores(self, ctx: StepContext) -> np.ndarray:
         if self._start is None:
