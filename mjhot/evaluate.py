@@ -23,12 +23,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mjhot.agents import Agent, episode_seed, make_agent
+from mjhot.agents import Agent, make_agent
 from mjhot.bench.common import code_version, machine_info, utc_now
 from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
 from mjhot.metrics import TABLE_COLUMNS, aggregate, format_cell
 from mjhot.parallel import process_pool
 from mjhot.robot.noise import SensorNoise, sensor_noise
+from mjhot.rollout import EpisodeWorker, Observer, Setting, play
 from mjhot.tasks.longhot import LongHOTConfig
 
 RESULTS = "results.jsonl"
@@ -53,7 +54,8 @@ def _read_results(path: Path) -> list[dict]:
 
 
 # ------------------------------------------------------------------------------------------------------
-# Worker side: one environment per house, kept while consecutive episodes share the house.
+# Worker side: one `EpisodeWorker` per process (one environment per house, kept while consecutive episodes
+# share the house).
 
 _WORKER: dict = {}
 
@@ -67,69 +69,22 @@ def _init_worker(
     sensors: dict | None = None,
 ) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if _WORKER.get("worker") is not None:
+        _WORKER["worker"].close()
+    setting = Setting(agent_spec, dict(agent_kwargs), dict(config), dict(camera or {}), sensor_noise(sensors).as_dict())
     _WORKER.clear()
-    _WORKER.update(
-        dataset=load_dataset(dataset_path),
-        agent_spec=agent_spec,
-        agent_kwargs=agent_kwargs,
-        config=config,
-        camera=camera,
-        sensors=sensor_noise(sensors),
-        env=None,
-        house=None,
-        agent=None,
-    )
-
-
-def _agent() -> Agent:
-    if _WORKER["agent"] is None:
-        _WORKER["agent"] = make_agent(_WORKER["agent_spec"], _WORKER["agent_kwargs"])
-    return _WORKER["agent"]
-
-
-def _env_for(episode):
-    from mjhot.env import make_longhot_env
-    from mjhot.robot import CameraConfig
-    from mjhot.tasks.longhot import RewardWeights
-
-    key = (episode.house_size, episode.house_seed)
-    if _WORKER["house"] != key:
-        if _WORKER["env"] is not None:
-            _WORKER["env"].close()
-        same_house = [e for e in _WORKER["dataset"].episodes if (e.house_size, e.house_seed) == key]
-        cfg = dict(_WORKER["config"])
-        cfg["reward"] = RewardWeights(**cfg.get("reward", {}))
-        camera = CameraConfig(**_WORKER["camera"]) if _WORKER["camera"] else None
-        _WORKER["env"] = make_longhot_env(
-            episodes=same_house, config=LongHOTConfig(**cfg), camera=camera, sensors=_WORKER["sensors"]
-        )
-        _WORKER["house"] = key
-    return _WORKER["env"]
+    _WORKER.update(worker=EpisodeWorker(load_dataset(dataset_path), setting), sensors=sensor_noise(sensors))
 
 
 def run_episode(index: int, video_path: str | None = None) -> dict:
     """Run dataset episode ``index`` to its end; returns its metrics and bookkeeping."""
-    episode = _WORKER["dataset"].episodes[index]
-    env = _env_for(episode)
-    agent = _agent()
-    agent.seed(episode_seed(episode.episode_id))
-    env.task.set_next_episode(episode)
-    # The environment's randomness (the sensor noise generators) is a function of the episode too, so an
-    # episode repeats itself whatever ran before it in this worker.
-    env.random_state.seed(episode_seed(episode.episode_id))
-    agent.configure(env.task.env_info())
+    worker: EpisodeWorker = _WORKER["worker"]
+    episode = worker.dataset.episodes[index]
+    env = worker.env_for(episode)
+    recorder = _VideoRecorder(video_path, env, worker.agent) if video_path else None
     t0 = time.perf_counter()
-    ts = env.reset()
-    agent.reset()
-    recorder = _VideoRecorder(video_path, env, agent) if video_path else None
     try:
-        while not ts.last():
-            action = agent(ts)
-            if recorder:  # after the agent's call, so its panel shows the decision on this observation
-                recorder.frame(ts)
-            ts = env.step(action)
-        if recorder:
-            recorder.frame(ts)
+        play(env, worker.agent, episode, observer=recorder)
     finally:
         if recorder:
             recorder.close()
@@ -141,7 +96,7 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
         "house": f"{episode.house_size}/{episode.house_seed}",
         "level": episode.level,
         "k": episode.k,
-        "agent": _WORKER["agent_spec"],
+        "agent": worker.setting.agent,
         "sensors": _WORKER["sensors"].name,
         "wall_s": round(wall, 3),
         "steps_per_s": round(m.steps / wall, 1) if wall > 0 else None,
@@ -150,7 +105,7 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
     }
 
 
-class _VideoRecorder:
+class _VideoRecorder(Observer):
     """rgb | depth | top-down map with objects (their colours), container, goal and the path so far, and
     the agent's own panel where its ``render(size_px)`` gives one (HTP: its map, graph, frontiers, closeness
     and subgoal, the paper's Fig. 4)."""
@@ -167,6 +122,12 @@ class _VideoRecorder:
         to255 = lambda rgb: tuple(int(255 * c) for c in rgb)  # noqa: E731
         self.colours = [to255(c) for _, c in TARGET_PALETTE] + [to255(CONTAINER_RGB)]
         self.goal_colour = to255(GOAL_RGB)
+
+    def before_step(self, ts, action: int) -> None:
+        self.frame(ts)  # after the agent's call, so its panel shows the decision on this observation
+
+    def end(self, ts) -> None:
+        self.frame(ts)
 
     def frame(self, ts) -> None:
         from mjhot.render.topdown import Marker

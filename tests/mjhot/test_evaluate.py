@@ -172,8 +172,8 @@ def test_the_environment_settings_reach_the_agent(tmp_path):
     out = tmp_path / "htp"
     args = ["evaluate", "--agent", "htp-nearest", "--episodes", "1", "--workers", "1", "--out", str(out)]
     assert main([*args, "--max-steps", "150", "--width", "128", "--height", "128"]) == 0
-    agent = ev._WORKER["agent"]
-    env_info = ev._WORKER["env"].task.env_info()
+    agent = ev._WORKER["worker"].agent
+    env_info = ev._WORKER["worker"].env.task.env_info()
     assert env_info.max_steps == 150 and (env_info.camera.width, env_info.camera.height) == (128, 128)
     assert agent.info == env_info
     assert agent.knowledge(agent.ctx).steps_left == 150 - agent.ctx.t  # HTP plans its time with the env's T
@@ -195,7 +195,7 @@ def test_the_sensor_preset_is_recorded_reaches_the_agent_and_guards_a_resume(tmp
     assert summary["sensors"] == noisy and json.loads((out / "summary.json").read_text())["sensors"] == noisy
     assert json.loads((out / "run.json").read_text())["sensors"] == noisy
     assert _rows(out)[0]["sensors"] == "noisy" and "sensors noisy" in summary["title"]
-    assert ev._WORKER["agent"].info.sensors == "noisy" == ev._WORKER["env"].task.robot.sensors.name
+    assert ev._WORKER["worker"].agent.info.sensors == "noisy" == ev._WORKER["worker"].env.task.robot.sensors.name
     with pytest.raises(ValueError, match="holds a run with other settings"):
         evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", out, **spin)  # paper now
     with pytest.raises(ValueError, match="unknown sensor preset 'bogus': known presets are noisy, paper"):
@@ -231,7 +231,7 @@ def test_a_noisy_episode_repeats_itself_whatever_ran_before_it():
 
     def row(i):
         r = ev.run_episode(i)
-        return {k: v for k, v in r.items() if k not in timing}, ev._WORKER["env"].task.robot.odometry.pose
+        return {k: v for k, v in r.items() if k not in timing}, ev._WORKER["worker"].env.task.robot.odometry.pose
 
     first, pose_first = row(1)
     row(0)
@@ -247,7 +247,8 @@ def test_the_visuals_reach_the_env_the_agent_and_the_title(tmp_path):
     spin = dict(episodes=1, workers=1, progress=False, config=LongHOTConfig(max_steps=4, visuals="realistic"))
     summary = evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "r", **spin)
     assert summary["config"]["visuals"] == "realistic" and "realistic visuals" in summary["title"]
-    assert ev._WORKER["env"].task.visuals == "realistic" and ev._WORKER["agent"].info.visuals == "realistic"
+    worker = ev._WORKER["worker"]
+    assert worker.env.task.visuals == "realistic" and worker.agent.info.visuals == "realistic"
     parser = build_parser()
     assert parser.parse_args(["evaluate", "--visuals", "realistic"]).visuals == "realistic"
     assert parser.parse_args(["evaluate"]).visuals is None  # LongHOTConfig holds the default
