@@ -194,6 +194,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         camera=_camera_fields(args),
         sensors=args.sensors,
         command=shlex.join(["mjhot", *args.argv]),
+        fingerprint=not args.no_fingerprint,
     )
     print(markdown_table(summary["title"], summary))
     if summary["resumed"]:
@@ -374,6 +375,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="paper",
         help="noise preset of the robot's depth, odometry and moves: paper (noiseless, as in the paper) or noisy "
         "(literature values, docs/design.md); recorded in the results",
+    )
+    p.add_argument(
+        "--no-fingerprint",
+        action="store_true",
+        help="skip the behaviour fingerprint the summary records (a few seconds: the agent on a fixed probe, which "
+        "mjhot report --check compares with what the agent does now)",
     )
     _add_camera_args(p)
     p.set_defaults(func=_cmd_evaluate)

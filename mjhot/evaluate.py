@@ -182,6 +182,7 @@ def evaluate(
     command: str = "",
     sensors: str | SensorNoise | dict = "paper",
     stride: int = 1,
+    fingerprint: bool = False,
 ) -> dict:
     """Evaluate ``agent`` (a registered name or module:Class) and write results under ``out``. ``camera``:
     `CameraConfig` fields for the robot's camera (the agent is configured with it, as with everything the
@@ -291,6 +292,7 @@ def evaluate(
     bar.close()
     rows = [done[ds.episodes[i].episode_id] for i in chosen]
     times = sorted(r["finished_at"] for r in rows if r.get("finished_at"))
+    setting = Setting(agent, agent_kwargs, asdict(config), dict(camera or {}), noise.as_dict())
     meta = {
         **machine_info(),
         "command": command,
@@ -306,6 +308,11 @@ def evaluate(
         "first_episode_at": times[0] if times else None,
         "last_episode_at": times[-1] if times else None,
     }
+    if fingerprint:
+        from mjhot.fingerprint import fingerprint as behaviour
+
+        meta["setting"] = asdict(setting)
+        meta["fingerprint"] = behaviour(setting)
     notes = [f"{len(chosen)} episodes" + (f", one in {stride}" if stride > 1 else ""), f"{config.visuals} visuals"]
     if not config.distractors:
         notes.append("no distractors")
