@@ -273,6 +273,13 @@ def _plugin_commands() -> dict:
 _PLUGIN_HELP = {
     "collect": "frames with perception labels from exploring agents in train/val houses (for learned modules)",
     "train": "train one of HTP's learned modules from collected frames (resumes from its checkpoint)",
+    "report": "write the README's and docs/results.md's tables from their JSONs, or --check that they are current",
+}
+
+
+# mjhot's own commands that parse their own arguments: name -> (module, help).
+OWN_PARSERS = {
+    "compare": ("mjhot.compare", "runs over the same episodes side by side: intervals, sign test, SPL difference"),
 }
 
 
@@ -281,6 +288,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for name in sorted(_plugin_commands()):
         sub.add_parser(name, help=_PLUGIN_HELP.get(name, f"registered by {COMMAND_GROUP}"), add_help=False)
+
+    # Commands with their own parsers, handed their arguments whole (main).
+    for name, (_, text) in OWN_PARSERS.items():
+        sub.add_parser(name, help=text, add_help=False)
 
     p = sub.add_parser("render", help="headless video of a random walk: rgb, depth and the top-down map")
     _add_house_args(p)
@@ -412,8 +423,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     plugins = _plugin_commands()
-    if argv and argv[0] in plugins:
+    if argv and (argv[0] in plugins or argv[0] in OWN_PARSERS):
         try:
+            if argv[0] in OWN_PARSERS:
+                import importlib
+
+                return int(importlib.import_module(OWN_PARSERS[argv[0]][0]).main(argv[1:]) or 0)
             return int(plugins[argv[0]].load()(argv[1:]) or 0)
         except (ValueError, TypeError, FileNotFoundError) as e:
             if os.environ.get("MJHOT_DEBUG"):

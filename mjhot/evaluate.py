@@ -305,6 +305,14 @@ def evaluate(
         "workers": workers,
         "resumed": resumed,  # some episodes come from an earlier invocation into the same --out
         "episode_ids": [ds.episodes[i].episode_id for i in chosen],
+        # Each episode's outcome and house, so a table's intervals (mjhot.stats) come from the summary alone.
+        "per_episode": {
+            "house": [r["house"] for r in rows],
+            "success": [bool(r["success"]) for r in rows],
+            "progress": [round(float(r["progress"]), 4) for r in rows],
+            "spl": [round(float(r["spl"]), 4) for r in rows],
+            "steps": [int(r["steps"]) for r in rows],
+        },
         "first_episode_at": times[0] if times else None,
         "last_episode_at": times[-1] if times else None,
     }

@@ -28,14 +28,18 @@ from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.rollout import Observer, Setting, make_env, play
 
 # The probe: a small-house episode of the standard set and a large-house one of the large default set, each
-# cut at PROBE_STEPS steps. Changing any of these makes every recorded fingerprint another probe's: the
-# version names the probe, and a fingerprint of another probe version is never compared.
+# cut at PROBE_STEPS steps. They were chosen (experiments/choose_probe.py) among the first two episodes of
+# every small and medium house of the standard set and eight large houses of the large default set as the
+# ones where the agents that act most alike (the paper's three HTP variants, HTP with the oracle scorer and
+# HTP-NearestFrontier) part soonest: every pair within 32 steps of the small one and 25 of the large one.
+# Changing any of these makes every recorded fingerprint another probe's: the version names the probe, and a
+# fingerprint of another probe version is never compared.
 PROBE_VERSION = 1
 PROBE_EPISODES: tuple[tuple[str, str], ...] = (
-    ("standard", "test-small-2000000-default-k4-000"),
-    ("large_default", "test-large-2000000-default-k4-000"),
+    ("standard", "test-small-2000003-default-k4-001"),
+    ("large_default", "test-large-2000001-default-k4-001"),
 )
-PROBE_STEPS = 40
+PROBE_STEPS = 36
 
 
 def probe_name() -> str:

@@ -29,7 +29,8 @@ def test_each_ablation_is_the_gcn_variant_with_its_preset(ks) -> None:
 
 
 def test_rows_render_to_a_table_and_two_figures(ks, tmp_path) -> None:
-    rf = load_script("readme_figures")
+    from policies.report import results as rf
+
     rows = [
         {"agent": a, "label": ks.AGENTS[a][0], "k": k, "episodes": 25, "success": s, "spl": s / 2}
         for a, base in (("gcn", 80.0), ("no_graph", 40.0))
@@ -73,7 +74,8 @@ def _row(ks, agent: str, k: int, success: float, commit: str) -> dict:
 def test_an_invocation_adds_its_cells_to_the_sweep_and_keeps_each_ones_code(ks, tmp_path) -> None:
     """A second invocation adds a K and replaces a cell it reran; the first one's command and code stay with
     the cells it still holds, and the top level names the oldest code."""
-    rf = load_script("readme_figures")
+    from policies.report import results as rf
+
     first_rows = [_row(ks, a, k, 60.0, "a" * 40) for a in ("gcn", "nearest") for k in (4, 8)]
     # A sweep written before invocations were recorded: its top level is its one invocation.
     legacy = {

@@ -1,0 +1,7 @@
+"""``python -m policies.report``: the same as ``mjhot report``."""
+
+import sys
+
+from policies.report import main
+
+sys.exit(main())
