@@ -64,6 +64,15 @@ def main(argv: list[str] | None = None) -> int:
         "--agents", nargs="+", default=None, help="--check replays only the results of these agents (a quick check)"
     )
     ap.add_argument("--list", action="store_true", help="list the blocks, their pages and kinds")
+    ap.add_argument(
+        "--remake",
+        metavar="NAME",
+        default=None,
+        help="make block NAME's JSONs again with this code, from what each records (prints the plan; --run does it)",
+    )
+    ap.add_argument("--run", action="store_true", help="with --remake: run the plan, then rewrite the block")
+    ap.add_argument("--json", nargs="+", default=None, help="with --remake: only these of the block's JSONs")
+    ap.add_argument("--workers", type=int, default=2, help="with --remake: evaluation worker processes")
     args = ap.parse_args(argv)
     known = {b.name for b in BLOCKS}
     unknown = sorted(set(args.only or ()) - known)
@@ -74,6 +83,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{b.name:20} {b.page:16} {b.kind}")
         return 0
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if args.remake:
+        from policies.report.remake import plan
+
+        steps, by_hand = plan(args.remake, args.workers, args.json)
+        for step in steps:
+            print(f"{'remake' if args.run else 'would remake'} {step.what}")
+            if args.run:
+                step.run()
+        for line in by_hand:
+            print(f"by hand: {line}")
+        if args.run:
+            write({args.remake})
+            print(f"figures:{args.remake} rewritten: check it with mjhot report --check --only {args.remake}")
+        return 0
     if args.check:
         t0 = time.process_time()
         blocks = [b for b in BLOCKS if not args.only or b.name in args.only]
