@@ -194,7 +194,8 @@ def main() -> int:
                 target = d if e["row"] is None else d["rows"][e["row"]]
                 target["setting"] = e["old"]["setting"]
                 # computed_at: the commit whose code ran the probe (the result's own, or one of the same code)
-                target["fingerprint"] = {**e["old"]["fingerprint"], "computed_at": e["at"], "by": f"experiments/{Path(__file__).name}"}
+                by = f"experiments/{Path(__file__).name}"
+                target["fingerprint"] = {**e["old"]["fingerprint"], "computed_at": e["at"], "by": by}
             path.write_text(json.dumps(d, indent=2) + "\n")
     return 0
 
