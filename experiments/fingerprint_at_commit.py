@@ -112,7 +112,6 @@ def fingerprint(setting: dict, envs: dict, datasets: dict) -> dict:
                 round(float(x), 3),
                 round(float(y), 3),
                 round(float(yaw), 3),
-                round(float(ts.reward or 0.0), 4),
                 bool(info.get("collided")),
                 str(info.get("outcome", "")),
                 info.get("picked"),

@@ -4,9 +4,11 @@ its agent behaves as it did when the result was made (whatever the code around i
 A fingerprint plays the agent, with its `Setting` (keyword arguments, task config, camera, sensors), on a
 fixed probe -- the first `PROBE_STEPS` steps of one small-house and one large-house episode of the shipped
 sets -- through the evaluation's own episode loop (`mjhot.rollout.play`) and hashes, step by step, the
-action and its outcome: the robot's true pose (mm, mrad), the reward, whether it collided, and what a PICKUP
-or DROP did. Two codes that make the agent act alike on the probe give one fingerprint; a change of
-behaviour on the probe gives another, and the actions show where the two first part.
+action and its outcome: the robot's true pose (mm, mrad), whether it collided, and what a PICKUP or DROP
+did. The reward is left out: no agent reads it while it is evaluated and no table shows it, so settings that
+differ only in the task's reward weights or shaping act alike (`Setting.behaviour_key`). Two codes that
+make the agent act alike on the probe give one fingerprint; a change of behaviour on the probe gives
+another, and the actions show where the two first part.
 
     from mjhot.fingerprint import fingerprint
     from mjhot.rollout import Setting
@@ -69,7 +71,6 @@ class _Trace(Observer):
             round(float(x), 3),
             round(float(y), 3),
             round(float(yaw), 3),
-            round(float(time_step.reward or 0.0), 4),
             bool(info.get("collided")),
             str(info.get("outcome", "")),
             info.get("picked"),
@@ -166,4 +167,4 @@ def first_difference(recorded: dict, now: dict) -> str:
         if a != b:
             step = next((i for i, (x, y) in enumerate(zip(a, b, strict=False)) if x != y), min(len(a), len(b)))
             return f"acts differently from step {step} of {episode_id}"
-    return "the same actions, other outcomes (poses, rewards or pick/drop results)"
+    return "the same actions, other outcomes (poses, collisions or pick/drop results)"

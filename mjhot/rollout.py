@@ -87,6 +87,14 @@ class Setting:
             [self.agent, self.agent_kwargs, self.config, self.camera, self.sensors], sort_keys=True, default=str
         )
 
+    def behaviour_key(self) -> str:
+        """`key` without the task's reward weights and shaping: no agent reads the reward while it is
+        evaluated, so settings equal but for those act alike (one behaviour fingerprint serves them all)."""
+        config = {k: v for k, v in self.config.items() if k not in ("reward", "reward_shaping")}
+        return json.dumps(
+            [self.agent, self.agent_kwargs, config, self.camera, self.sensors], sort_keys=True, default=str
+        )
+
     def env_key(self) -> str:
         """The part that decides the environment (agents with equal env keys can share one)."""
         return json.dumps([self.config, self.camera, self.sensors], sort_keys=True, default=str)

@@ -83,7 +83,7 @@ class Checker:
 
     def fingerprint(self, setting: dict) -> dict:
         s = Setting(**setting)
-        key = s.key()
+        key = s.behaviour_key()
         if key not in self.now:
             t0 = time.process_time()
             try:
