@@ -1,5 +1,6 @@
 """Task props as composer entities: target cylinders in distinct colours, the yellow container and the green
-goal marker. Each is attached to the arena on a mocap frame, so moving one needs no recompile.
+goal marker (their colours: `mjhot.palette`). Each is attached to the arena on a mocap frame, so moving one
+needs no recompile.
 
 Props do not collide (the pick and drop are abstract, as in the paper and MultiON): the robot can pass
 through them, and geodesic distances never route around them.
@@ -11,21 +12,8 @@ import numpy as np
 from dm_control import composer, mjcf
 
 from mjhot.house.solids import GROUP_PROPS
+from mjhot.palette import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
 
-# Saturated hues at least 30 degrees apart, none near the container's yellow or the goal's green, and none
-# among the furniture materials, so colour alone tells a target apart (HTP segments by colour).
-TARGET_PALETTE: tuple[tuple[str, tuple[float, float, float]], ...] = (
-    ("red", (0.9, 0.05, 0.05)),
-    ("blue", (0.1, 0.2, 0.95)),
-    ("orange", (1.0, 0.5, 0.0)),
-    ("violet", (0.55, 0.1, 0.9)),
-    ("cyan", (0.0, 0.85, 0.9)),
-    ("magenta", (0.95, 0.05, 0.75)),
-    ("azure", (0.1, 0.55, 1.0)),
-    ("rose", (1.0, 0.35, 0.5)),
-)
-CONTAINER_RGB = (1.0, 0.85, 0.0)
-GOAL_RGB = (0.1, 0.8, 0.15)
 GLOW = 0.25  # the flat look's emission: props stand out from any room light
 HIDDEN_Z = -5.0  # where a carried prop waits, below the floor and out of every camera's view
 # (radius, height) in metres of each kind of prop.

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mjhot.episodes.episode import DatasetError, Episode
+from mjhot.episodes.episode import Episode
+from mjhot.episodes.errors import DatasetError
 from mjhot.episodes.levels import get_level
 from mjhot.house import GENERATOR_VERSION, generate_house
 from mjhot.house.spec import SIZE_CLASSES

@@ -14,6 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjhot.episodes.errors import DatasetError
+from mjhot.palette import TARGET_PALETTE
+
 SHAPES = ("cylinder", "box", "sphere")
 MIN_GAP = 0.6  # m from every other episode point
 DEFAULT_HUE_DISTANCE = 20.0  # degrees: under the palette's 30-degree spacing, over a detector's usual band
@@ -39,8 +42,6 @@ class Distractor:
 
     @classmethod
     def from_json(cls, rec: object, where: str) -> Distractor:
-        from mjhot.episodes.episode import DatasetError
-
         if not isinstance(rec, dict):
             raise DatasetError(f"{where}: expected an object, got {type(rec).__name__}")
         try:
@@ -87,8 +88,6 @@ def sample_distractors(
     if not 0.0 <= hue_distance <= 180.0:
         raise ValueError(f"hue_distance must be in 0..180 degrees, got {hue_distance!r}")
     if palette is None:
-        from mjhot.props import TARGET_PALETTE
-
         palette = tuple(rgb for _, rgb in TARGET_PALETTE)
     points = [np.asarray(p, dtype=float) for p in taken]
     out: list[Distractor] = []

@@ -6,14 +6,11 @@ import math
 from dataclasses import dataclass
 
 from mjhot.episodes.distractors import Distractor
+from mjhot.episodes.errors import DatasetError
 from mjhot.episodes.levels import LEVELS, check_k
 from mjhot.house.spec import SIZE_CLASSES
 
 Point = tuple[float, float]
-
-
-class DatasetError(ValueError):
-    """A dataset or episode record is malformed; the message names the field and what is expected."""
 
 
 @dataclass(frozen=True)
