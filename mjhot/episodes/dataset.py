@@ -16,9 +16,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mjhot.episodes.episode import Episode
+from mjhot.episodes.distractors import sample_distractors
+from mjhot.episodes.episode import Episode, check_scene
 from mjhot.episodes.errors import DatasetError
-from mjhot.episodes.levels import get_level
+from mjhot.episodes.levels import check_k, get_level
+from mjhot.episodes.sampling import sample_episode
+from mjhot.geodesic import GeodesicCache
 from mjhot.house import GENERATOR_VERSION, generate_house
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.parallel import process_pool
@@ -214,8 +217,6 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
 
 def check_episode_points(ep: Episode) -> None:
     """Regenerate the episode's house and check every point is in its reachable free space."""
-    from mjhot.tasks.scene import check_scene
-
     try:
         check_scene(generate_house(ep.house_seed, ep.house_size), ep)
     except ValueError as e:
@@ -227,10 +228,6 @@ def check_episode_points(ep: Episode) -> None:
 
 
 def _episodes_for_house(job: tuple) -> list[dict]:
-    from mjhot.episodes.distractors import sample_distractors
-    from mjhot.episodes.sampling import sample_episode
-    from mjhot.geodesic import GeodesicCache
-
     split, size, index, level_name, k, per_house, distractors, hue_distance = job
     seed = house_seed(split, index)
     house = generate_house(seed, size)
@@ -269,8 +266,6 @@ def generate_dataset(
     ``per_house`` episodes each with ``distractors`` distractors ``hue_distance`` degrees from the target
     palette; the same arguments give the same bytes. A house's first episodes do not depend on
     ``per_house``, so a shipped set is a prefix, house by house, of its full-size version."""
-    from mjhot.episodes.levels import check_k
-
     check_k(k)
     get_level(level)
     house_seed(split, first_house)

@@ -1,14 +1,21 @@
-"""One Long-HOT episode as data: house, level, start pose, goal, container, objects, reference path."""
+"""One Long-HOT episode as data: house, level, start pose, goal, container, objects, reference path; and
+`check_scene`, whether an episode's points stand in its house's reachable free space."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from mjhot.episodes.distractors import Distractor
 from mjhot.episodes.errors import DatasetError
 from mjhot.episodes.levels import LEVELS, check_k
 from mjhot.house.spec import SIZE_CLASSES
+
+if TYPE_CHECKING:
+    from mjhot.house import House
 
 Point = tuple[float, float]
 
@@ -104,3 +111,21 @@ def _point(value: object, where: str) -> Point:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise DatasetError(f"{where}: coordinates must be finite, got {value!r}")
     return (x, y)
+
+
+def check_scene(house: House, ep: Episode) -> None:
+    """Raise `ValueError` unless ``ep`` is an episode of ``house`` whose start and props all stand in the
+    robot's reachable free space."""
+    if (ep.house_seed, ep.house_size) != (house.seed, house.size_class):
+        raise ValueError(
+            f"episode {ep.episode_id} is for house {ep.house_size}/{ep.house_seed}, not {house.size_class}/{house.seed}"
+        )
+    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
+    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
+    for what, pt in named:
+        if not bool(house.is_reachable(np.asarray(pt))):
+            raise ValueError(
+                f"episode {ep.episode_id}: {what} ({pt[0]:.3f}, {pt[1]:.3f}) is not in the reachable free space of "
+                f"house {ep.house_size}/{ep.house_seed} (an obstacle or a cut-off pocket); regenerate the dataset "
+                "with `mjhot generate`"
+            )

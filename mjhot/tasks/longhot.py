@@ -15,7 +15,7 @@ import numpy as np
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from mjhot.episodes.episode import Episode
+from mjhot.episodes.episode import Episode, check_scene
 from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
@@ -32,7 +32,7 @@ from mjhot.tasks.rules import (
     Where,
     check_reach_rule,
 )
-from mjhot.tasks.scene import PropScene, check_scene, object_shape, sees_object
+from mjhot.tasks.scene import PropScene, object_shape, sees_object
 
 # The robot's moves (0 FORWARD, 1 TURN_LEFT, 2 TURN_RIGHT), then the task's own two actions.
 PICKUP, DROP = len(Move), len(Move) + 1

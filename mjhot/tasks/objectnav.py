@@ -40,7 +40,7 @@ import numpy as np
 from dm_control.composer.observation import observable
 from dm_env import specs
 
-from mjhot.episodes.episode import Episode
+from mjhot.episodes.episode import Episode, check_scene
 from mjhot.geodesic import GeodesicCache, distance_field
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
@@ -48,7 +48,7 @@ from mjhot.house.spec import SIZE_CLASSES
 from mjhot.robot import DiffDriveRobot, Move
 from mjhot.tasks.reach import ReachTask
 from mjhot.tasks.rules import LINE_OF_SIGHT, PICK_RADIUS, check_reach_rule
-from mjhot.tasks.scene import PropScene, check_scene, object_shape, sees_object
+from mjhot.tasks.scene import PropScene, object_shape, sees_object
 
 NUM_ACTIONS = len(Move)
 MAX_SAMPLING_TRIES = 200

@@ -15,7 +15,6 @@ from dm_control import composer
 
 from mjhot.episodes.distractors import SHAPES
 from mjhot.episodes.episode import Episode
-from mjhot.house import House
 from mjhot.props import (
     CONTAINER_SHAPE,
     GOAL_SHAPE,
@@ -88,24 +87,6 @@ class PropScene:
     def positions(self, physics) -> np.ndarray:
         """(K + 2, 3) where the targets, the container and the goal are drawn now."""
         return np.array([p.position(physics) for p in self.objects], dtype=np.float64)
-
-
-def check_scene(house: House, ep: Episode) -> None:
-    """Raise `ValueError` unless ``ep`` is an episode of ``house`` whose start and props all stand in the
-    robot's reachable free space."""
-    if (ep.house_seed, ep.house_size) != (house.seed, house.size_class):
-        raise ValueError(
-            f"episode {ep.episode_id} is for house {ep.house_size}/{ep.house_seed}, not {house.size_class}/{house.seed}"
-        )
-    named = [("start", ep.start[:2]), ("goal", ep.goal), ("container", ep.container)]
-    named += [(f"objects[{i}]", o) for i, o in enumerate(ep.objects)]
-    for what, pt in named:
-        if not bool(house.is_reachable(np.asarray(pt))):
-            raise ValueError(
-                f"episode {ep.episode_id}: {what} ({pt[0]:.3f}, {pt[1]:.3f}) is not in the reachable free space of "
-                f"house {ep.house_size}/{ep.house_seed} (an obstacle or a cut-off pocket); regenerate the dataset "
-                "with `mjhot generate`"
-            )
 
 
 def object_shape(index: int, k: int) -> tuple[float, float]:
