@@ -6,9 +6,12 @@ import dm_env
 import numpy as np
 from dm_control import composer
 
+from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.house import House, generate_house
 from mjhot.house.appearance import DEFAULT_VISUALS
-from mjhot.robot import CameraConfig, DiffDriveRobot, SensorNoise
+from mjhot.robot import CameraConfig, DiffDriveRobot, SensorNoise, sensor_noise
+from mjhot.tasks.longhot import LongHOT
+from mjhot.tasks.roam import Roam
 
 
 def make_environment(task: composer.Task, seed: int | np.random.RandomState = 0) -> composer.Environment:
@@ -36,8 +39,6 @@ def make_roam_env(
     """The robot roaming house ``seed`` of ``size`` (or a given ``house``); see `mjhot.tasks.roam.Roam`.
     ``sensors``: the noise preset (`mjhot.robot.noise`: ``"paper"``, noiseless, or ``"noisy"``) or a
     `SensorNoise`. ``visuals``: the house's look, "flat" or "realistic" (`mjhot.house.appearance`)."""
-    from mjhot.tasks.roam import Roam
-
     house = house or generate_house(seed, size)
     robot = DiffDriveRobot(camera=camera, sensors=sensors)
     return make_environment(Roam(house, robot, action_mode=action_mode, max_steps=max_steps, visuals=visuals), seed)
@@ -53,8 +54,6 @@ class HouseSwitchingEnvironment(dm_env.Environment):
     def __init__(
         self, episodes: list, make_task, seed: int = 0, order: str = "sequential", keep_houses: int = 1
     ) -> None:
-        from mjhot.house import generate_house
-
         if not episodes:
             raise ValueError("no episodes")
         if order not in ("sequential", "random"):
@@ -165,10 +164,6 @@ def make_longhot_env(
     One house: the composer Environment itself. Several: a `HouseSwitchingEnvironment`. ``sensors``: the
     robot's noise preset (``"paper"``, noiseless as in the paper; ``"noisy"``) or a `SensorNoise`.
     """
-    from mjhot.episodes.dataset import EpisodeDataset, load_dataset
-    from mjhot.robot.noise import sensor_noise
-    from mjhot.tasks.longhot import LongHOT
-
     sensors = sensor_noise(sensors)  # an unknown preset fails here, not at the first house
 
     if episodes is None:

@@ -24,6 +24,12 @@ import numpy as np
 from dm_env import specs
 from gymnasium import spaces
 
+from mjhot import GYM_ENV_IDS
+from mjhot.env import make_longhot_env
+from mjhot.robot import CameraConfig
+from mjhot.tasks.longhot import LongHOTConfig
+from mjhot.tasks.objectnav import ObjectNavConfig, make_objectnav_env, objectnav_episodes
+
 # Depth images for SB3: 0..DEPTH_IMAGE_RANGE_M metres onto 0..255 (farther saturates; indoors most returns are
 # nearer, and the robot's obstacle band is under 1 m).
 DEPTH_IMAGE_RANGE_M = 10.0
@@ -202,9 +208,6 @@ def make_longhot_gym(
     """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`, except
     ``camera`` (`CameraConfig` or its fields as a dict) and ``sensors`` (the noise preset, ``"paper"`` by
     default), which go to the robot. ``images``: SB3 images (see the module docstring)."""
-    from mjhot.env import make_longhot_env
-    from mjhot.tasks.longhot import LongHOTConfig
-
     camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     env = make_longhot_env(
@@ -214,8 +217,6 @@ def make_longhot_gym(
 
 
 def _camera(camera: Any) -> Any:
-    from mjhot.robot import CameraConfig
-
     if camera is None or isinstance(camera, CameraConfig):
         return camera
     try:
@@ -248,8 +249,6 @@ def make_objectnav_gym(
     house of the Long-HOT ``dataset`` (from ``sampling_seed``, with ``starts`` "any" or "in_view").
     ``config`` fields go to `ObjectNavConfig`, except ``camera`` and ``sensors``, which go to the robot.
     ``images``: SB3 images."""
-    from mjhot.tasks.objectnav import ObjectNavConfig, make_objectnav_env, objectnav_episodes
-
     camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     cfg = ObjectNavConfig(**config)
@@ -261,8 +260,6 @@ def make_objectnav_gym(
 
 def register_envs() -> None:
     """Gymnasium entry point: registers `mjhot.GYM_ENV_IDS`."""
-    from mjhot import GYM_ENV_IDS
-
     for env_id, entry_point in GYM_ENV_IDS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry_point, disable_env_checker=True)

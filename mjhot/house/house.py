@@ -9,6 +9,7 @@ import numpy as np
 
 from mjhot.grid import OccupancyGrid
 from mjhot.house.appearance import DEFAULT_VISUALS
+from mjhot.house.emit import house_xml
 from mjhot.house.floorplan import Floorplan, FloorplanError, Room, make_floorplan
 from mjhot.house.furniture import furnish_room
 from mjhot.house.materials import room_palette
@@ -103,8 +104,6 @@ class House:
     def to_xml(self, visuals: str = DEFAULT_VISUALS) -> str:
         """The house alone as MJCF text with the look ``visuals`` ("flat" or "realistic"; cached)."""
         if visuals not in self._xml:
-            from mjhot.house.emit import house_xml
-
             self._xml[visuals] = house_xml(self, visuals)
         return self._xml[visuals]
 

@@ -36,19 +36,23 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 from dm_control.composer.observation import observable
 from dm_env import specs
 
+from mjhot.env import make_episodes_env
+from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.episodes.episode import Episode, check_scene
 from mjhot.geodesic import GeodesicCache, distance_field
-from mjhot.house import House
-from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
+from mjhot.house import House, generate_house
+from mjhot.house.appearance import DEFAULT_VISUALS, FLAT, check_visuals
 from mjhot.house.spec import SIZE_CLASSES
-from mjhot.robot import DiffDriveRobot, Move
+from mjhot.robot import CameraConfig, DiffDriveRobot, Move, sensor_noise
 from mjhot.tasks.reach import ReachTask
 from mjhot.tasks.rules import LINE_OF_SIGHT, PICK_RADIUS, check_reach_rule
 from mjhot.tasks.scene import PropScene, object_shape, sees_object
+from mjhot.tasks.sight import prop_points, sees_any
 
 NUM_ACTIONS = len(Move)
 MAX_SAMPLING_TRIES = 200
@@ -259,11 +263,6 @@ class _HouseSight:
     props (they are not of the solid group that blocks a view): for sampling in-view starts."""
 
     def __init__(self, house: House, eye_height: float | None = None) -> None:
-        import mujoco
-
-        from mjhot.house.appearance import FLAT
-        from mjhot.robot.body import CameraConfig
-
         self.model = mujoco.MjModel.from_xml_string(house.to_xml(visuals=FLAT))
         self.data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, self.data)
@@ -271,8 +270,6 @@ class _HouseSight:
 
     def sees(self, point: np.ndarray, xy: tuple[float, float], shape: tuple[float, float]) -> bool:
         """Whether the prop of ``shape`` at ``xy`` is in sight from the eye above ``point`` (x, y)."""
-        from mjhot.tasks.sight import prop_points, sees_any
-
         eye = np.array([point[0], point[1], self.eye_height])
         return sees_any(self.model, self.data, eye, prop_points((float(point[0]), float(point[1])), xy, *shape))
 
@@ -401,9 +398,6 @@ def objectnav_episodes(
 ) -> list[ObjectNavEpisode]:
     """ObjectNav episodes over a Long-HOT dataset's scenes (a shipped name, a path or an EpisodeDataset):
     ``per_house`` in each of its houses, grouped by house (`sample_objectnav_episodes` for ``sampling``)."""
-    from mjhot.episodes.dataset import EpisodeDataset, load_dataset
-    from mjhot.house import generate_house
-
     ds = dataset if isinstance(dataset, EpisodeDataset) else load_dataset(dataset)  # type: ignore[arg-type]
     by_house: dict[tuple[str, int], list[Episode]] = {}
     for ep in ds.episodes:
@@ -427,9 +421,6 @@ def make_objectnav_env(
 ):
     """ObjectNav over ``episodes`` (one house: a composer Environment; several: a `HouseSwitchingEnvironment`
     with ``keep_houses`` built houses open at once)."""
-    from mjhot.env import make_episodes_env
-    from mjhot.robot.noise import sensor_noise
-
     if not episodes:
         raise ValueError("make_objectnav_env needs at least one episode")
     sensors = sensor_noise(sensors)

@@ -41,6 +41,7 @@ from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 
+from mjhot.env import make_environment
 from mjhot.geodesic import GeodesicCache, UnreachableError, distance_field
 from mjhot.geometry import bearing
 from mjhot.house import House
@@ -314,7 +315,5 @@ def make_pointnav_env(
 ) -> composer.Environment:
     """PointNav over ``episodes`` of one ``house`` (episodes run in order, cycling); a composer Environment.
     ``sensors``: the robot's noise preset (``"paper"``, noiseless; ``"noisy"``) or a `SensorNoise`."""
-    from mjhot.env import make_environment
-
     robot = DiffDriveRobot(camera=camera, sensors=sensors)
     return make_environment(PointNav(house, episodes, robot, config), seed)
