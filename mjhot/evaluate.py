@@ -26,11 +26,17 @@ from tqdm import tqdm
 from mjhot.agents import Agent, make_agent
 from mjhot.bench.common import code_version, machine_info, utc_now
 from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
+from mjhot.fingerprint import fingerprint as behaviour
 from mjhot.metrics import TABLE_COLUMNS, aggregate, format_cell
+from mjhot.palette import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
 from mjhot.parallel import process_pool
+from mjhot.render.topdown import Marker, TopDownMap
+from mjhot.render.video import VideoWriter, colourise_depth, label, side_by_side
+from mjhot.robot import CameraConfig
 from mjhot.robot.noise import SensorNoise, sensor_noise
 from mjhot.rollout import EpisodeWorker, Observer, Setting, play
 from mjhot.tasks.longhot import LongHOTConfig
+from mjhot.tasks.rules import Where
 
 RESULTS = "results.jsonl"
 
@@ -111,10 +117,6 @@ class _VideoRecorder(Observer):
     and subgoal, the paper's Fig. 4)."""
 
     def __init__(self, path: str, env, agent: Agent) -> None:
-        from mjhot.props import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
-        from mjhot.render.topdown import TopDownMap
-        from mjhot.render.video import VideoWriter
-
         self.env = env
         self.agent = agent
         self.writer = VideoWriter(path, fps=10)
@@ -130,10 +132,6 @@ class _VideoRecorder(Observer):
         self.frame(ts)
 
     def frame(self, ts) -> None:
-        from mjhot.render.topdown import Marker
-        from mjhot.render.video import colourise_depth, label, side_by_side
-        from mjhot.tasks.rules import Where
-
         task = self.env.task
         pose = task.robot.true_pose(self.env.physics)
         markers = [Marker(task.state.goal, self.goal_colour, 0.3, "goal", ring=True)]
@@ -195,8 +193,6 @@ def evaluate(
     probe = make_agent(agent, agent_kwargs)  # fail here, naming the problem, rather than in every worker
     config = config or LongHOTConfig()
     if camera:
-        from mjhot.robot import CameraConfig
-
         try:
             CameraConfig(**camera)
         except TypeError as e:
@@ -309,8 +305,6 @@ def evaluate(
         "last_episode_at": times[-1] if times else None,
     }
     if fingerprint:
-        from mjhot.fingerprint import fingerprint as behaviour
-
         meta["setting"] = asdict(setting)
         meta["fingerprint"] = behaviour(setting)
     notes = [f"{len(chosen)} episodes" + (f", one in {stride}" if stride > 1 else ""), f"{config.visuals} visuals"]

@@ -32,8 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
+from mjhot.bench.common import machine_info
+from mjhot.env import make_roam_env
 from mjhot.house import generate_house
 from mjhot.robot import RADIUS
+from mjhot.robot.body import CAMERA_FORWARD
 from planners.astar import GridAStar
 from planners.collision import FreeSpace
 from planners.frontiers import find_frontiers
@@ -115,9 +118,6 @@ def plan_queries(
 def mapping_and_frontiers(house, map_poses: int = 24, seed: int = 0) -> dict:
     """Render the head camera's depth at random poses in ``house``; time mapping and frontier extraction."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from mjhot.env import make_roam_env
-    from mjhot.robot.body import CAMERA_FORWARD
-
     env = make_roam_env(house=house)
     try:
         env.reset()
@@ -289,8 +289,6 @@ def main(argv: list[str] | None = None) -> dict:
             options[key] = json.loads(value)
         except json.JSONDecodeError:
             options[key] = value
-    from mjhot.bench.common import machine_info
-
     result = {
         **run_benchmark(args.houses, args.queries, args.seed, args.map_poses, options or None),
         "command": " ".join(["python -m planners.bench_houses", *(argv if argv is not None else sys.argv[1:])]),

@@ -10,14 +10,16 @@ import numpy as np
 
 from mjhot.bench.common import machine_info, median_ms
 from mjhot.bench.world import steps_against_raw
+from mjhot.env import make_longhot_env
+from mjhot.episodes.dataset import load_dataset
+from mjhot.episodes.levels import LEVELS
+from mjhot.episodes.sampling import sample_episode
+from mjhot.evaluate import evaluate
+from mjhot.geodesic import GeodesicCache, distance_field
+from mjhot.house import generate_house
 
 
 def bench_sampling(repeats: int) -> dict:
-    from mjhot.episodes.levels import LEVELS
-    from mjhot.episodes.sampling import sample_episode
-    from mjhot.geodesic import GeodesicCache
-    from mjhot.house import generate_house
-
     out = {}
     for size, level in (("medium", "default"), ("large", "default"), ("large", "harder")):
         house = generate_house(2_000_000, size)
@@ -36,9 +38,6 @@ def bench_sampling(repeats: int) -> dict:
 
 
 def bench_geodesic(repeats: int) -> dict:
-    from mjhot.geodesic import distance_field
-    from mjhot.house import generate_house
-
     house = generate_house(2_000_000, "large")
     pts = house.sample_reachable(np.random.default_rng(0), repeats)
     times = []
@@ -57,9 +56,6 @@ def bench_task_env(steps: int, seed: int = 0) -> dict:
     """Long-HOT on the first house of ``large_default``: ``steps`` moves against bare MuJoCo (``steps_256``:
     per move kind, the medians of env and raw, the per-move ratio's median, quartiles and 95% interval, as
     `mjhot.bench.world.steps_against_raw` reports them), then reset and first-step times."""
-    from mjhot.env import make_longhot_env
-    from mjhot.episodes.dataset import load_dataset
-
     ds = load_dataset("large_default")
     first = ds.episodes[0]
     same = [e for e in ds.episodes if (e.house_size, e.house_seed) == (first.house_size, first.house_seed)]
@@ -102,8 +98,6 @@ def bench_task_env(steps: int, seed: int = 0) -> dict:
 
 
 def bench_evaluation(episodes: int, workers: int) -> dict:
-    from mjhot.evaluate import evaluate
-
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         summary = evaluate("oracle", "standard", tmp, episodes=episodes, workers=workers, progress=False)

@@ -19,10 +19,13 @@ import numpy as np
 from tqdm import tqdm
 
 from mjhot.bench.common import machine_info, median_ms
+from mjhot.env import make_roam_env
 from mjhot.house import generate_house
 from mjhot.house.spec import SIZE_CLASSES
+from mjhot.house.validate import check_house, sweep_verdict
 from mjhot.parallel import process_pool
 from mjhot.render.camera import CAMERA_GEOM_GROUPS, depth_to_metres
+from mjhot.robot import CameraConfig, Move
 
 # Everything mj_step reads: time, qpos, qvel, act, warmstart, ctrl, applied forces, mocap poses.
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -245,8 +248,6 @@ def steps_against_raw(
     environment's again (`_make_env_gl_current`). Close the environment before the raw renderer: freeing a
     bare MuJoCo GL context releases the thread's current EGL context behind dm_control's back, after which
     the environment renders stale frames."""
-    from mjhot.robot import Move
-
     task, physics = env.task, env.physics
     model = physics.model.ptr  # the very same compiled model, with its own data
     data = mujoco.MjData(model)
@@ -323,9 +324,6 @@ def steps_against_raw(
 def bench_env_steps(size: str, seed: int, resolution: int, steps: int, render_pairs: int = 60) -> dict:
     """The Roam env against bare MuJoCo (`steps_against_raw`), and one RGB-D pass against two passes and
     dm_control's stock RGB + depth renders."""
-    from mjhot.env import make_roam_env
-    from mjhot.robot import CameraConfig
-
     env = make_roam_env(seed, size, camera=CameraConfig(width=resolution, height=resolution), max_steps=10**9)
     env.reset()
     try:
@@ -372,8 +370,6 @@ def bench_env_steps(size: str, seed: int, resolution: int, steps: int, render_pa
 def _interleaved_moves(envs: dict, steps: int, seed: int, warmup: int) -> dict[str, dict[str, list[float]]]:
     """Step times of ``envs`` (name -> Roam env) taking the same random moves (60% FORWARD), each move timed
     in all of them back to back, the order reversed every other move, so drift hits all alike."""
-    from mjhot.robot import Move
-
     names = list(envs)
     for env in envs.values():
         env.reset()
@@ -414,9 +410,6 @@ def _frame_times(env, render_pairs: int) -> tuple[list[float], list[float]]:
 def bench_visuals(resolution: int, steps: int, seed: int = 0, size: str = "large", render_pairs: int = 40) -> dict:
     """What realistic visuals (`mjhot.house.appearance`) cost over flat ones: the same house in both looks,
     the same random moves timed back to back (`_interleaved_moves`), and the frame at the last pose."""
-    from mjhot.env import make_roam_env
-    from mjhot.robot import CameraConfig
-
     cam = CameraConfig(width=resolution, height=resolution)
     looks = ("flat", "realistic")
     envs = {v: make_roam_env(seed, size, camera=cam, max_steps=10**9, visuals=v) for v in looks}
@@ -449,9 +442,6 @@ def bench_size_scaling(resolution: int, steps: int, seed: int = 0, warmup: int =
     the order reversed every other move, so drift hits all alike; ``large_over_small`` is the ratio of the
     medians per move kind. Frames: at the env's last pose, ``render_pairs`` renders with culling and without,
     alternating, with the frame cache cleared (the step's own render is in the step time)."""
-    from mjhot.env import make_roam_env
-    from mjhot.robot import CameraConfig
-
     sizes = ("small", "medium", "large")
     cam = CameraConfig(width=resolution, height=resolution)
     envs = {s: make_roam_env(seed, s, camera=cam, max_steps=10**9) for s in sizes}
@@ -484,8 +474,6 @@ def bench_size_scaling(resolution: int, steps: int, seed: int = 0, warmup: int =
 
 
 def bench_physics(size: str, seed: int) -> dict:
-    from mjhot.env import make_roam_env
-
     env = make_roam_env(seed, size)
     env.reset()
     m, d = env.physics.model.ptr, env.physics.data.ptr
@@ -504,8 +492,6 @@ def bench_physics(size: str, seed: int) -> dict:
 
 
 def bench_memory(size: str, seed: int, count: int = 3) -> dict:
-    from mjhot.env import make_roam_env
-
     gc.collect()
     before = _rss_mb()
     envs = []
@@ -556,8 +542,6 @@ def run_world_benchmark(repeats: int = 5, seed: int = 0, steps: int = 1000) -> d
 
 
 def _validate_one(args: tuple[str, int, int]) -> dict:
-    from mjhot.house.validate import check_house
-
     size, seed, rays = args
     try:
         return check_house(generate_house(seed, size), rays=rays, seed=seed).as_dict()
@@ -566,8 +550,6 @@ def _validate_one(args: tuple[str, int, int]) -> dict:
 
 
 def validate_houses(n: int, sizes: list[str] | None = None, workers: int = 1, rays: int = 400) -> dict:
-    from mjhot.house.validate import sweep_verdict
-
     sizes = sizes or list(SIZE_CLASSES)
     jobs = [(size, seed, rays) for size in sizes for seed in range(n)]
     t0 = time.perf_counter()
