@@ -1,8 +1,8 @@
 """`HouseTask`: what every mjhot task shares -- one house arena, the robot attached to it with its camera
 and odometry observables on, one composer control step per discrete move, task observables split into
 plain ones and privileged ones (off unless asked for, for oracle agents), the episode list with the choice
-of the next one, the per-step bookkeeping (steps, collisions, path length, trajectory, odometry), and the
-`EnvInfo` an agent is configured with."""
+of the next one, the house's geodesic distance fields, the per-step bookkeeping (steps, collisions, path
+length, trajectory, odometry), and the `EnvInfo` an agent is configured with."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from dm_control.composer.observation import observable
 
 from mjhot.agents import EnvInfo
 from mjhot.arena import HouseArena
+from mjhot.geodesic import GeodesicCache
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, REALISTIC, check_visuals, room_light_at, room_lights
 from mjhot.house.spec import SIZE_CLASSES
@@ -45,11 +46,13 @@ def house_key(house: House) -> np.ndarray:
 
 
 class HouseTask(composer.Task):
-    """Base of Roam, LongHOT and PointNav. ``substeps`` > 1 only for continuous control: a discrete move is
-    a closed-loop controller that runs inside the single substep's ``before_substep``.
+    """Base of Roam, LongHOT, and PointNav and ObjectNav (through `mjhot.tasks.reach.ReachTask`). ``substeps``
+    > 1 only for continuous control: a discrete move is a closed-loop controller that runs inside the single
+    substep's ``before_substep``.
 
     Episodic subclasses pass their ``episodes`` and a ``check_episode`` (raising on an episode that does not
-    fit the house); ``episode_order`` says which episode a reset starts when none was set with
+    fit the house), having checked there is one (`_require_episodes`) and, if built for one K, that they
+    share it (`_common_k`); ``episode_order`` says which episode a reset starts when none was set with
     `set_next_episode`: ``"random"`` (drawn from the environment's random state, so a seeded reset repeats
     itself) or ``"cycle"`` (in order). Subclasses report their step limit, action names and privileged flag
     through `max_steps`, `action_names` and `privileged`; `env_info` builds the agent's `EnvInfo` from them.
@@ -77,6 +80,7 @@ class HouseTask(composer.Task):
         self._episode_cursor = 0
         self._episode: Any = self._episodes[0] if self._episodes else None
         self._arena = HouseArena(house, visuals=visuals)
+        self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._robot = robot or DiffDriveRobot()
         self._arena.attach(self._robot)
         # The camera draws only the rooms it can see (same frames, a cost that does not grow with the house).
@@ -99,6 +103,12 @@ class HouseTask(composer.Task):
     @property
     def house(self) -> House:
         return self._house
+
+    @property
+    def geodesics(self) -> GeodesicCache:
+        """Geodesic distance fields of this house, computed as asked for and kept (the episodic tasks'
+        rewards and metrics, labels, tests)."""
+        return self._geodesics
 
     @property
     def visuals(self) -> str:
@@ -170,6 +180,20 @@ class HouseTask(composer.Task):
     @property
     def episode(self) -> Any:
         return self._episode
+
+    def _require_episodes(self, episodes: Sequence[Any]) -> None:
+        """For an episodic task's constructor: raise `ValueError` unless there is at least one episode."""
+        if not episodes:
+            raise ValueError(f"{type(self).__name__} needs at least one episode")
+
+    def _common_k(self, episodes: Sequence[Any], what: str = "the same K") -> int:
+        """The K (number of target objects) all of ``episodes`` share, for a task built for one K; raise
+        `ValueError` if there are none or they differ (``what``: what the message says they need)."""
+        self._require_episodes(episodes)
+        ks = {ep.k for ep in episodes}
+        if len(ks) != 1:
+            raise ValueError(f"all episodes of a task need {what}, got {sorted(ks)}")
+        return ks.pop()
 
     def _check(self, episode: Any) -> None:
         if self._check_episode is not None:

@@ -16,7 +16,6 @@ from dm_control.composer.observation import observable
 from dm_env import specs
 
 from mjhot.episodes.episode import Episode, check_scene
-from mjhot.geodesic import GeodesicCache
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
@@ -95,16 +94,10 @@ class LongHOT(HouseTask):
         robot: DiffDriveRobot | None = None,
         config: LongHOTConfig | None = None,
     ) -> None:
-        if not episodes:
-            raise ValueError("LongHOT needs at least one episode")
-        ks = {ep.k for ep in episodes}
-        if len(ks) != 1:
-            raise ValueError(f"all episodes of a task need the same K, got {sorted(ks)}")
+        self._k = self._common_k(episodes)
         self.config = config or LongHOTConfig()
-        self._k = ks.pop()
         super().__init__(house, robot, episodes=episodes, check_episode=self._fits, visuals=self.config.visuals)
         self._scene = PropScene(self._arena, self._k, self._episodes, distractors=self.config.distractors)
-        self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
@@ -133,11 +126,6 @@ class LongHOT(HouseTask):
     @property
     def privileged(self) -> bool:
         return self.config.privileged
-
-    @property
-    def geodesics(self) -> GeodesicCache:
-        """Geodesic distance fields of this house (the metrics' and the shaping terms'), for labels and tests."""
-        return self._geodesics
 
     @property
     def scene(self) -> PropScene:

@@ -39,22 +39,20 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 from dm_control.composer.observation import observable
-from dm_env import specs
 
 from mjhot.env import make_episodes_env
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.episodes.episode import Episode, check_scene
-from mjhot.geodesic import GeodesicCache, distance_field
+from mjhot.geodesic import distance_field
 from mjhot.house import House, generate_house
 from mjhot.house.appearance import DEFAULT_VISUALS, FLAT, check_visuals
 from mjhot.house.spec import SIZE_CLASSES
-from mjhot.robot import CameraConfig, DiffDriveRobot, Move, sensor_noise
+from mjhot.robot import CameraConfig, DiffDriveRobot, sensor_noise
 from mjhot.tasks.reach import ReachTask
 from mjhot.tasks.rules import LINE_OF_SIGHT, PICK_RADIUS, check_reach_rule
 from mjhot.tasks.scene import PropScene, object_shape, sees_object
 from mjhot.tasks.sight import prop_points, sees_any
 
-NUM_ACTIONS = len(Move)
 MAX_SAMPLING_TRIES = 200
 STARTS = ("any", "in_view")  # how an episode's start relates to its object (module docstring)
 # The camera's half field of view is 45 deg; 35 keeps a prop's body, not only its centre, in the picture.
@@ -284,16 +282,9 @@ class ObjectNav(ReachTask):
         robot: DiffDriveRobot | None = None,
         config: ObjectNavConfig | None = None,
     ) -> None:
-        if not episodes:
-            raise ValueError("ObjectNav needs at least one episode")
-        ks = {ep.k for ep in episodes}
-        if len(ks) != 1:
-            raise ValueError(f"all episodes of a task need scenes of the same K, got {sorted(ks)}")
-        self.config = config or ObjectNavConfig()
-        self._k = ks.pop()
-        super().__init__(house, robot, episodes=episodes, check_episode=check_episode, visuals=self.config.visuals)
+        self._k = self._common_k(episodes, "scenes of the same K")
+        super().__init__(house, robot, episodes, config or ObjectNavConfig(), check_episode)
         self._scene = PropScene(self._arena, self._k, [e.scene for e in episodes], distractors=self.config.distractors)
-        self._geodesics = GeodesicCache(house.grid, house.reachable)
         self._set_observables({"objectgoal": observable.Generic(lambda physics: self.objectgoal())}, {})
         self._reset_episode_state(self._episodes[0])
 
@@ -307,16 +298,8 @@ class ObjectNav(ReachTask):
         return self._scene
 
     @property
-    def max_steps(self) -> int:
-        return self.config.max_steps
-
-    @property
-    def privileged(self) -> bool:
-        return self.config.privileged
-
-    @property
-    def geodesics(self) -> GeodesicCache:
-        return self._geodesics
+    def goal_xy(self) -> tuple[float, float]:
+        return self._episode.target_xy
 
     def rules(self) -> dict:
         return {"pick_radius": self.config.success_distance, "reach": self.config.reach}
@@ -327,37 +310,12 @@ class ObjectNav(ReachTask):
         out[self._episode.target] = 1.0
         return out
 
-    def action_spec(self, physics):
-        return specs.DiscreteArray(num_values=NUM_ACTIONS, name="move")
-
-    # -- episodes -----------------------------------------------------------------------------------
-    def _reset_episode_state(self, episode: ObjectNavEpisode) -> None:
-        self._reset_reach(episode.geodesic_distance)
-        self.last_info: dict = {}
-
-    def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
-        episode = self._choose_episode(random_state)
-        self._reset_episode_state(episode)
-        self._start_episode(physics, random_state, episode.start)
+    # -- episodes and steps -------------------------------------------------------------------------
+    def _place_props(self, physics, episode: ObjectNavEpisode) -> None:
         self._scene.place(physics, episode.scene, self.light_at)
-        self._distance = self.geodesic_to_goal(self._last_xy)
 
-    # -- stepping -------------------------------------------------------------------------------------
-    def after_step(self, physics, random_state) -> None:
-        self._advance(physics)
-        d = self._distance
-        move = self._robot.last_move
-        self.last_info = {
-            "step": self._steps,
-            "distance_to_object": d,
-            "success": self._success,
-            "collided": self._collided,
-            "blocked": bool(move is not None and move.blocked),
-            "reward_terms": self.reward_terms(),
-        }
-
-    def geodesic_to_goal(self, xy: tuple[float, float]) -> float:
-        return self._geodesics.field(self._episode.target_xy).at_nearest(xy)
+    def _distance_info(self, xy: tuple[float, float]) -> dict[str, float]:
+        return {"distance_to_object": self._distance}
 
     def reached(self, physics, xy: tuple[float, float]) -> bool:
         """Within d_th of the object and, under the line-of-sight rule, with the object in sight."""
@@ -379,18 +337,8 @@ class ObjectNav(ReachTask):
 
     # -- results --------------------------------------------------------------------------------------
     def episode_metrics(self) -> ObjectNavMetrics:
-        g = float(self._episode.geodesic_distance)
-        return ObjectNavMetrics(
-            episode_id=self._episode.episode_id,
-            target=int(self._episode.target),
-            success=self._success,
-            spl=self._spl(g),
-            steps=self._steps,
-            collisions=self._collisions,
-            path_length=self._path_length,
-            geodesic_distance=g,
-            final_distance=self._distance,
-        )
+        """The episode's metrics so far (final once it has terminated)."""
+        return ObjectNavMetrics(target=int(self._episode.target), **self._reach_metrics())
 
 
 def objectnav_episodes(

@@ -39,18 +39,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from dm_control import composer
 from dm_control.composer.observation import observable
-from dm_env import specs
 
 from mjhot.env import make_environment
-from mjhot.geodesic import GeodesicCache, UnreachableError, distance_field
+from mjhot.geodesic import UnreachableError, distance_field
 from mjhot.geometry import bearing
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS
 from mjhot.house.spec import SIZE_CLASSES
-from mjhot.robot import CameraConfig, DiffDriveRobot, Move, SensorNoise
+from mjhot.robot import CameraConfig, DiffDriveRobot, SensorNoise
 from mjhot.tasks.reach import ReachTask
 
-NUM_ACTIONS = len(Move)
 SUCCESS_DISTANCE = 0.5
 MAX_SAMPLING_TRIES = 200
 
@@ -220,22 +218,14 @@ class PointNav(ReachTask):
         robot: DiffDriveRobot | None = None,
         config: PointNavConfig | None = None,
     ) -> None:
-        if not episodes:
-            raise ValueError("PointNav needs at least one episode")
-        self.config = config or PointNavConfig()
-        super().__init__(house, robot, episodes=episodes, check_episode=check_episode, visuals=self.config.visuals)
-        self._geodesics = GeodesicCache(house.grid, house.reachable)
+        super().__init__(house, robot, episodes, config or PointNavConfig(), check_episode)
         self._make_observables()
         self._reset_episode_state(self._episodes[0])
 
     # -- structure ----------------------------------------------------------------------------------
     @property
-    def max_steps(self) -> int:
-        return self.config.max_steps
-
-    @property
-    def privileged(self) -> bool:
-        return self.config.privileged
+    def goal_xy(self) -> tuple[float, float]:
+        return self._episode.goal
 
     def _make_observables(self) -> None:
         plain = {
@@ -244,42 +234,18 @@ class PointNav(ReachTask):
         }
         self._set_observables(plain, {})
 
-    def action_spec(self, physics):
-        return specs.DiscreteArray(num_values=NUM_ACTIONS, name="move")
-
     def pointgoal(self, pose: tuple[float, float, float]) -> np.ndarray:
         """``[distance, bearing]`` of the episode's goal from ``pose`` (bearing positive to the left)."""
         dx, dy = self._episode.goal[0] - pose[0], self._episode.goal[1] - pose[1]
         return np.array([math.hypot(dx, dy), bearing(pose, self._episode.goal)], dtype=np.float64)
 
-    # -- episodes -----------------------------------------------------------------------------------
-    def _reset_episode_state(self, episode: PointNavEpisode) -> None:
-        self._reset_reach(episode.geodesic_distance)
-        self.last_info: dict = {}
-
-    def initialize_episode(self, physics, random_state: np.random.RandomState) -> None:
-        episode = self._choose_episode(random_state)
-        self._reset_episode_state(episode)
-        self._start_episode(physics, random_state, episode.start)
-        self._distance = self.geodesic_to_goal(self._last_xy)
-
-    # -- stepping -------------------------------------------------------------------------------------
-    def after_step(self, physics, random_state) -> None:
-        x, y = self._advance(physics)
-        d = self._distance
-        move = self._robot.last_move
-        self.last_info = {
-            "step": self._steps,
-            "distance_to_goal": d,
+    # -- steps --------------------------------------------------------------------------------------
+    def _distance_info(self, xy: tuple[float, float]) -> dict[str, float]:
+        x, y = xy
+        return {
+            "distance_to_goal": self._distance,
             "euclidean_distance": math.hypot(x - self._episode.goal[0], y - self._episode.goal[1]),
-            "success": self._success,
-            "collided": self._collided,
-            "blocked": bool(move is not None and move.blocked),
-            "reward_terms": self.reward_terms(),
         }
-
-    def geodesic_to_goal(self, xy: tuple[float, float]) -> float:
-        return self._geodesics.field(self._episode.goal).at_nearest(xy)
 
     def is_success(self, xy: tuple[float, float]) -> bool:
         gx, gy = self._episode.goal
@@ -291,17 +257,7 @@ class PointNav(ReachTask):
     # -- results --------------------------------------------------------------------------------------
     def episode_metrics(self) -> PointNavMetrics:
         """The episode's metrics so far (final once it has terminated)."""
-        g = float(self._episode.geodesic_distance)
-        return PointNavMetrics(
-            episode_id=self._episode.episode_id,
-            success=self._success,
-            spl=self._spl(g),
-            steps=self._steps,
-            collisions=self._collisions,
-            path_length=self._path_length,
-            geodesic_distance=g,
-            final_distance=self._distance,
-        )
+        return PointNavMetrics(**self._reach_metrics())
 
 
 def make_pointnav_env(
