@@ -60,7 +60,6 @@ def imports(module: str) -> tuple[tuple[str, bool], ...]:
                     for _ in range(child.level - 1):
                         package = package.rpartition(".")[0]
                     base = f"{package}.{base}" if base else package
-                out.append((base, in_function))
                 out.extend((f"{base}.{a.name}", in_function) for a in child.names)
             visit(child, in_function or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda))
 
@@ -129,12 +128,7 @@ def test_no_two_files_import_each_other():
 
 
 def test_imports_flow_policies_planners_mjhot_never_back():
-    wrong = [
-        f"{m} imports {t}"
-        for m in modules()
-        for t in edges(m)
-        if LAYER[t.split(".")[0]] > LAYER[m.split(".")[0]]
-    ]
+    wrong = [f"{m} imports {t}" for m in modules() for t in edges(m) if LAYER[t.split(".")[0]] > LAYER[m.split(".")[0]]]
     assert not wrong, "\n".join(wrong)
 
 
