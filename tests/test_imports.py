@@ -60,7 +60,6 @@ def imports(module: str) -> tuple[tuple[str, bool], ...]:
                     for _ in range(child.level - 1):
                         package = package.rpartition(".")[0]
                     base = f"{package}.{base}" if base else package
-                out.append((base, in_function))
                 out.extend((f"{base}.{a.name}", in_function) for a in child.names)
             visit(child, in_function or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda))
 
