@@ -26,6 +26,7 @@ import json
 import sys
 from dataclasses import dataclass
 
+from mjhot.agents import make_agent
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.rollout import Observer, Setting, make_env, play
 
@@ -126,8 +127,6 @@ class FingerprintRunner:
     def fingerprint(self, setting: Setting) -> dict:
         """The fingerprint of ``setting``: ``{"probe", "digest", "actions"}`` (actions as digit strings, one
         per probe episode)."""
-        from mjhot.agents import make_agent
-
         threads = _OneTorchThread()
         digest = hashlib.sha256()
         actions = []

@@ -16,8 +16,11 @@ from dataclasses import dataclass, field
 import dm_env
 
 from mjhot.agents import Agent, episode_seed, make_agent
+from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
+from mjhot.robot import CameraConfig
 from mjhot.robot.noise import sensor_noise
+from mjhot.tasks.longhot import LongHOTConfig, RewardWeights
 
 
 class Observer:
@@ -102,10 +105,6 @@ class Setting:
 
 def make_env(setting: Setting, episodes: list):
     """The Long-HOT environment of ``setting`` over ``episodes`` (all of one house)."""
-    from mjhot.env import make_longhot_env
-    from mjhot.robot import CameraConfig
-    from mjhot.tasks.longhot import LongHOTConfig, RewardWeights
-
     cfg = dict(setting.config)
     cfg["reward"] = RewardWeights(**cfg.get("reward", {}))
     camera = CameraConfig(**setting.camera) if setting.camera else None

@@ -14,6 +14,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mjhot.house.spec import GENERATOR_VERSION
+
 # The code that makes the results (the packages and the robot's MJCF): a change anywhere else (docs, README,
 # tests, scripts) leaves them valid. The one list for the dirty flag, the code's identity, the README check.
 CODE_PATHS = ("mjhot", "planners", "policies", "xml")
@@ -45,8 +47,6 @@ def machine_info() -> dict:
 
 
 def _generator_version() -> str:
-    from mjhot.house.spec import GENERATOR_VERSION
-
     return GENERATOR_VERSION
 
 

@@ -21,6 +21,7 @@ import time
 from policies.report import check as staleness
 from policies.report.pages import BLOCKS, PAGES
 from policies.report.provenance import ROOT
+from policies.report.remake import plan
 
 
 def texts() -> dict[str, str]:
@@ -84,8 +85,6 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.remake:
-        from policies.report.remake import plan
-
         steps, by_hand = plan(args.remake, args.workers, args.json)
         for step in steps:
             print(f"{'remake' if args.run else 'would remake'} {step.what}")

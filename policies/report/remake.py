@@ -21,6 +21,10 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from mjhot.bench.common import machine_info
+from mjhot.compare import compare
+from mjhot.evaluate import evaluate
+from mjhot.tasks.longhot import LongHOTConfig, RewardWeights
 from policies.report.pages import BLOCKS
 from policies.report.provenance import ROOT
 
@@ -41,9 +45,6 @@ def _option(command: str, name: str) -> str | None:
 
 
 def _evaluate(setting: dict, dataset: str, out: Path, stride: int, episodes: int | None, workers: int, command: str):
-    from mjhot.evaluate import evaluate
-    from mjhot.tasks.longhot import LongHOTConfig, RewardWeights
-
     config = dict(setting["config"])
     config["reward"] = RewardWeights(**config.get("reward", {}))
     return evaluate(
@@ -81,9 +82,6 @@ def _paired_step(path: Path, d: dict, workers: int, command: str) -> Step:
     what = f"{path.name}: {', '.join(labels)} on {d['dataset']} (one in {d['stride']}), then mjhot compare"
 
     def run() -> None:
-        from mjhot.bench.common import machine_info
-        from mjhot.compare import compare
-
         for row, out in zip(d["rows"], runs, strict=True):
             _evaluate(row["setting"], d["dataset"], out, int(d["stride"]), None, workers, command)
         result = compare(runs, labels)

@@ -462,20 +462,21 @@ def failures_block(data: dict) -> str:
     return "\n".join(lines).rstrip()
 
 
-# The README's summary: per set, the agents run on the same episodes (the paired runs), side by side.
+# The README's summary: per set, the agents run on the same episodes (summaries and paired runs), side by side.
 SUMMARY_SETS = {
-    "standard": ("paired_standard.json", "paired_oracle_standard.json"),
-    "large_default": ("paired_large_default.json", "paired_oracle_large_default.json"),
+    "standard": ("summary_oracle_standard.json", "paired_standard.json", "paired_oracle_standard.json"),
+    "large_default": (
+        "summary_oracle_large_default.json",
+        "paired_large_default.json",
+        "paired_oracle_large_default.json",
+    ),
 }
+SUMMARY_NAMES = {"oracle": "Oracle (privileged: the house's ground truth)", **HTP_NAMES}
 
 
 def summary_sources() -> list[Path]:
-    return [
-        ROOT / "docs/results" / f
-        for files in SUMMARY_SETS.values()
-        for f in files
-        if (ROOT / "docs/results" / f).exists()
-    ]
+    found = [ROOT / "docs/results" / f for files in SUMMARY_SETS.values() for f in files]
+    return [p for p in found if p.exists()]
 
 
 def _interval(values: list[float], houses: list[str]) -> str:
@@ -483,11 +484,23 @@ def _interval(values: list[float], houses: list[str]) -> str:
     return f"{sum(values) / len(values):.1f} [{lo:.1f}, {hi:.1f}]"
 
 
+def _summary_rows(d: dict) -> list[tuple[str, dict, list[str], list[str], float]]:
+    """``(agent, per-episode figures, houses, episode ids, mean progress)`` of an evaluation summary or a
+    paired JSON (whose per-episode figures may lack progress)."""
+    if "rows" in d:
+        return [
+            (r["agent"], d["per_episode"][r["agent"]], d["houses"], d["episode_ids"], _mean(r["progress"]))
+            for r in d["rows"]
+        ]
+    per = d["per_episode"]
+    return [(d["agent"], per, per["house"], d["episode_ids"], d["%Progress"])]
+
+
 def summary_block(_: dict) -> str:
     """Long-HOT at a glance: on each set, the agents that ran the same episodes, with 95% intervals by a
     stratified bootstrap over houses (`mjhot.stats.house_interval`)."""
     lines = [
-        "| set | agent | episodes (houses) | %Success [95% CI] | SPL [95% CI] | %Progress |",
+        "| set | agent | episodes (houses) | %Success [95% CI] | SPL [95% CI] | %Progress [95% CI] |",
         "|---|---|---|---|---|---|",
     ]
     used = []
@@ -495,18 +508,23 @@ def summary_block(_: dict) -> str:
         seen: dict[str, tuple] = {}
         for f in files:
             path = ROOT / "docs/results" / f
-            if not path.exists():
-                continue
-            d = json.loads(path.read_text())
-            used.append(d)
-            for row in d["rows"]:
-                seen.setdefault(row["agent"], (row, d["per_episode"][row["agent"]], d["houses"]))
-        for agent, (row, per, houses) in seen.items():
+            if path.exists():
+                d = json.loads(path.read_text())
+                used.append(d)
+                for agent, per, houses, ids, progress in _summary_rows(d):
+                    seen.setdefault(agent, (per, houses, ids, progress))
+        episodes = {tuple(ids) for _, _, ids, _ in seen.values()}
+        if len(episodes) > 1:
+            raise ValueError(f"the summary's {name} rows ran different episodes: remake them on the same ones")
+        for agent, (per, houses, _, mean_progress) in seen.items():
             success = [100.0 * s for s in per["success"]]
             spl = [100.0 * s for s in per["spl"]]
+            progress = [100.0 * s for s in per.get("progress", [])]
             lines.append(
-                f"| {name} | {HTP_NAMES.get(agent, agent)} | {len(success)} ({len(set(houses))}) | "
-                f"{_interval(success, houses)} | {_interval(spl, houses)} | {_mean(row['progress']):.1f} |"
+                f"| {name} | {SUMMARY_NAMES.get(agent, agent)} | {len(success)} ({len(set(houses))}) | "
+                f"{_interval(success, houses)} | {_interval(spl, houses)} | "
+                + (_interval(progress, houses) if progress else f"{mean_progress:.1f}")
+                + " |"
             )
-    lines += ["", sources_line(used, "docs/results/paired_*.json")]
+    lines += ["", sources_line(used, "docs/results/")]
     return "\n".join(lines)
