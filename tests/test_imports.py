@@ -129,12 +129,7 @@ def test_no_two_files_import_each_other():
 
 
 def test_imports_flow_policies_planners_mjhot_never_back():
-    wrong = [
-        f"{m} imports {t}"
-        for m in modules()
-        for t in edges(m)
-        if LAYER[t.split(".")[0]] > LAYER[m.split(".")[0]]
-    ]
+    wrong = [f"{m} imports {t}" for m in modules() for t in edges(m) if LAYER[t.split(".")[0]] > LAYER[m.split(".")[0]]]
     assert not wrong, "\n".join(wrong)
 
 

@@ -48,6 +48,7 @@ from policies.htp.modules import ACTION_NAMES, DROP, FORWARD, PICKUP, TURN_LEFT,
 from policies.htp.objectnav import RandomizedObjectNav
 from policies.htp.perception import ColourSegmenter
 from policies.htp.pickdrop import PickDrop
+from policies.htp.render import render_frame
 
 
 class HTPAgent(AgentBase):
@@ -325,8 +326,6 @@ class HTPAgent(AgentBase):
     # -- introspection ----------------------------------------------------------------------------
     def render(self, size_px: int = 384) -> np.ndarray:
         """The Fig. 4 style top-down panel of the agent's own map and graph (`policies.htp.render`)."""
-        from policies.htp.render import render_frame
-
         return render_frame(self, None, size_px)
 
     def state(self) -> dict[str, Any]:

@@ -22,6 +22,13 @@ import json
 import time
 
 import numpy as np
+from tqdm import tqdm
+
+from mjhot.agents import make_agent, registered_agents
+from mjhot.env import make_longhot_env
+from mjhot.episodes.dataset import load_dataset
+from policies.htp.agent import HTPAgent
+from policies.learned.infer import FrameModel, frame_tensor
 
 
 def _ms(samples: list[float]) -> dict[str, float]:
@@ -51,11 +58,6 @@ def run_benchmark(
     agents: tuple[str, ...] | list[str] = AGENTS,
     progress: bool = True,
 ) -> dict:
-    from tqdm import tqdm
-
-    from mjhot.agents import registered_agents
-    from mjhot.episodes.dataset import load_dataset
-
     known = registered_agents()
     for name in agents:
         if name not in known or not known[name].startswith("policies.htp."):
@@ -86,10 +88,6 @@ def run_benchmark(
 
 
 def _time_agent(name: str, episodes: list, steps: int, seed: int, bar) -> dict:
-    from mjhot.agents import make_agent
-    from mjhot.env import make_longhot_env
-    from policies.htp.agent import HTPAgent
-
     agent_s: list[float] = []
     env_s: list[float] = []
     stages: dict[str, list[float]] = {}
@@ -165,8 +163,6 @@ def _frame_networks(agent) -> dict:
     """The networks ``agent`` runs on every frame, by checkpoint name, each as (`FrameModel`, its forward):
     F_O (a learned closeness source), the exploration CNN (a CNN scorer) and F_A (an auto-encoder encoder, run
     only for a scorer that reads node features, as `HTPAgent.step` does)."""
-    from policies.learned.infer import FrameModel
-
     found = {}
     for module, forward in (
         (agent.closeness_source, "forward"),
@@ -185,8 +181,6 @@ def _time_networks(networks: dict, frames: list[tuple[np.ndarray, np.ndarray]]) 
     if not networks:
         return {}
     import torch
-
-    from policies.learned.infer import frame_tensor
 
     samples: dict[str, list[float]] = {"input": [], **{name: [] for name in networks}}
     with torch.inference_mode():

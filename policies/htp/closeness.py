@@ -2,8 +2,10 @@
 
 ``ColourCloseness`` is the non-learned predictor: d is the distance the colour segment and depth give
 (`policies.htp.perception`), 0 where the object is not in view. ``CNNCloseness`` is the paper's learned F_O
-(`policies.learned`, shipped checkpoint ``closeness``, card docs/models/closeness.md). ``RandomCloseness`` is
-the ablation of the paper's appendix A.1 (random closeness scores).
+(`policies.learned`, shipped checkpoint ``closeness``, card docs/models/closeness.md), its raw scores mapped
+onto HTP's thresholds by the calibration its card holds (`calibrate`; fitted on val by `mjhot train closeness`,
+`policies.learned.training.calibration`). ``RandomCloseness`` is the ablation of the paper's appendix A.1
+(random closeness scores).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import numpy as np
 
 from policies.htp.modules import Module, StepContext
 from policies.htp.perception import CLOSENESS_RANGE_M, closeness_of
+from policies.learned.infer import FrameModel
 
 
 class ColourCloseness(Module):
@@ -35,6 +38,17 @@ class ColourCloseness(Module):
         return out
 
 
+def calibrate(pred: np.ndarray, calibration: dict | None) -> np.ndarray:
+    """Raw closeness scores -> calibrated ones: the raw-score ``thresholds`` of a card's calibration
+    (`policies.learned.training.calibration.fit_calibration`) mapped onto its ``targets`` (HTP's thresholds),
+    linearly in between; None: unchanged."""
+    if not calibration:
+        return pred
+    xs = [0.0, *calibration["thresholds"], 1.0]
+    ys = [0.0, *calibration["targets"], 1.0]
+    return np.interp(pred, xs, ys).astype(np.float32)
+
+
 SIGHTING_MIN = 0.05  # a CNN score above this (d < 4.75 m) lends the object the colour segment's position
 
 
@@ -47,13 +61,9 @@ class CNNCloseness(Module):
 
     def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
         super().__init__(seed)
-        from policies.learned.calibration import calibrate
-        from policies.learned.infer import FrameModel
-
-        self._calibrate = calibrate
         self.net = FrameModel("closeness", checkpoint)
         self.k = int(self.net.model.k)
-        # Fitted on val by `mjhot train closeness` (policies.learned.calibration): raw score
+        # Fitted on val by `mjhot train closeness` (policies.learned.training.calibration): raw score
         # thresholds that map onto HTP's discover threshold and F_O^th.
         self.calibration = self.net.card.get("calibration")
 
@@ -63,7 +73,7 @@ class CNNCloseness(Module):
                 f"the closeness CNN was trained for K = {self.k} targets, this episode has K = {ctx.k}: train one on "
                 f"frames of K = {ctx.k} episodes (mjhot collect, mjhot train closeness) or use closeness='colour'"
             )
-        return self._calibrate(np.asarray(self.net(ctx.rgb, ctx.depth), dtype=np.float32), self.calibration)
+        return calibrate(np.asarray(self.net(ctx.rgb, ctx.depth), dtype=np.float32), self.calibration)
 
     def positions(self, ctx: StepContext) -> np.ndarray:
         out = np.full((ctx.k + 2, 2), np.nan)

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from policies.htp.modules import Module
+from policies.learned.infer import FrameModel
 
 
 def _quadrants(a: np.ndarray) -> list[np.ndarray]:
@@ -71,8 +72,6 @@ class AutoEncoderEncoder(Module):
 
     def __init__(self, checkpoint: str | None = None, seed: int = 0) -> None:
         super().__init__(seed)
-        from policies.learned.infer import FrameModel
-
         self.net = FrameModel("autoencoder", checkpoint)
         self.dim = int(self.net.model.latent_dim)
 

@@ -41,6 +41,8 @@ from mjhot.geometry import bearing
 from mjhot.robot import RADIUS
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
+from policies.learned.infer import FrameModel
+from policies.privileged import GroundTruthHouse
 
 if TYPE_CHECKING:
     from mjhot.agents import EnvInfo
@@ -159,8 +161,6 @@ class CNNScorer(DistanceWeightedScorer):
         self, checkpoint: str | None = None, distance_weight: float = 0.2, commit: float = 0.05, seed: int = 0
     ) -> None:
         super().__init__(distance_weight, seed)
-        from policies.learned.infer import FrameModel
-
         self.net = FrameModel("exploration", checkpoint)
         self.commit = float(commit)
         self.reset()
@@ -196,7 +196,7 @@ class CNNScorer(DistanceWeightedScorer):
 
 class GCNScorer(DistanceWeightedScorer):
     """HTP-GCN's scorer: Q-values of every node-direction from the graph as a whole
-    (`policies.learned.gcn.GCNQNet`, checkpoint ``gcn``; node features F_A's latents, so the encoder must be
+    (`policies.learned.networks.gcn.GCNQNet`, checkpoint ``gcn``; node features F_A's latents, so the encoder must be
     the auto-encoder), -inf where no frontier is. ``epsilon``: the probability per step of uniform random
     scores instead (the Q-learning trainer's exploration; 0 when evaluating). The node-direction chosen last
     keeps a ``commit`` bonus, as the other scorers' do, and a node-direction's Q-value loses ``distance_weight``
@@ -228,10 +228,10 @@ class GCNScorer(DistanceWeightedScorer):
         if net is None:
             import torch
 
-            from policies.learned import store
+            from policies.learned.store import load
 
             torch.set_num_threads(1)
-            net, self.card = store.load("gcn", checkpoint)
+            net, self.card = load("gcn", checkpoint)
         self.net = net
         if not 0.0 <= epsilon <= 1.0:
             raise ValueError(f"epsilon must be a probability, got {epsilon}")
@@ -308,8 +308,6 @@ class OracleScorer(_OnNearestFrontier):
 
     def __init__(self, seed: int = 0) -> None:
         super().__init__(seed)
-        from policies.privileged import GroundTruthHouse
-
         self._ground_truth = GroundTruthHouse("the oracle scorer", "mjhot evaluate (HTP asks for it)")
         self._geodesics = None
         self._info: EnvInfo | None = None

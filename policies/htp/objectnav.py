@@ -28,6 +28,7 @@ import numpy as np
 
 from mjhot.geometry import bearing
 from mjhot.grid import OCCUPIED
+from mjhot.gym import sb3_images
 from mjhot.robot.body import BODY_BAND, RADIUS
 from policies.htp.modules import FORWARD, TURN_LEFT, TURN_RIGHT, Module, ObjectNavPolicy, StepContext
 
@@ -173,10 +174,10 @@ class PPOObjectNav(Module):
         super().__init__(seed)
         import torch
 
-        from policies.learned import store
+        from policies.learned.store import load
 
         torch.set_num_threads(1)  # evaluation parallelises over episodes, one process each
-        self.net, self.card = store.load("objectnav", checkpoint)
+        self.net, self.card = load("objectnav", checkpoint)
         self.deterministic = bool(deterministic)
         self._last: int | None = None  # this approach's last move, for a policy that sees it
         self._state = None  # a recurrent policy's state over this approach (None: its start)
@@ -186,8 +187,6 @@ class PPOObjectNav(Module):
         self._last, self._state = None, None
 
     def observation(self, ctx: StepContext, target: int) -> dict[str, np.ndarray]:
-        from mjhot.gym import sb3_images
-
         r = self.net.resolution
         if ctx.k + 2 != self.net.objects:
             raise ValueError(
@@ -199,7 +198,7 @@ class PPOObjectNav(Module):
         rgb, depth = sb3_images(ctx.rgb, ctx.depth, r)
         obs = {"robot/rgb": rgb, "robot/depth": depth, "objectgoal": goal}
         if self.net.previous_action:
-            from policies.learned.models import PREVIOUS_ACTION, previous_action
+            from policies.learned.networks.actors import PREVIOUS_ACTION, previous_action
 
             obs[PREVIOUS_ACTION] = previous_action(self._last, self.net.actions)
         return obs

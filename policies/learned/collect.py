@@ -37,7 +37,18 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from mjhot.agents import env_info, episode_seed, make_agent
+from mjhot.bench.common import code_version
+from mjhot.env import make_longhot_env
+from mjhot.episodes.dataset import load_dataset
+from mjhot.parallel import process_pool
+from mjhot.walk import RandomWalk
+from planners.egomap import EgoMap
+from planners.frontiers import find_frontiers
+from policies.htp.config import HTPConfig
+from policies.htp.perception import ColourSegmenter, closeness_of
 from policies.learned.frames import (
     EXPLORE_SECTORS_DEG,
     SCHEMA_VERSION,
@@ -86,16 +97,6 @@ def shard_name(episode_id: str) -> str:
 def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, float]:
     """Play episode ``index`` of the dataset and write its shard; returns (episode id, frames, seconds)."""
     settings, index, agent_name, out = job
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    from mjhot.agents import env_info, episode_seed, make_agent
-    from mjhot.bench.common import code_version
-    from mjhot.env import make_longhot_env
-    from mjhot.episodes.dataset import load_dataset
-    from mjhot.walk import RandomWalk
-    from planners.egomap import EgoMap
-    from policies.htp.config import HTPConfig
-    from policies.htp.perception import ColourSegmenter, closeness_of
-
     t0 = time.perf_counter()
     code = code_version()  # cached per worker process: taken before the episode plays, not after
     ds = load_dataset(settings.dataset)
@@ -192,8 +193,6 @@ def _episode_job(job: tuple[CollectSettings, int, str, str]) -> tuple[str, int, 
 def _exploration_labels(task, ego, odom, where, not_found) -> tuple[np.ndarray, np.ndarray]:
     """Per sector: the label of its farthest frontier cell, and whether it has one (module docstring). The
     map is in the odometry frame, which is the world frame under the noiseless sensors the collector uses."""
-    from planners.frontiers import find_frontiers
-
     out = np.zeros(len(EXPLORE_SECTORS_DEG), dtype=np.float32)
     has = np.zeros(len(EXPLORE_SECTORS_DEG), dtype=bool)
     box = ego.box_around(np.array([odom[:2]]), 0.5)
@@ -224,11 +223,6 @@ def _exploration_labels(task, ego, odom, where, not_found) -> tuple[np.ndarray, 
 
 def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progress: bool = True) -> dict:
     """Collect into ``out`` (see the module docstring); returns the manifest written to ``out/manifest.json``."""
-    from tqdm import tqdm
-
-    from mjhot.episodes.dataset import load_dataset
-    from mjhot.parallel import process_pool
-
     if settings.frames < 1:
         raise ValueError(f"--frames must be >= 1, got {settings.frames}")
     if settings.every < 1:
@@ -270,6 +264,7 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
             bar.update(1)
             bar.set_postfix(frames=frames)
     else:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # the spawned workers' renderer, headless
         with process_pool(min(workers, len(todo))) as pool:
             futures = [pool.submit(_episode_job, job) for job in todo]
             for fut in as_completed(futures):

@@ -33,6 +33,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from policies.htp.perception import CLOSENESS_RANGE_M
+
 SCHEMA_VERSION = 1
 SHARD_GLOB = "frames-*.npz"
 # The depth the networks see is clipped here and scaled to [0, 1] (the agent's map uses the same range).
@@ -214,8 +216,6 @@ class TrueView:
 def true_view(task, physics, k: int) -> TrueView:
     """The segmentation render of the robot's camera in a Long-HOT ``task``: which objects it shows (at least
     `MIN_VISIBLE_PX` pixels, not held) and their closeness labels (section 4.1: max(1 - d / 5, 0) within 5 m)."""
-    from policies.htp.perception import CLOSENESS_RANGE_M
-
     seg = task.robot.camera.segment(physics)
     mask = np.full(seg.shape, -1, dtype=np.int8)
     for i, g in enumerate(task.prop_geom_ids(physics)):

@@ -25,12 +25,12 @@ class FrameModel:
     def __init__(self, name: str, path: str | Path | None = None) -> None:
         import torch
 
-        from policies.learned import store
+        from policies.learned.store import load
 
         torch.set_num_threads(1)
         self._torch = torch
         self.name = name
-        self.model, self.card = store.load(name, path)
+        self.model, self.card = load(name, path)
         data = self.card.get("train_data", {})
         self.resolution = int(data.get("resolution", getattr(self.model, "resolution", 128)))
 

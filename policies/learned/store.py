@@ -14,8 +14,9 @@ from typing import Any
 import torch
 from torch import nn
 
-from policies.learned.gcn import GCNQNet
-from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN, FlatActor, ObjectNavActor
+from policies.learned.networks.actors import FlatActor, ObjectNavActor
+from policies.learned.networks.gcn import GCNQNet
+from policies.learned.networks.perception import AutoEncoder, ClosenessCNN, ExplorationCNN
 
 FORMAT = 1
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"

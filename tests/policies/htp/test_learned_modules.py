@@ -8,8 +8,8 @@ from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
 from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent
 from policies.learned import store
-from policies.learned.gcn import GCNQNet
-from policies.learned.models import AutoEncoder, ClosenessCNN, ExplorationCNN
+from policies.learned.networks.gcn import GCNQNet
+from policies.learned.networks.perception import AutoEncoder, ClosenessCNN, ExplorationCNN
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_htp_cnn_runs_on_learned_modules(untrained) -> None:
 
 def test_the_encoder_runs_for_a_scorer_that_reads_the_features(untrained) -> None:
     from policies.htp.exploration import GCNScorer
-    from policies.learned.gcn import GCNQNet
+    from policies.learned.networks.gcn import GCNQNet
 
     ep = load_dataset("val_mini").episodes[0]
     env = make_longhot_env(episodes=[ep])

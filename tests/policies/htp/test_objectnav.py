@@ -58,7 +58,7 @@ def _untrained_ppo(tmp_path, objects: int = K + 2, previous_action: bool = False
     import torch
 
     from policies.learned import store
-    from policies.learned.models import ObjectNavActor
+    from policies.learned.networks.actors import ObjectNavActor
 
     torch.manual_seed(0)
     kwargs = {
@@ -107,7 +107,7 @@ def test_a_ppo_policy_for_another_k_is_refused(tmp_path) -> None:
 
 def test_a_policy_that_sees_its_last_move_gets_it_from_this_approach(tmp_path) -> None:
     from policies.htp.objectnav import PPOObjectNav
-    from policies.learned.models import PREVIOUS_ACTION
+    from policies.learned.networks.actors import PREVIOUS_ACTION
 
     nav = PPOObjectNav(_untrained_ppo(tmp_path, previous_action=True), seed=1)
     ctx = dataclasses.replace(

@@ -68,7 +68,7 @@ def test_the_gcn_trainer_defaults_are_the_shipped_gcns_recipe() -> None:
     choice every step)."""
     from dataclasses import asdict
 
-    from policies.learned.gcn_train import GCNTrainSettings
+    from policies.learned.training.gcn import GCNTrainSettings
 
     _, card = store.load("gcn")
     stored = {"composition": "colour", "distances": False, "held_decisions": False, **card["settings"]}

@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 import torch
 
-from policies.learned import objectnav as on
 from policies.learned import store
+from policies.learned.training import objectnav as on
+
+CHECKPOINT = on.ObjectNavTrainer.CHECKPOINT
+
+
+def train(settings: on.ObjectNavTrainSettings, out) -> dict:
+    return on.ObjectNavTrainer(settings, out).train(progress=False)
+
 
 TINY = dict(
     steps=64,
@@ -31,26 +38,27 @@ TINY = dict(
 def test_train_resume_and_reload(tmp_path):
     from stable_baselines3 import PPO
 
-    first = on.train(on.ObjectNavTrainSettings(**TINY), tmp_path, progress=False)
-    at_64 = {k: v.clone() for k, v in PPO.load(tmp_path / on.CHECKPOINT, device="cpu").policy.state_dict().items()}
+    first = train(on.ObjectNavTrainSettings(**TINY), tmp_path)
+    at_64 = {k: v.clone() for k, v in PPO.load(tmp_path / CHECKPOINT, device="cpu").policy.state_dict().items()}
     assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == first["val_episodes"]
     assert 0.0 <= first["val"]["success"] <= 1.0
-    more = on.train(on.ObjectNavTrainSettings(**{**TINY, "steps": 96}), tmp_path, progress=False)
+    more = train(on.ObjectNavTrainSettings(**{**TINY, "steps": 96}), tmp_path)
     assert more["steps"] == 96 and more["steps_this_run"] == 32  # resumed, not restarted
     rows = [json.loads(line) for line in (tmp_path / "val.jsonl").read_text().splitlines()]
     assert [r["steps"] for r in rows] == [64, 96]
     assert any((tmp_path / "tb").rglob("events.out.tfevents.*"))
     with pytest.raises(ValueError, match="other settings"):
-        on.train(on.ObjectNavTrainSettings(**{**TINY, "lr": 1e-3}), tmp_path, progress=False)
+        train(on.ObjectNavTrainSettings(**{**TINY, "lr": 1e-3}), tmp_path)
 
-    model = PPO.load(tmp_path / on.CHECKPOINT, device="cpu")
+    model = PPO.load(tmp_path / CHECKPOINT, device="cpu")
     assert model.num_timesteps == 96
     # The updates moved the weights: the checkpoint at 96 steps is not the one at 64.
     assert any(not torch.equal(a, b) for a, b in zip(at_64.values(), model.policy.state_dict().values(), strict=True))
     assert (tmp_path / "train.jsonl").read_text().strip()  # the training curve, once per rollout
 
     # Exported, the policy alone reloads to the trained model's action probabilities (float16 weights).
-    dest = on.export(tmp_path, "mjhot train objectnav (test)", tmp_path / "card" / "objectnav.md", tmp_path / "o.pt")
+    run = on.ObjectNavTrainer.of_run(tmp_path)
+    dest = run.export("mjhot train objectnav (test)", tmp_path / "card" / "objectnav.md", tmp_path / "o.pt")
     net, card = store.load("objectnav", dest)
     assert card["steps"] == 96 and card["val"]["steps"] == 96
     packed = torch.load(dest, weights_only=True)  # the shared feature extractor is stored once
@@ -77,7 +85,7 @@ def test_train_resume_and_reload(tmp_path):
         env.close()
 
     # A new run can start from the exported weights (--init): policy and value heads as shipped.
-    other = PPO.load(tmp_path / on.CHECKPOINT, device="cpu")
+    other = PPO.load(tmp_path / CHECKPOINT, device="cpu")
     with torch.no_grad():
         for p in other.policy.parameters():
             p.zero_()
@@ -90,7 +98,7 @@ def test_train_resume_and_reload(tmp_path):
 
 def test_export_refuses_an_unfinished_run(tmp_path):
     with pytest.raises(FileNotFoundError, match="no objectnav run"):
-        on.export(tmp_path, "x", None)
+        on.ObjectNavTrainer.of_run(tmp_path).export("x")
 
 
 def test_bad_settings_are_named():

@@ -7,9 +7,15 @@ import numpy as np
 import pytest
 import torch
 
-from policies.learned import gcn_train as gt
-from policies.learned.gcn import GCNQNet
-from tests.policies.learned.test_gcn import _graph
+from policies.learned.networks.gcn import GCNQNet, graph_input
+from policies.learned.training import base
+from policies.learned.training import gcn as gt
+from tests.policies.learned.networks.test_gcn import _graph
+
+
+def train(settings: gt.GCNTrainSettings, out) -> dict:
+    return gt.GCNTrainer(settings, out).train(progress=False)
+
 
 TINY = dict(
     composition="paper",
@@ -29,8 +35,6 @@ TINY = dict(
 def test_the_td_loss_fits_a_fixed_target() -> None:
     torch.manual_seed(0)
     online, target = GCNQNet(feature_dim=8, hidden=16), GCNQNet(feature_dim=8, hidden=16)
-    from policies.learned.gcn import graph_input
-
     g = _graph()
     x, edge_index, mask = graph_input(g, 40, 100)
     s = gt.Decision(x, edge_index, mask, 1 * g.d + 3)
@@ -51,40 +55,39 @@ def test_the_actor_runs_the_composition_it_is_told() -> None:
     assert colour.agent_config() == {"encoder": "autoencoder", "scorer": "nearest_frontier"}
     with pytest.raises(ValueError, match="unknown composition 'servo'"):
         gt.GCNTrainSettings(composition="servo")
-    args = gt.build_parser().parse_args(["--distances", "--composition", "paper"])
+    args = gt.GCNTrainer.build_parser().parse_args(["--distances", "--composition", "paper"])
     assert args.distances is True and args.composition == "paper"
-    assert gt.build_parser().parse_args([]).distances is False
-    assert gt.build_parser().parse_args(["--held-decisions"]).held_decisions is True
+    assert gt.GCNTrainer.build_parser().parse_args([]).distances is False
+    assert gt.GCNTrainer.build_parser().parse_args(["--held-decisions"]).held_decisions is True
 
 
 def test_train_resume_and_reload(tmp_path, monkeypatch) -> None:
-    from policies.learned import sb3_run
-
     calls: list[dict] = []  # each invocation's code, as if HEAD had moved between the two invocations
 
     def invocation_code() -> dict:
         calls.append({"commit": f"c{len(calls)}", "dirty": False, "code_id": f"id{len(calls)}"})
         return calls[-1]
 
-    monkeypatch.setattr(sb3_run, "invocation_code", invocation_code)
-    first = gt.train(gt.GCNTrainSettings(**TINY), tmp_path, progress=False)
+    monkeypatch.setattr(base, "invocation_code", invocation_code)
+    first = train(gt.GCNTrainSettings(**TINY), tmp_path)
     assert first["finished"] and first["steps"] == 150 and first["updates"] > 0 and first["val"] is None
     rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
     assert rows and all(0 <= r["found"] <= r["objects"] for r in rows) and any(r["loss"] is not None for r in rows)
     longer = gt.GCNTrainSettings(**{**TINY, "steps": 180, "val_episodes": 1, "val_per_house": 1})
-    more = gt.train(longer, tmp_path, progress=False)
+    more = train(longer, tmp_path)
     assert more["steps"] == 180 and more["steps_this_run"] == 30  # resumed, not restarted
     for who in ("gcn", "nearest_frontier"):  # the card's figure, on the same val episode for both
         assert more["val"][who]["episodes"] == 1 and 0 <= more["val"][who]["found"] <= 6
     with pytest.raises(ValueError, match="other settings"):
-        gt.train(gt.GCNTrainSettings(**{**TINY, "lr": 1e-2}), tmp_path, progress=False)
+        train(gt.GCNTrainSettings(**{**TINY, "lr": 1e-2}), tmp_path)
 
     from policies.htp.exploration import GCNScorer
 
-    saved = torch.load(tmp_path / gt.CHECKPOINT, weights_only=True)
+    saved = torch.load(tmp_path / gt.GCNTrainer.CHECKPOINT, weights_only=True)
     net = GCNQNet(feature_dim=32, distances=True)
     net.load_state_dict(saved["online"])
-    dest = gt.export(tmp_path, "mjhot train gcn --steps 180", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
+    run = gt.GCNTrainer.of_run(tmp_path)
+    dest = run.export("mjhot train gcn --steps 180", tmp_path / "card" / "gcn.md", dest=tmp_path / "gcn.pt")
     shipped = GCNScorer(checkpoint=str(dest))
     assert shipped.card["steps"] == 180 and shipped.card["val"]["dataset"] == "val_mini"
     assert [r["to"] for r in shipped.card["runs"]] == [150, 180] and shipped.card["cpu_inference_ms"] > 0

@@ -1,11 +1,11 @@
 """The closeness CNN's calibration onto HTP's thresholds, fitted on val by `mjhot train closeness` and applied
-by `policies.htp.closeness.CNNCloseness` at run time.
+by `policies.htp.closeness.CNNCloseness` at run time (`policies.htp.closeness.calibrate`).
 
 HTP acts on two closeness thresholds: the discover threshold (an object counts as found) and F_O^th (pick
 and drop act), both read here from their homes (`HTPConfig`, and the task's default pick radius R). A
 network's raw scores need not mean the same distances; `fit_calibration` finds, by F1 on val frames, the raw
-score that best separates each threshold's positives, and `calibrate` maps those raw scores onto the two
-thresholds, linearly in between.
+score that best separates each threshold's positives, and `calibrate` (in HTP, where it runs) maps those raw
+scores onto the two thresholds, linearly in between.
 """
 
 from __future__ import annotations
@@ -40,12 +40,3 @@ def fit_calibration(pred: np.ndarray, truth: np.ndarray) -> dict:
         out["thresholds"].append(best)
         lower = best
     return out
-
-
-def calibrate(pred: np.ndarray, calibration: dict | None) -> np.ndarray:
-    """Raw closeness scores -> calibrated ones (`fit_calibration`'s result; None: unchanged)."""
-    if not calibration:
-        return pred
-    xs = [0.0, *calibration["thresholds"], 1.0]
-    ys = [0.0, *calibration["targets"], 1.0]
-    return np.interp(pred, xs, ys).astype(np.float32)

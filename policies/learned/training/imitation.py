@@ -37,10 +37,11 @@ from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
+from tqdm.auto import tqdm
 
 from mjhot.geodesic import GeodesicField
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
-from policies.learned.models import is_recurrent, zero_state
+from policies.learned.training.base import invocation_code
 
 if TYPE_CHECKING:
     import torch
@@ -132,6 +133,8 @@ def collect_round(
     (probability ``beta``) or the policy's sampled move, and return the observations, the expert's labels and
     the discounted returns of what was received (a trajectory cut at the end is summed as far as it went)."""
     import torch
+
+    from policies.learned.networks.actors import is_recurrent, zero_state
 
     n = vec_env.num_envs
     policy = model.policy
@@ -242,6 +245,8 @@ def _heads(policy, obs, starts, n_seq: int):
     """Action logits and values of ``policy`` on a batch of observations: one frame each for a feed-forward
     policy; for a recurrent one ``n_seq`` stretches laid end to end, each from a zero state and reset at its
     episode starts (what sb3-contrib's ``evaluate_actions`` does, returning the logits it does not)."""
+    from policies.learned.networks.actors import is_recurrent, zero_state
+
     features = policy.extract_features(obs)
     if not is_recurrent(policy):
         latent_pi, latent_vf = policy.mlp_extractor(features)
@@ -267,6 +272,8 @@ def fit(model, data: dict, settings: ImitationSettings, rng: np.random.Generator
     recurrent one; each image moved by up to ``settings.shift`` pixels (`random_shift`)."""
     import torch
     import torch.nn.functional as F
+
+    from policies.learned.networks.actors import is_recurrent
 
     policy = model.policy
     recurrent = is_recurrent(policy)
@@ -348,8 +355,8 @@ def _concat(parts: list[dict]) -> dict:
 @contextmanager
 def collecting_threads():
     """One torch thread in the learner while the env workers step, every core again afterwards (as
-    `sb3_run.phase_threads` does for PPO): two threads on two busy cores spin in the policy's forward
-    passes while the workers wait (docs/design.md, "Imitation before PPO")."""
+    `policies.learned.training.sb3.phase_threads` does for PPO): two threads on two busy cores spin in the
+    policy's forward passes while the workers wait (docs/design.md, "Imitation before PPO")."""
     import torch
 
     threads = torch.get_num_threads()
@@ -371,9 +378,8 @@ def imitate(
     """Run (or resume) the DAgger rounds on ``model``'s policy in place; ``validate(model)`` gives the val
     row of each round. Returns the rows of ``imitation.jsonl``."""
     import torch
-    from tqdm.auto import tqdm
 
-    from policies.learned import sb3_run
+    from policies.learned.networks.actors import is_recurrent
 
     folder = Path(out) / FOLDER
     folder.mkdir(parents=True, exist_ok=True)
@@ -416,7 +422,7 @@ def imitate(
             **fitted,
             "val": validate(model),
             "minutes": round((time.monotonic() - t0) / 60, 2),
-            "code": sb3_run.invocation_code(),  # the invocation's, taken when its run opened (sb3_run.open_run)
+            "code": invocation_code(),  # the invocation's, taken when its run opened (Trainer.train)
         }
         with (Path(out) / ROWS).open("a") as f:
             f.write(json.dumps(row) + "\n")

@@ -1,11 +1,13 @@
-"""`policies.learned.sb3_run`: the pieces every SB3 trainer here shares."""
+"""`policies.learned.training.sb3` and the base's run provenance: the pieces every SB3 trainer here shares."""
 
 import gymnasium
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
-from policies.learned.sb3_run import invocation_code, phase_threads, runs_code
+from policies.learned.training import sb3
+from policies.learned.training.base import cores, invocation_code, runs_code, usable_cores
+from policies.learned.training.sb3 import phase_threads
 
 
 def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> None:
@@ -29,8 +31,6 @@ def test_phase_threads_one_while_collecting_every_given_core_for_updates() -> No
 def test_the_trainers_take_omp_num_threads_as_their_cap(monkeypatch) -> None:
     import os
 
-    from policies.learned.sb3_run import cores, usable_cores
-
     monkeypatch.setenv("OMP_NUM_THREADS", "1")
     assert cores() == 1
     monkeypatch.delenv("OMP_NUM_THREADS")
@@ -53,12 +53,11 @@ def test_a_run_is_credited_to_the_code_its_first_invocation_started_with() -> No
 
 
 def test_several_envs_share_one_process_a_core(monkeypatch) -> None:
-    from policies.learned import sb3_run
-    from tests.policies.learned.test_grouped_vec_env import _fns
+    from tests.policies.learned.training.test_grouped_vec_env import _fns
 
     monkeypatch.setenv("OMP_NUM_THREADS", "1")  # torch's cap, not the env processes'
-    monkeypatch.setattr(sb3_run, "usable_cores", lambda: 2)
-    env = sb3_run.vec_env(_fns(5), info_keywords=())
+    monkeypatch.setattr(sb3, "usable_cores", lambda: 2)
+    env = sb3.vec_env(_fns(5), info_keywords=())
     try:
         assert [len(env.venv.remotes), env.num_envs] == [2, 5]
     finally:

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from policies.htp.graph import TopoGraph
-from policies.learned.gcn import GCNQNet, graph_input, input_dim
+from policies.learned.networks.gcn import GCNQNet, graph_input, input_dim
 
 
 def _graph(features: int = 8) -> TopoGraph:
@@ -100,7 +100,7 @@ def test_the_scorer_takes_the_distance_weight_off_the_q_values() -> None:
     from policies.htp.exploration import GCNScorer
     from tests.policies.htp.contexts import make_ctx
 
-    tuned = json.loads((Path(__file__).resolve().parents[3] / "docs/results/val/tune_htp_gcn.json").read_text())
+    tuned = json.loads((Path(__file__).resolve().parents[4] / "docs/results/val/tune_htp_gcn.json").read_text())
     assert tuned["dataset"] == "val_mini" and tuned["scorer"] == "gcn"
     assert signature(GCNScorer).parameters["distance_weight"].default == tuned["chosen"]
     net = GCNQNet(feature_dim=8, hidden=16).eval()

@@ -27,8 +27,12 @@ import gymnasium as gym
 import numpy as np
 
 from mjhot.agents import EnvInfo, env_info
+from mjhot.env import make_longhot_env
+from mjhot.gym import _camera, _longhot_info
+from mjhot.tasks.longhot import LongHOTConfig
 from planners.navigation import BumpSensor, FixedMap, Navigator, NavigatorConfig
-from policies.learned.baselines import FlatAgent, baseline, policy_observation
+from policies.learned.baselines.flat import FlatAgent, policy_observation
+from policies.learned.baselines.specs import baseline, observation_space
 from policies.privileged import GroundTruthHouse
 
 NAME = "oraclemap-waypoints"
@@ -151,11 +155,6 @@ class WaypointEnv(gym.Env):
         camera: dict | None = None,
         **config: Any,
     ) -> None:
-        from mjhot.env import make_longhot_env
-        from mjhot.gym import _camera
-        from mjhot.tasks.longhot import LongHOTConfig
-        from policies.learned.baselines import observation_space
-
         self.spec = baseline(NAME)
         cfg = LongHOTConfig(**{**config, "privileged": True})
         cam = _camera(camera or {"width": 16, "height": 16})
@@ -176,8 +175,6 @@ class WaypointEnv(gym.Env):
         return policy_observation(self.spec, self._last.observation, self.observation_space)
 
     def _info(self) -> dict:
-        from mjhot.gym import _longhot_info
-
         return _longhot_info(self._env)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:

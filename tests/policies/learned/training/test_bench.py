@@ -9,7 +9,7 @@ import pytest
 
 @pytest.mark.slow
 def test_objectnav_benchmark_small() -> None:
-    from policies.learned.bench import run_benchmark
+    from policies.learned.training.bench import run_benchmark
 
     out = run_benchmark(steps=20, rollouts=1, workers=(1,), vec_steps=60, vec_blocks=3)
     json.dumps(out)
@@ -31,9 +31,9 @@ def test_the_benchmark_steps_the_env_as_ppo_does() -> None:
     and so do the benchmark's."""
     from dataclasses import replace
 
-    from policies.learned.bench import _one_house, _ppo_phase
-    from policies.learned.imitation import EXPERT_KEY
-    from policies.learned.objectnav import CPU_DEFAULTS, vec_env
+    from policies.learned.training.bench import _one_house, _ppo_phase
+    from policies.learned.training.imitation import EXPERT_KEY
+    from policies.learned.training.objectnav import CPU_DEFAULTS, vec_env
 
     s = replace(CPU_DEFAULTS, workers=1)
     assert s.imitation_frames > 0
@@ -53,8 +53,8 @@ def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> Non
     may slow them, not make them several times cheaper), and both exit on close."""
     from dataclasses import replace
 
-    from policies.learned.bench import _ConcurrentFloor, _RawFloor
-    from policies.learned.objectnav import CPU_DEFAULTS
+    from policies.learned.training.bench import _ConcurrentFloor, _RawFloor
+    from policies.learned.training.objectnav import CPU_DEFAULTS
 
     s = replace(CPU_DEFAULTS, workers=2)
     substeps = {"forward": 20, "turn": 20}
@@ -82,11 +82,11 @@ def test_the_concurrent_floor_runs_bare_mujoco_in_every_process_at_once() -> Non
 def test_the_vec_env_part_times_grouped_envs_beside_one_env_a_process(monkeypatch) -> None:
     from dataclasses import replace
 
-    from policies.learned import sb3_run
-    from policies.learned.bench import bench_vec_env
-    from policies.learned.objectnav import CPU_DEFAULTS
+    from policies.learned.training import sb3
+    from policies.learned.training.bench import bench_vec_env
+    from policies.learned.training.objectnav import CPU_DEFAULTS
 
-    monkeypatch.setattr(sb3_run, "usable_cores", lambda: 1)  # one core: two envs in one process
+    monkeypatch.setattr(sb3, "usable_cores", lambda: 1)  # one core: two envs in one process
     settings = replace(CPU_DEFAULTS, resolution=40)
     before = set(multiprocessing.active_children())
     row = bench_vec_env(settings, 2, blocks=2, block_steps=6, seed=0, substeps={"forward": 20, "turn": 14})

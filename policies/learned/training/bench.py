@@ -6,8 +6,8 @@ Three parts, at the training resolution and on one house of the train dataset:
   render of the same camera (`mjhot.bench.world.steps_against_raw`, per move kind), the bare cost split into
   physics and render, and the Gymnasium adapter's observation packing (channel-first RGB, depth to uint8).
 - ``ppo``: SB3 PPO learning with the CPU default's hyper-parameters and the trainer's thread schedule
-  (`sb3_run.phase_threads`) for a few rollouts with 1, 2 and 4 workers (envs; 1: in-process `DummyVecEnv`,
-  more: one subprocess a core, each stepping its group, `sb3_run.vec_env`): samples/s in all, env steps/s while
+  (`sb3.phase_threads`) for a few rollouts with 1, 2 and 4 workers (envs; 1: in-process `DummyVecEnv`,
+  more: one subprocess a core, each stepping its group, `sb3.vec_env`): samples/s in all, env steps/s while
   collecting rollouts (policy forward passes included), the time of the policy updates, and the ratio of the
   rollout rate to the raw floor: bare MuJoCo's rate on min(workers, cores) cores, at the FORWARD / TURN mix
   the rollouts took.
@@ -34,11 +34,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from policies.learned.sb3_run import usable_cores
+from mjhot.bench.world import _STATE, _make_env_gl_current, _RawRenderer, _time_raw_replay, steps_against_raw
+from policies.learned.training.base import usable_cores
+from policies.learned.training.objectnav import CPU_DEFAULTS, _episodes, make_env, make_ppo, vec_env
+from policies.learned.training.sb3 import phase_threads
 
 
 def _one_house(settings, per_house: int) -> list:
-    from policies.learned.objectnav import _episodes
 
     return _episodes(settings.train, per_house, settings.seed, houses=1)
 
@@ -46,9 +48,6 @@ def _one_house(settings, per_house: int) -> list:
 def bench_env(settings, steps: int, seed: int) -> dict:
     """The env side: moves against bare MuJoCo, the bare split, and observation packing."""
     import mujoco
-
-    from mjhot.bench.world import _make_env_gl_current, steps_against_raw
-    from policies.learned.objectnav import make_env
 
     env = make_env(_one_house(settings, 20), settings, seed)
     dm = env.unwrapped.dm_env
@@ -93,9 +92,6 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
     """PPO with ``workers`` envs for ``rollouts`` rollouts (after one untimed warm-up rollout)."""
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
-    from policies.learned.objectnav import make_ppo, vec_env
-    from policies.learned.sb3_run import phase_threads
-
     s = replace(settings, workers=workers)
     episodes = _one_house(s, 20 * workers)
 
@@ -125,7 +121,7 @@ def bench_ppo(settings, workers: int, rollouts: int) -> dict:
         model.learn(per_rollout, callback=phase_threads())  # warm-up: worker start-up, first house, first update
         clock = Clock()
         t0 = time.perf_counter()
-        # The trainer's thread schedule (sb3_run.learn): one while collecting, every core for the updates.
+        # The trainer's thread schedule (SB3Trainer.learn): one while collecting, every core for the updates.
         model.learn(per_rollout * rollouts, callback=CallbackList([clock, phase_threads()]), reset_num_timesteps=False)
         total = time.perf_counter() - t0
     finally:
@@ -157,9 +153,6 @@ class _RawFloor:
     def __init__(self, settings, substeps: dict[str, int], seed: int, states: int = 8) -> None:
         import mujoco
 
-        from mjhot.bench.world import _STATE, _RawRenderer
-        from policies.learned.objectnav import make_env
-
         # The probe env stays open while the raw renderer lives: freeing its EGL context first leaves the bare
         # one rendering nothing (black frames at a fraction of the cost).
         self.probe = make_env(_one_house(settings, 20), settings, seed)
@@ -186,7 +179,6 @@ class _RawFloor:
     def block(self, n: int) -> dict[str, float]:
         """Mean ms of a bare FORWARD and a bare TURN over a block of ``n`` moves (every third a FORWARD), each
         timed as the env part times its raw replays (`mjhot.bench.world._time_raw_replay`)."""
-        from mjhot.bench.world import _time_raw_replay
 
         spent = {"forward": 0.0, "turn": 0.0}
         count = {"forward": 0, "turn": 0}
@@ -325,8 +317,6 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
     take the same warm-up and the same moves in a block of their own beside each (which of the two goes
     first alternates, so a drift of the machine's speed favours neither; the floor is timed after both): the
     grouping's gain, as the median ratio of the two rates."""
-    from mjhot.bench.world import _make_env_gl_current
-    from policies.learned.objectnav import vec_env
 
     s = replace(settings, workers=workers)
     cores = usable_cores()  # as the vectorised env counts them
@@ -424,7 +414,7 @@ def bench_vec_env(settings, workers: int, blocks: int, block_steps: int, seed: i
 
 def _ppo_phase(env, settings):
     """The trainer's vectorised env as PPO steps it: the expert's labels are for the imitation rounds alone
-    (`policies.learned.objectnav.train` turns them off before PPO's steps)."""
+    (`ObjectNavTrainer.before_learn` turns them off before PPO's steps)."""
     if settings.imitation_frames:
         env.set_attr("labelling", False)
     return env
@@ -449,7 +439,6 @@ def run_benchmark(
     vec_steps: int = 4800,
     vec_blocks: int = 8,
 ) -> dict:
-    from policies.learned.objectnav import CPU_DEFAULTS
 
     settings = CPU_DEFAULTS
     env = bench_env(settings, steps, seed)

@@ -1,5 +1,5 @@
-"""DAgger before PPO (`policies.learned.imitation`): the geodesic expert heads for the object and around a wall,
-its labels reach an ObjectNav episode, and `mjhot train objectnav --imitation-frames` trains the policy
+"""DAgger before PPO (`policies.learned.training.imitation`): the geodesic expert heads for the object and around
+a wall, its labels reach an ObjectNav episode, and `mjhot train objectnav --imitation-frames` trains the policy
 towards the expert, writes its rounds, and resumes after the last finished one."""
 
 import json
@@ -12,9 +12,12 @@ import torch
 from mjhot.geodesic import distance_field
 from mjhot.grid import OccupancyGrid
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
-from policies.learned import imitation
-from policies.learned import objectnav as on
-from tests.policies.learned.test_objectnav_training import TINY as PPO_TINY
+from policies.learned.training import imitation
+from policies.learned.training import objectnav as on
+from tests.policies.learned.training.test_objectnav import TINY as PPO_TINY
+from tests.policies.learned.training.test_objectnav import train
+
+CHECKPOINT = on.ObjectNavTrainer.CHECKPOINT
 
 TURN = math.radians(30)
 # The object-nav trainer's tiny run, with half its PPO steps, one val episode and two DAgger rounds.
@@ -93,7 +96,7 @@ def test_expert_labels_solve_an_objectnav_episode():
 
 def test_train_imitates_then_resumes(tmp_path, monkeypatch):
     settings = on.ObjectNavTrainSettings(**TINY)
-    on.train(settings, tmp_path, progress=False)
+    train(settings, tmp_path)
     rows = [json.loads(line) for line in (tmp_path / "imitation.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rows] == [0, 1] and [r["beta"] for r in rows] == [1.0, 0.5]
     assert [r["frames_in_all"] for r in rows] == [96, 192]
@@ -118,31 +121,32 @@ def test_train_imitates_then_resumes(tmp_path, monkeypatch):
 
     # A rerun after the rounds (the PPO checkpoint gone, as after a crash before its first save) does not
     # collect again: it loads the last round's policy.
-    (tmp_path / on.CHECKPOINT).unlink()
+    (tmp_path / CHECKPOINT).unlink()
 
     def no_collect(*args, **kwargs):
         raise AssertionError("a finished round was collected again")
 
     monkeypatch.setattr(imitation, "collect_round", no_collect)
-    on.train(settings, tmp_path, progress=False)
+    train(settings, tmp_path)
     assert len((tmp_path / "imitation.jsonl").read_text().splitlines()) == 2
 
     with pytest.raises(ValueError, match="other settings"):
-        on.train(on.ObjectNavTrainSettings(**{**TINY, "imitation_frames": 96}), tmp_path, progress=False)
+        train(on.ObjectNavTrainSettings(**{**TINY, "imitation_frames": 96}), tmp_path)
 
     # --steps 0: no PPO; the run's checkpoint is the last round's policy, validated at step 0.
-    (tmp_path / on.CHECKPOINT).unlink()
-    alone = on.train(on.ObjectNavTrainSettings(**{**TINY, "steps": 0}), tmp_path, progress=False)
+    (tmp_path / CHECKPOINT).unlink()
+    alone = train(on.ObjectNavTrainSettings(**{**TINY, "steps": 0}), tmp_path)
     assert alone["finished"] and alone["steps"] == 0 and alone["val"]["steps"] == 0
     rounds = torch.load(tmp_path / "imitation" / "policy.pt")
-    saved = on.algorithm(settings)[0].load(tmp_path / on.CHECKPOINT, device="cpu").policy.state_dict()
+    saved = on.algorithm(settings)[0].load(tmp_path / CHECKPOINT, device="cpu").policy.state_dict()
     assert all(torch.equal(v, rounds[k]) for k, v in saved.items())
     with pytest.raises(ValueError, match="0 only after --imitation-frames"):
         on.ObjectNavTrainSettings(**{**TINY, "steps": 0, "imitation_frames": 0})
 
     # The card names the imitation and its rounds.
     card = tmp_path / "card.md"
-    on.export(tmp_path, "mjhot train objectnav --imitation-frames 192 --steps 0", card, dest=tmp_path / "objectnav.pt")
+    run = on.ObjectNavTrainer.of_run(tmp_path)
+    run.export("mjhot train objectnav --imitation-frames 192 --steps 0", card, dest=tmp_path / "objectnav.pt")
     text = card.read_text()
     assert "DAgger from the geodesic expert" in text and "| 2 | 0.5 | 192 |" in text
     assert "no PPO after it" in text
@@ -163,7 +167,7 @@ def test_bad_imitation_settings_are_named():
 
 
 def test_previous_action_is_the_last_move_and_zero_after_a_reset():
-    from policies.learned.models import PREVIOUS_ACTION
+    from policies.learned.networks.actors import PREVIOUS_ACTION
 
     settings = on.ObjectNavTrainSettings(**TINY)
     env = on.make_env(on._episodes("val_mini", 1, 0, houses=1), settings, seed=0)
@@ -211,10 +215,10 @@ def test_recurrent_run_fits_stretches_and_ships_a_policy_that_carries_its_state(
     cross-entropy on its stretches, and the shipped actor stepping frame by frame gives the probabilities the
     fit computed over the whole stretch (one state carried, not each frame alone)."""
     from policies.learned import store
-    from policies.learned.models import policy_step
+    from policies.learned.networks.actors import policy_step
 
     settings = on.ObjectNavTrainSettings(**{**TINY, "lstm_hidden": 16, "lstm_sequence": 8})
-    on.train(settings, tmp_path, progress=False)
+    train(settings, tmp_path)
     data = imitation._concat([imitation._load_round(tmp_path / "imitation", i) for i in range(2)])
     assert data["envs"] == [1, 1] and data["start"][0] and data["start"].sum() >= 2
     stretches = imitation.sequences(data, 8)
@@ -236,7 +240,9 @@ def test_recurrent_run_fits_stretches_and_ships_a_policy_that_carries_its_state(
             ce[name] = torch.nn.functional.cross_entropy(logits, target)
     assert ce["fitted"] < ce["fresh"]
 
-    on.export(tmp_path, "mjhot train objectnav --lstm-hidden 16", None, dest=tmp_path / "objectnav.pt")
+    on.ObjectNavTrainer.of_run(tmp_path).export(
+        "mjhot train objectnav --lstm-hidden 16", dest=tmp_path / "objectnav.pt"
+    )
     actor, card = store.load("objectnav", tmp_path / "objectnav.pt")
     assert actor.recurrent and actor.lstm_hidden == 16 and card["settings"]["lstm_hidden"] == 16
     with pytest.raises(TypeError, match="step"):

@@ -1,4 +1,4 @@
-"""`policies.learned.grouped_vec_env`: several envs a subprocess give what the same envs give in-process
+"""`policies.learned.training.grouped_vec_env`: several envs a subprocess give what the same envs give in-process
 (SB3's `DummyVecEnv`) and one a process (`SubprocVecEnv`), step for step, with indices in the caller's order
 and errors raised in the parent; the ObjectNav env's frames are the same whether its envs share a process or
 not."""
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-from policies.learned.grouped_vec_env import GroupedSubprocVecEnv, group_sizes
+from policies.learned.training.grouped_vec_env import GroupedSubprocVecEnv, group_sizes
 
 
 class _Counter(gymnasium.Env):
@@ -184,8 +184,8 @@ def test_an_env_that_cannot_be_built_is_an_error_at_construction():
 
 
 def test_objectnav_frames_are_the_same_for_envs_sharing_a_process_and_for_each_alone():
-    from policies.learned import objectnav as on
-    from policies.learned.sb3_run import EnvFactory
+    from policies.learned.training import objectnav as on
+    from policies.learned.training.sb3 import EnvFactory
 
     settings = on.ObjectNavTrainSettings(train="train_mini", houses=1, per_house=4, max_steps=8, resolution=40)
     episodes = on._episodes(settings.train, settings.per_house, settings.seed, houses=1)

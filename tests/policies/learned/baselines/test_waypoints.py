@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from policies.learned import waypoints as wp
+from policies.learned.baselines import waypoints as wp
 
 
 def test_bins_lie_on_a_5_m_square_centred_on_the_robot_heading_up() -> None:
@@ -61,7 +61,7 @@ def test_a_step_drives_at_most_t_k_env_steps_and_acts_on_arrival() -> None:
 def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
     from sb3_contrib import RecurrentPPO
 
-    from policies.learned import flat_train as ft
+    from policies.learned.training import flat as ft
 
     tiny = ft.FlatTrainSettings(
         baseline="oraclemap-waypoints",
@@ -74,10 +74,10 @@ def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
         val_episodes=1,
         lstm_hidden=32,
     )
-    first = ft.train(tiny, tmp_path, progress=False)
+    first = ft.OracleMapWaypointsTrainer(tiny, tmp_path).train(progress=False)
     assert first["finished"] and first["steps"] == 32 and first["val"]["mean_steps"] <= 40
     before = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
-    assert ft.train(replace(tiny, steps=48), tmp_path, progress=False)["steps_this_run"] == 16
+    assert ft.OracleMapWaypointsTrainer(replace(tiny, steps=48), tmp_path).train(progress=False)["steps_this_run"] == 16
     model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
     assert any(not torch.equal(before[k], v) for k, v in model.policy.state_dict().items())
     assert model.action_space.n == 200
