@@ -197,8 +197,9 @@ def _data_line(d: dict) -> str:
 
 class PerceptionTrainer(Trainer):
     """A perception module trained on collected frames (module docstring). A subclass gives the frame arrays it
-    trains on besides RGB and depth (`KEYS`), its CPU default of epochs (`EPOCHS`), its network (`build_model`),
-    loss (`loss`), val figures (`evaluate`), and its card's title, curve, quality table and extras."""
+    trains on besides RGB and depth (`KEYS`), its CPU default of epochs (`EPOCHS`), its network's arguments
+    (`network_kwargs`; the class is the store's), loss (`loss`), val figures (`evaluate`), and its card's title,
+    curve, quality table and extras."""
 
     Settings = TrainSettings
     RESUMABLE = TrainSettings.RESUMABLE
