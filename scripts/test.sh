@@ -11,7 +11,7 @@ fi
 . "${MJHOT_VENV:-.venv}/bin/activate"
 export MUJOCO_GL=egl MESA_SHADER_CACHE_DISABLE=true SB3_LOGDIR="${TMPDIR:-/tmp}/mjhot-sb3"
 # One torch thread per pytest worker (-n 2 below): two workers with a thread per core each spin on each
-# other's cores in the training tests (`policies.learned.sb3_run.cores` reads it; 75 s -> 55 s measured).
+# other's cores in the training tests (`policies.learned.training.base.cores` reads it; 75 s -> 55 s measured).
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 ruff check mjhot planners policies scripts tests
 python -m pytest -n 2 -q -p no:cacheprovider --durations=15 "$@"
