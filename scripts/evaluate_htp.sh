@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # HTP-NearestFrontier (no ground truth inside the agent) and the paper's variants on the shipped test sets under the benchmark's look,
 # the same episodes under flat visuals, and on the val episodes (its thresholds were fitted on train and val:
-# scripts/calibrate_htp.py); then the appendix A.1 ablations, in the order of the paper's appendix Fig. 1,
+# mjhot calibrate); then the appendix A.1 ablations, in the order of the paper's appendix Fig. 1,
 # of the colour HTP-NearestFrontier and of HTP-GCN (as the paper); then videos of two typical failures
 # (scripts/failure_videos.py). HTP_STRIDE: every S-th test episode (1 = all 200 per set; the sets are grouped by house, so a stride samples every house).
 # Summaries go to docs/results/ for the README (python scripts/readme_figures.py).

@@ -13,5 +13,5 @@ export MUJOCO_GL=egl MESA_SHADER_CACHE_DISABLE=true SB3_LOGDIR="${TMPDIR:-/tmp}/
 # One torch thread per pytest worker (-n 2 below): two workers with a thread per core each spin on each
 # other's cores in the training tests (`policies.learned.sb3_run.cores` reads it; 75 s -> 55 s measured).
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
-ruff check mjhot planners policies scripts tests
+ruff check mjhot planners policies scripts tests experiments
 python -m pytest -n 2 -q -p no:cacheprovider --durations=15 "$@"

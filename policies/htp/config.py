@@ -71,7 +71,7 @@ class HTPConfig:
     # ``pick_margin`` / ``drop_margin`` inside it (R = 1.5 m: 0.71, d < 1.45 m, and 0.73, d < 1.35 m). The pick
     # margin is the 95th percentile of the distance estimate's shortfall on train houses (it reads long, so
     # the floor of 0.05 m); a drop that misses the goal costs a re-pick, so it waits 0.1 m more
-    # (scripts/calibrate_htp.py).
+    # (mjhot calibrate).
     pick_threshold: float | None = None
     drop_threshold: float | None = None
     pick_margin: float = 0.05  # m inside R
@@ -85,7 +85,7 @@ class HTPConfig:
     # The colour segmenter's ranges (policies.htp.perception.ColourSegmenter): hue within hue_tol of the
     # paint's (OpenCV units, 2 degrees), saturation at least the paint's minus sat_tol, value at least
     # value_frac of the paint's, and at least min_pixels pixels. Fitted on train houses, realistic visuals
-    # with distractors, by scripts/calibrate_htp.py (docs/results/calibration_htp.json; a test keeps them equal).
+    # with distractors, by mjhot calibrate (docs/results/calibration_htp.json; a test keeps them equal).
     hue_tol: int = 4
     sat_tol: int = 15
     value_frac: float = 0.55

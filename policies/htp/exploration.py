@@ -19,7 +19,7 @@ every step. Scorers:
     the episode. The node-direction chosen last keeps a ``commit`` bonus (as the nearest scorer's), and a
     frontier's score loses ``distance_weight`` per metre of the nearest-frontier path distance to it. The
     paper picks the highest score alone; on val houses that sent the robot to far frontiers, and the weight
-    was chosen there (scripts/tune_distance_weight.py).
+    was chosen there (experiments/tune_distance_weight.py).
 ``OracleScorer`` (an upper bound, privileged): the nearest-frontier distance plus the true geodesic distance
     from the frontier to the nearest object still to be found.
 ``RegionPriorScorer`` (a probe, off in every preset): the nearest frontier within the region the datasets
@@ -201,7 +201,7 @@ class GCNScorer(DistanceWeightedScorer):
     scores instead (the Q-learning trainer's exploration; 0 when evaluating). The node-direction chosen last
     keeps a ``commit`` bonus, as the other scorers' do, and a node-direction's Q-value loses ``distance_weight``
     per metre of the nearest-frontier path distance to its representative frontier, as HTP-CNN's score does
-    (chosen on val houses, scripts/tune_distance_weight.py; the Q-learning trainer acts and measures with 0,
+    (chosen on val houses, experiments/tune_distance_weight.py; the Q-learning trainer acts and measures with 0,
     the Q-values alone). ``net`` gives the network itself (the trainer's). ``hold`` > 0 keeps each choice,
     epsilon's random one or the greedy one, for ``hold`` calls while its frontier lasts, and draws epsilon
     only when it chooses afresh (``decided``): the Q-learning trainer's decisions with ``--held-decisions``,

@@ -7,7 +7,7 @@ paint's; a segment also needs ``min_pixels`` pixels and heights (from depth) ins
 Under flat visuals that is an exact detector (no furniture, wall or floor material comes near the paints'
 saturation). Under the benchmark's realistic visuals it is not: each room's light tints the paint, and
 the episodes' distractors are painted 20 degrees of hue from the targets, so the ranges trade misses
-against false detections; scripts/calibrate_htp.py fits them on train houses (HTPConfig's defaults).
+against false detections; mjhot calibrate fits them on train houses (HTPConfig's defaults).
 
 From a segment and the depth image we estimate the object's centre on the floor (each pixel's floor point
 pushed one prop radius further along its ray, median over the segment) and its 2D distance from the base

@@ -1,4 +1,4 @@
-"""HTP's default thresholds are the ones scripts/calibrate_htp.py chose on train houses (docs/results/), so a
+"""HTP's default thresholds are the ones mjhot calibrate chose on train houses (docs/results/), so a
 default changed by hand, or a calibration rerun without updating the defaults, fails here."""
 
 import json

@@ -161,7 +161,7 @@ def test_cnn_scores_come_from_the_frame_facing_each_node_direction(untrained) ->
 def test_cnn_scores_lose_the_distance_weight_per_metre(untrained) -> None:
     """A node-direction's score is the CNN's minus distance_weight per metre of path distance: a better score
     farther away wins only by more than the weight times the extra distance; the default is the weight
-    scripts/tune_distance_weight.py --scorer cnn chose on val houses."""
+    experiments/tune_distance_weight.py --scorer cnn chose on val houses."""
     import json
     from inspect import signature
     from pathlib import Path

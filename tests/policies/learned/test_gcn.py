@@ -90,7 +90,7 @@ def test_the_scorer_masks_node_directions_without_a_frontier() -> None:
 def test_the_scorer_takes_the_distance_weight_off_the_q_values() -> None:
     """A Q-value loses distance_weight per metre of path distance (as HTP-CNN's score does): a better
     Q-value farther away wins only by more than the weight times the extra distance; epsilon's random
-    scores are left as drawn; the default is the weight scripts/tune_distance_weight.py --scorer gcn chose
+    scores are left as drawn; the default is the weight experiments/tune_distance_weight.py --scorer gcn chose
     on val houses."""
     import dataclasses
     import json

@@ -7,9 +7,9 @@ groups the episodes by: whether the object is in sight (the reach rule's rays) a
 35 degrees of the heading) at the start, the geodesic start-object distance (whole metres), the house's
 size class and the object's kind. Val houses only; nothing here looks at a test house.
 
-    python scripts/objectnav_breakdown.py --policy shipped --starts any --seeds 4 \\
+    python experiments/objectnav_breakdown.py --policy shipped --starts any --seeds 4 \\
         --out docs/results/objectnav_breakdown_shipped_any.json
-    python scripts/objectnav_breakdown.py --policy runs/train/objectnav_inview --starts in_view --per-house 4
+    python experiments/objectnav_breakdown.py --policy runs/train/objectnav_inview --starts in_view --per-house 4
 """
 
 from __future__ import annotations
@@ -26,8 +26,6 @@ from pathlib import Path
 import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def load_policy(where: str):
@@ -119,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"seed": settings.seed + i, **metrics.as_dict(), **view})
         print(f"seed {settings.seed + i}: {np.mean([r['success'] for r in rows[-len(episodes) :]]):.3f}", flush=True)
     report = {
-        "command": " ".join(["python", "scripts/objectnav_breakdown.py", *(sys.argv[1:] if argv is None else argv)]),
+        "command": " ".join(
+            ["python", "experiments/objectnav_breakdown.py", *(sys.argv[1:] if argv is None else argv)]
+        ),
         "policy": source,
         "starts": args.starts,
         "val": settings.val,

@@ -7,7 +7,7 @@ that, a large one is the nearest frontier again. Each weight runs HTP with the s
 ``gcn``) and that weight on the same ``val_mini`` episodes (``--stride``, every house); the choice is the
 highest success, then SPL. Nothing here looks at a test house.
 
-    python scripts/tune_distance_weight.py --scorer cnn|gcn [--weights ...] [--stride 3] [--workers 2]
+    python experiments/tune_distance_weight.py --scorer cnn|gcn [--weights ...] [--stride 3] [--workers 2]
         [--out docs/results/val/tune_htp_<scorer>.json]
 
 The runs go to runs/tune_htp_<scorer>/ (a rerun resumes them). Each scorer's default is its choice;
@@ -19,13 +19,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+
+from policies.htp.calibrate import val_trial  # the HTP run on val_mini of mjhot calibrate's behaviour trials
 
 # The weights tried by default. The CNN's scores are gains in units of 5 m (0.2 per metre prices a metre of
 # path at a metre of predicted gain); the GCN's Q-values of one decision differ by about 0.2 between the
@@ -34,14 +33,12 @@ WEIGHTS = {"cnn": [0.01, 0.05, 0.2, 0.5], "gcn": [0.0, 0.01, 0.03, 0.1]}
 
 
 def tune(scorer: str, weights: list[float], stride: int, workers: int, runs: Path) -> dict:
-    from calibrate_htp import val_trial  # the HTP run on val_mini that calibrate_htp's behaviour trials make
-
     rows = []
     for w in weights:
         if not w >= 0:
             raise ValueError(f"a distance weight is a score per metre, >= 0; got {w}")
         config = {"preset": scorer, "scorer": {"name": scorer, "distance_weight": w}}
-        command = f"scripts/tune_distance_weight.py --scorer {scorer} --stride {stride} (distance_weight {w:g})"
+        command = f"experiments/tune_distance_weight.py --scorer {scorer} --stride {stride} (distance_weight {w:g})"
         r = {"distance_weight": w, **val_trial(config, runs / f"w{w:g}", stride, workers, command)}
         rows.append(r)
         print(f"  distance_weight={w:g}: success {r['success']:.1f} SPL {r['spl']:.1f} ({r['episodes']} episodes)")

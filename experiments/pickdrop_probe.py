@@ -4,8 +4,8 @@ exploring or deciding, navigate, orient, object_nav) and how each hand-over to o
 unreachable / forgotten: the approach failed before it), with the true distance to the target at every
 object-nav time-out (the segmentation render: None when the target is out of view or over 5 m away).
 
-    python scripts/pickdrop_probe.py --config '{"preset": "nearest_paper"}' --dataset val_mini --episodes 2
-    python scripts/pickdrop_probe.py --config '{"preset": "nearest_paper", "object_nav": "servo"}' --episodes 2
+    python experiments/pickdrop_probe.py --config '{"preset": "nearest_paper"}' --dataset val_mini --episodes 2
+    python experiments/pickdrop_probe.py --config '{"preset": "nearest_paper", "object_nav": "servo"}' --episodes 2
 
 Prints one JSON line per episode. Val or train datasets only (this is a tuning tool).
 """

@@ -1,4 +1,5 @@
-"""Fit HTP-NearestFrontier's perception thresholds on train houses, check them on val houses, print the choice.
+"""`mjhot calibrate`: fit HTP-NearestFrontier's perception thresholds on train houses, check them on val houses,
+print the choice.
 
 Nothing here looks at a test house. Frames come from the shipped ``train_mini`` (fit) and ``val_mini`` (check)
 episodes under the benchmark's look (realistic visuals, the episodes' distractors): the robot is put at random
@@ -17,7 +18,7 @@ label max(1 - d / 5, 0) where the object is in the field of view and in sight (M
 3. ``--behaviour``: T_p and the smallest frontier (cells), each varied around the default with the others
    fixed, by HTP-NearestFrontier runs on val_mini episodes (``--stride``), chosen by success then SPL.
 
-    python scripts/calibrate_htp.py [--out docs/results/calibration_htp.json] [--behaviour --stride 3]
+    mjhot calibrate [--out docs/results/calibration_htp.json] [--behaviour --stride 3]
 
 HTPConfig's defaults are these choices; tests/policies/htp/test_calibration.py keeps them equal.
 """
@@ -29,6 +30,7 @@ import itertools
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -43,6 +45,7 @@ from tqdm import tqdm
 from mjhot.bench.common import code_version, machine_info
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
+from mjhot.evaluate import evaluate
 from mjhot.robot.body import CAMERA_FORWARD
 from mjhot.tasks.sight import prop_points, sees_any
 from policies.htp.config import HTPConfig
@@ -180,9 +183,7 @@ def _public(s: dict) -> dict:
 
 def val_trial(config: dict, out: Path, stride: int, workers: int, command: str) -> dict:
     """HTP with ``config`` on every ``stride``-th ``val_mini`` episode: its success, SPL and episode count (a
-    rerun into the same ``out`` resumes). Also the trial of scripts/tune_distance_weight.py."""
-    from mjhot.evaluate import evaluate
-
+    rerun into the same ``out`` resumes). Also the trial of experiments/tune_distance_weight.py."""
     if load_dataset("val_mini").split != "val":
         raise ValueError("val_mini is not a val-split dataset: choose settings on val houses only")
     s = evaluate(
@@ -201,7 +202,7 @@ def behaviour(stride: int, workers: int, base: dict) -> dict:
         for v in values:
             cfg = {**base, key: v}
             tag = "_".join(f"{a}{b}" for a, b in sorted(cfg.items()))
-            command = f"scripts/calibrate_htp.py --behaviour --stride {stride}"
+            command = f"mjhot calibrate --behaviour --stride {stride}"
             r = {"value": v, **val_trial(cfg, Path("runs/calibration") / tag, stride, workers, command)}
             rows.append(r)
             print(f"  {key}={v}: success {r['success']:.1f} SPL {r['spl']:.1f} ({r['episodes']} val episodes)")
@@ -210,15 +211,25 @@ def behaviour(stride: int, workers: int, base: dict) -> dict:
     return out
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default="docs/results/calibration_htp.json")
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="mjhot calibrate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--out", default="docs/results/calibration_htp.json", help="the JSON of the choice")
     ap.add_argument("--per-aim", type=int, default=2, help="frames per object and distractor of each episode")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the frames' poses (val: seed + 1)")
     ap.add_argument("--behaviour", action="store_true", help="also choose T_p and the frontier size (HTP runs)")
     ap.add_argument("--stride", type=int, default=3, help="--behaviour: every S-th val_mini episode")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
+    ap.add_argument("--workers", type=int, default=2, help="--behaviour: processes of the HTP runs")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(argv)
+    for flag, value in (("--per-aim", args.per_aim), ("--stride", args.stride), ("--workers", args.workers)):
+        if value <= 0:
+            raise ValueError(f"{flag} must be a positive integer, got {value}")
     t0 = time.time()
     train = collect("train_mini", args.per_aim, args.seed)
     val = collect("val_mini", args.per_aim, args.seed + 1)
@@ -245,7 +256,7 @@ def main() -> int:
     report = {
         **machine_info(),
         **code_version(),
-        "command": "python " + " ".join([sys.argv[0], *sys.argv[1:]]),
+        "command": shlex.join(["mjhot", "calibrate", *argv]),
         "seconds": round(time.time() - t0, 1),
         "frames": {"train_mini": len(train), "val_mini": len(val)},
         "grid": {k: list(v) for k, v in GRID.items()},
@@ -279,7 +290,3 @@ def main() -> int:
     Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
     print(f"wrote {args.out} ({report['seconds']} s)")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

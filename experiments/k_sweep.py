@@ -14,7 +14,7 @@ the same composition (`htp-nearest`) beside them. The paper's HTP-GCN
 target colour it was trained on, four, while a set with K targets paints them in the first K colours of
 the palette (the paper instead reused the training colours for the added targets).
 
-    python scripts/k_sweep.py [--k 4 8] [--agents gcn no_graph random_closeness random_exploration nearest]
+    python experiments/k_sweep.py [--k 4 8] [--agents gcn no_graph random_closeness random_exploration nearest]
         [--stride 8] [--workers 2] [--runs runs/k_sweep] [--out docs/results/k_sweep.json]
         [--plot docs/media/k_sweep]
 
@@ -30,13 +30,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 # The GCN in the composition it was trained in: the colour closeness and the servo (HTP's defaults).
 _GCN = {"encoder": "autoencoder", "scorer": "gcn"}
@@ -68,7 +65,7 @@ def test_set(k: int, runs: Path) -> Path | str:
                 f"{path} is not the standard recipe with K = {k} (K = {have.k}, {len(have)} episodes): delete it"
             )
     else:
-        command = f"scripts/k_sweep.py (the standard set's recipe with --k {k})"
+        command = f"experiments/k_sweep.py (the standard set's recipe with --k {k})"
         ds = generate_shipped("standard", k=k, command=command, out_name=f"standard_k{k}")
         runs.mkdir(parents=True, exist_ok=True)
         ds.save(path)
@@ -83,7 +80,7 @@ def sweep(ks: list[int], agents: list[str], stride: int, workers: int, runs: Pat
         dataset = test_set(k, runs)  # the standard set's recipe: test split
         for name in agents:
             label, config = AGENTS[name]
-            command = f"scripts/k_sweep.py --k {k} --agents {name} --stride {stride}"
+            command = f"experiments/k_sweep.py --k {k} --agents {name} --stride {stride}"
             s = evaluate(
                 "htp",
                 dataset,
@@ -207,7 +204,7 @@ def main() -> int:
     rows = sweep(
         list(dict.fromkeys(args.k)), list(dict.fromkeys(args.agents)), args.stride, args.workers, Path(args.runs)
     )
-    command = f"python scripts/k_sweep.py --k {' '.join(map(str, args.k))} --agents {' '.join(args.agents)}"
+    command = f"python experiments/k_sweep.py --k {' '.join(map(str, args.k))} --agents {' '.join(args.agents)}"
     command += f" --stride {args.stride} --workers {args.workers}"
     invocation = {
         "command": command,
