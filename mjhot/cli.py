@@ -281,6 +281,12 @@ _PLUGIN_HELP = {
 # mjhot's own commands that parse their own arguments: name -> (module, help).
 OWN_PARSERS = {
     "compare": ("mjhot.compare", "runs over the same episodes side by side: intervals, sign test, SPL difference"),
+    "failures": (
+        "mjhot.failures",
+        "videos of a run's typical failures, rerun with the recorder, and strips for the docs",
+    ),
+    "media": ("mjhot.media", "the docs' pictures of the world (frames, maps, HTP's view) and of G_ref per episode set"),
+    "recompute": ("mjhot.recompute", "a run's metrics recomputed from its results.jsonl alone; --check its summary"),
 }
 
 

@@ -5,7 +5,7 @@ the paper-style table (Markdown, CSV, JSON), optionally with episode videos.
 Each episode runs the agent contract of `mjhot.agents`: seed, configure with the environment's `EnvInfo`,
 reset, then one call per step. Each JSONL row holds the episode's metrics and, per target, whether it was
 picked and delivered and its geodesic distance to the goal at the start and the end, so every metric can
-be recomputed from the file alone (`scripts/recompute_metrics.py`). The summary records the git commit of
+be recomputed from the file alone (`mjhot recompute`, `mjhot.recompute`). The summary records the git commit of
 the code that made it (`mjhot.bench.common.machine_info`), whether the run was resumed, and the robot's
 noise preset (``sensors``: its name and every parameter, `mjhot.robot.noise`), which each row names too.
 """
@@ -81,7 +81,7 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
     worker: EpisodeWorker = _WORKER["worker"]
     episode = worker.dataset.episodes[index]
     env = worker.env_for(episode)
-    recorder = _VideoRecorder(video_path, env, worker.agent) if video_path else None
+    recorder = VideoRecorder(video_path, env, worker.agent) if video_path else None
     t0 = time.perf_counter()
     try:
         play(env, worker.agent, episode, observer=recorder)
@@ -105,10 +105,16 @@ def run_episode(index: int, video_path: str | None = None) -> dict:
     }
 
 
-class _VideoRecorder(Observer):
+class VideoRecorder(Observer):
     """rgb | depth | top-down map with objects (their colours), container, goal and the path so far, and
     the agent's own panel where its ``render(size_px)`` gives one (HTP: its map, graph, frontiers, closeness
-    and subgoal, the paper's Fig. 4)."""
+    and subgoal, the paper's Fig. 4). An `Observer` of `mjhot.rollout.play`, one frame per decision; also
+    what ``mjhot failures`` records its reruns with.
+
+    :param path: the MP4 to write.
+    :param env: the Long-HOT environment the episode plays in.
+    :param agent: the agent playing it (its ``render`` gives the last panel).
+    """
 
     def __init__(self, path: str, env, agent: Agent) -> None:
         from mjhot.props import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE

@@ -3,7 +3,7 @@
 # the same episodes under flat visuals, and on the val episodes (its thresholds were fitted on train and val:
 # mjhot calibrate); then the appendix A.1 ablations, in the order of the paper's appendix Fig. 1,
 # of the colour HTP-NearestFrontier and of HTP-GCN (as the paper); then videos of two typical failures
-# (scripts/failure_videos.py). HTP_STRIDE: every S-th test episode (1 = all 200 per set; the sets are grouped by house, so a stride samples every house).
+# (mjhot failures). HTP_STRIDE: every S-th test episode (1 = all 200 per set; the sets are grouped by house, so a stride samples every house).
 # Summaries go to docs/results/ for the README (python scripts/readme_figures.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,7 +36,7 @@ done
 mjhot evaluate --agent htp-nearest --dataset val_mini --workers "$W" --out runs/htp_val_mini
 cp runs/htp_val_mini/summary.json docs/results/htp_val_mini.json
 
-python scripts/failure_videos.py runs/htp_standard --n 2 --media docs/media
+mjhot failures runs/htp_standard --n 2 --media docs/media
 if [ "${ABLATIONS:-1}" != 0 ]; then
   for preset in no_graph random_closeness random_exploration random_object_nav; do
     mjhot evaluate --agent htp --config "$preset" --dataset standard --stride "$S" --workers "$W" \

@@ -452,6 +452,32 @@ def write_flat_card(card: dict, checkpoint: Path, path: Path) -> None:
     keys = ("command", "steps", "parameters", "cpu_inference_ms", "minutes", "val", "val_shipped", "val_curve")
     again = tuple(k for k in ("val_actions", "val_shipped_actions", "remeasured") if k in card)
     _write_record(card, spec.name, (*keys, *again, "settings"), checkpoint, path)
+    if spec.name in CURVE_BASELINES:  # the figure that shows this card beside the other: current with it
+        refresh_baselines_curve(path.parent)
+
+
+# The flat baselines whose learning curves the results' figure shows together, and the figure beside their cards.
+CURVE_BASELINES = ("nomap", "oraclemap-occobj")
+BASELINES_CURVE = "baselines_curve.png"
+
+
+def refresh_baselines_curve(
+    folder: Path, out: Path | None = None, names: tuple[str, ...] = CURVE_BASELINES
+) -> Path | None:
+    """Draw `write_baselines_curve` from the cards (``NAME.json``) of ``names`` in ``folder``, as every
+    ``mjhot train <baseline> --export`` or ``--remeasure`` of one of them does; returns the figure's path, or
+    None while a card is missing (the figure waits for both).
+
+    :param folder: where the cards are (docs/models/).
+    :param out: the PNG (default ``folder / BASELINES_CURVE``).
+    :param names: the baselines shown.
+    """
+    paths = [Path(folder) / f"{name}.json" for name in names]
+    if not all(p.exists() for p in paths):
+        return None
+    out = Path(out) if out is not None else Path(folder) / BASELINES_CURVE
+    write_baselines_curve({name: json.loads(p.read_text()) for name, p in zip(names, paths, strict=True)}, out)
+    return out
 
 
 def write_baselines_curve(cards: dict[str, dict], path: Path) -> None:

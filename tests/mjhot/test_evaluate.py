@@ -1,5 +1,5 @@
 """`mjhot evaluate`: tables written, a killed run resumes without repeating or losing episodes (and says
-so), every metric can be recomputed from the per-episode JSONL by an independent script, what the
+so), every metric can be recomputed from the per-episode JSONL by an independent check, what the
 environment fixes reaches the agent, and a user's own agent runs by module path."""
 
 import json
@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -16,8 +15,6 @@ from mjhot.agents import AgentBase, load_agent_class, registered_agents
 from mjhot.episodes.dataset import load_dataset
 from mjhot.evaluate import evaluate
 from mjhot.tasks.longhot import LongHOTConfig
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 class SpinAgent(AgentBase):
@@ -45,10 +42,9 @@ class BarePolicy:
 
 
 def _recompute(out) -> subprocess.CompletedProcess:
-    """The independent script (no mjhot import) on a run's JSONL, checked against its summary."""
-    script = ROOT / "scripts" / "recompute_metrics.py"
+    """The independent check (`mjhot.recompute`: no mjhot import) on a run's JSONL, against its summary."""
     return subprocess.run(
-        [sys.executable, str(script), str(out / "results.jsonl"), "--check"], capture_output=True, text=True
+        [sys.executable, "-m", "mjhot.cli", "recompute", str(out), "--check"], capture_output=True, text=True
     )
 
 

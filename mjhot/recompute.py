@@ -1,7 +1,7 @@
-"""Recompute a run's six Long-HOT metrics from its per-episode results alone, without importing mjhot.
+"""`mjhot recompute RUN [--check]`: a run's six Long-HOT metrics recomputed from its per-episode results alone.
 
-    python scripts/recompute_metrics.py runs/x/results.jsonl            # print the table
-    python scripts/recompute_metrics.py runs/x/results.jsonl --check    # and compare with runs/x/summary.json
+    mjhot recompute runs/x              # print the table (RUN: the folder, or its results.jsonl)
+    mjhot recompute runs/x --check      # and compare with runs/x/summary.json
 
 Each row of ``results.jsonl`` (written by ``mjhot evaluate``) holds, per target, whether it was picked and
 delivered and its geodesic distance to the goal at the start and at the end, with the path length G_pl and
@@ -14,7 +14,8 @@ the reference path length G_ref. From these alone, by the paper's definitions (s
 * the table: plain means over episodes, in percent except the energy.
 
 ``--check`` exits 1 when a recomputed figure differs from the summary's (or a row's own per-episode
-figures differ from what its per-target record gives): an independent check of `mjhot.metrics`. With a
+figures differ from what its per-target record gives): an independent check of `mjhot.metrics`, which is
+why this module imports nothing of mjhot (the standard library only; a test keeps it so). With a
 summary, only the episodes it lists (``episode_ids``) count; a torn last line (a run killed mid-write,
 which ``mjhot evaluate`` cuts off when it resumes) is left out with a warning.
 """
@@ -93,32 +94,43 @@ def read_rows(path: Path) -> list[dict]:
     return rows
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("results", type=Path, help="a run's results.jsonl")
+RESULTS = "results.jsonl"
+
+
+def results_path(run: Path) -> Path:
+    """The results file of ``run``: a folder ``mjhot evaluate`` wrote, or its results file itself."""
+    path = run / RESULTS if run.is_dir() else run
+    if not path.is_file():
+        raise FileNotFoundError(f"{run}: no {RESULTS} there; give a folder mjhot evaluate wrote (its --out)")
+    return path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="mjhot recompute", description=__doc__.split("\n\n")[0])
+    ap.add_argument("run", type=Path, help="a run folder mjhot evaluate wrote (or its results.jsonl)")
     ap.add_argument("--summary", type=Path, default=None, help="default: summary.json beside the results")
     ap.add_argument("--check", action="store_true", help="compare with the summary; exit 1 on a difference")
-    args = ap.parse_args(argv)
-    rows = read_rows(args.results)
-    summary_path = args.summary or args.results.with_name("summary.json")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    results = results_path(args.run)
+    rows = read_rows(results)
+    summary_path = args.summary or results.with_name("summary.json")
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else None
     if summary is not None and "episode_ids" in summary:  # the episodes the summary covers
         by_id = {r["episode_id"]: r for r in rows}
         missing = [i for i in summary["episode_ids"] if i not in by_id]
         if missing:
-            print(
-                f"{args.results}: {len(missing)} episodes of the summary have no row (e.g. {missing[0]})",
-                file=sys.stderr,
-            )
+            print(f"{results}: {len(missing)} episodes of the summary have no row (e.g. {missing[0]})", file=sys.stderr)
             return 1
         rows = [by_id[i] for i in summary["episode_ids"]]
     if not rows:
-        print(f"{args.results}: no episodes", file=sys.stderr)
-        return 1
+        raise ValueError(f"{results} holds no episodes: let its mjhot evaluate run (rerun it to resume)")
     if args.check:
         if summary is None:
-            print(f"--check needs the run's summary: {summary_path} is missing", file=sys.stderr)
-            return 1
+            raise FileNotFoundError(f"--check needs the run's summary: {summary_path} is missing (or pass --summary)")
         problems = check(rows, summary)
         for p in problems:
             print(p, file=sys.stderr)
