@@ -1,4 +1,4 @@
-"""The `mjhot` command line: render, view, house, generate, evaluate, bench."""
+"""The `mjhot` command line: render, view, house, generate, evaluate, bench, and the commands below."""
 
 # Logic lives in the packages; this module only parses.
 
@@ -160,8 +160,29 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+# `mjhot evaluate`'s options of one task only: dest -> the task that takes it (checked against the defaults
+# the parser records, so a given option the task would ignore is refused instead).
+LONGHOT_ONLY = ("dataset", "episodes", "stride", "video", "config", "wrong_pickup_terminates", "reach", "visuals")
+LONGHOT_ONLY += ("no_distractors", "sensors", "no_fingerprint", "width", "height", "fovy")
+POINTNAV_ONLY = ("modes", "medium_seeds", "large_seeds", "episodes_per_house", "episode_seed", "planner")
+TASK_ONLY = {**dict.fromkeys(LONGHOT_ONLY, "longhot"), **dict.fromkeys(POINTNAV_ONLY, "pointnav")}
+
+
+def _refuse_other_tasks_options(args: argparse.Namespace) -> None:
+    given = [k for k, task in TASK_ONLY.items() if task != args.task and getattr(args, k) != args.defaults[k]]
+    if given:
+        flags = ", ".join("--" + k.replace("_", "-") for k in given)
+        other = "PointNav (--task pointnav)" if args.task == "longhot" else "Long-HOT (--task longhot, the default)"
+        raise ValueError(f"{flags}: options of {other}, not of --task {args.task}; see mjhot evaluate --help")
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    _refuse_other_tasks_options(args)
+    if args.task == "pointnav":
+        return _cmd_evaluate_pointnav(args)
+    args.agent = args.agent or "oracle"
+    args.out = args.out or "runs/eval"
     from mjhot.evaluate import evaluate, markdown_table
     from mjhot.tasks.longhot import LongHOTConfig
 
@@ -200,6 +221,38 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if summary["resumed"]:
         print(f"resumed: some episodes come from an earlier run into {args.out} (same settings and code)")
     print(f"results: {Path(args.out) / 'results.jsonl'}; tables: summary.md / summary.csv / summary.json")
+    return 0
+
+
+def _cmd_evaluate_pointnav(args: argparse.Namespace) -> int:
+    from mjhot.pointnav_eval import AGENT, DEFAULT_HOUSES, EPISODES_PER_HOUSE, MODES, evaluate_pointnav
+
+    agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
+    if not isinstance(agent_kwargs, dict):
+        raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
+    seeds = {
+        size: given if given is not None else [s for c, s in DEFAULT_HOUSES if c == size]
+        for size, given in (("medium", args.medium_seeds), ("large", args.large_seeds))
+    }
+    result = evaluate_pointnav(
+        args.agent or AGENT,
+        modes=args.modes or list(MODES),
+        houses=[(size, s) for size in ("medium", "large") for s in seeds[size]],
+        episodes_per_house=args.episodes_per_house or EPISODES_PER_HOUSE,  # a positive integer when given
+        episode_seed=args.episode_seed or 0,
+        planner=args.planner or "astar",
+        max_steps=args.max_steps,
+        workers=args.workers,
+        agent_kwargs=agent_kwargs,
+        command=shlex.join(["mjhot", *args.argv]),
+    )
+    print(result["table_markdown"])
+    print(f"\n{len(result['episodes'])} episodes in {result['wall_s']:.0f} s on {args.workers} worker(s)")
+    out = Path(args.out or "runs/pointnav.json")
+    out = out if out.suffix == ".json" else out / "pointnav.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {out}")
     return 0
 
 
@@ -344,8 +397,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shipped", action="store_true", help="rebuild the small datasets shipped in mjhot/data")
     p.set_defaults(func=_cmd_generate)
 
-    p = sub.add_parser("evaluate", help="run an agent over a dataset: paper-style table, resumable JSONL")
-    p.add_argument("--agent", default="oracle", help="a registered agent name or package.module:Class")
+    p = sub.add_parser(
+        "evaluate",
+        help="run an agent over a dataset: paper-style table, resumable JSONL (or --task pointnav)",
+        description="Run an agent over a Long-HOT dataset's episodes (the default task): the paper-style table, a "
+        "resumable per-episode JSONL, optional videos. --task pointnav instead runs a PointNav agent in both its "
+        "modes (ground-truth map, mapping) on sampled episodes of medium and large houses and writes one JSON.",
+    )
+    p.add_argument(
+        "--task",
+        choices=("longhot", "pointnav"),
+        default="longhot",
+        help="longhot (the default): the benchmark; pointnav: point-goal navigation (mjhot.pointnav_eval)",
+    )
+    p.add_argument(
+        "--agent",
+        default=None,
+        help="a registered agent name or package.module:Class (default: oracle; pointnav with --task pointnav)",
+    )
     p.add_argument("--agent-kwargs", default=None, help="JSON object of constructor arguments")
     p.add_argument(
         "--config", default=None, help="the agent's configuration: a .json file or a preset name (e.g. htp presets)"
@@ -359,7 +428,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="every S-th of those episodes (datasets are grouped by house: an even sample over the houses)",
     )
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
-    p.add_argument("--out", default="runs/eval", help="output folder (a rerun with the same folder resumes)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default runs/eval; a rerun with the same folder resumes); with --task pointnav the JSON "
+        "to write (a .json path, or a folder for OUT/pointnav.json; default runs/pointnav.json)",
+    )
     p.add_argument("--video", type=int, default=0, metavar="N", help="save videos of the first N episodes")
     p.add_argument("--wrong-pickup-terminates", action="store_true", help="appendix A.2's early termination")
     p.add_argument(
@@ -401,7 +475,14 @@ def build_parser() -> argparse.ArgumentParser:
         "mjhot report --check compares with what the agent does now)",
     )
     _add_camera_args(p)
-    p.set_defaults(func=_cmd_evaluate)
+    g = p.add_argument_group("PointNav (--task pointnav)")
+    g.add_argument("--modes", nargs="+", choices=("ground_truth", "mapping"), default=None, help="default: both")
+    g.add_argument("--medium-seeds", type=_seed, nargs="*", default=None, help="medium houses (default: 0 1 2 3 4)")
+    g.add_argument("--large-seeds", type=_seed, nargs="*", default=None, help="large houses (default: 0 1 2 3 4)")
+    g.add_argument("--episodes-per-house", type=_positive_int, default=None, help="episodes sampled per house (10)")
+    g.add_argument("--episode-seed", type=_seed, default=None, help="the episodes' sampling seed (0)")
+    g.add_argument("--planner", choices=("astar", "ompl"), default=None, help="the agent's planner (astar)")
+    p.set_defaults(func=_cmd_evaluate, defaults={k: p.get_default(k) for k in TASK_ONLY})
 
     p = sub.add_parser("bench", help="benchmarks printed as JSON, beside the raw MuJoCo cost of the same work")
     p.add_argument("what", help=f"one of: {', '.join(['world', 'task', *sorted(_plugin_benchmarks())])}")

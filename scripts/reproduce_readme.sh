@@ -20,9 +20,8 @@ mjhot bench world --out docs/bench/world.json
 mjhot bench task --out docs/bench/task.json
 mjhot bench htp --out docs/bench/htp.json
 python -m planners.bench_houses --out docs/bench/planners.json
-python scripts/pointnav_eval.py --workers "$W"
-python scripts/readme_media.py
-python scripts/path_length_histogram.py
+mjhot evaluate --task pointnav --workers "$W" --out docs/bench/pointnav.json
+mjhot media
 # The evaluations start anew (a resume refuses runs made by other code); the last runs move to
 # runs/previous/ for scripts/compare_runs.py.
 mkdir -p runs/previous
