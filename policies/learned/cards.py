@@ -4,6 +4,7 @@ by hand; each trainer's `card_lines` says what its card holds, `policies.learned
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import cv2
@@ -95,3 +96,27 @@ def write_baselines_curve(cards: dict[str, dict], path: Path) -> None:
             xs[f"{label}: val {key}"] = [r["steps"] for r in card["val_curve"]]
     steps = max(max(x) for x in xs.values())
     plot_curves(series, Path(path), xs=xs, x_label=f"env steps 0 .. {steps:,}", y_range=(0.0, 1.0))
+
+
+# The flat baselines whose learning curves the results' figure shows together, and the figure beside their cards.
+CURVE_BASELINES = ("nomap", "oraclemap-occobj")
+BASELINES_CURVE = "baselines_curve.png"
+
+
+def refresh_baselines_curve(
+    folder: Path, out: Path | None = None, names: tuple[str, ...] = CURVE_BASELINES
+) -> Path | None:
+    """Draw `write_baselines_curve` from the cards (``NAME.json``) of ``names`` in ``folder``, as every
+    ``mjhot train <baseline> --export`` or ``--remeasure`` of one of them does; returns the figure's path, or
+    None while a card is missing (the figure waits for both).
+
+    :param folder: where the cards are (docs/models/).
+    :param out: the PNG (default ``folder / BASELINES_CURVE``).
+    :param names: the baselines shown.
+    """
+    paths = [Path(folder) / f"{name}.json" for name in names]
+    if not all(p.exists() for p in paths):
+        return None
+    out = Path(out) if out is not None else Path(folder) / BASELINES_CURVE
+    write_baselines_curve({name: json.loads(p.read_text()) for name, p in zip(names, paths, strict=True)}, out)
+    return out

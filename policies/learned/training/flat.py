@@ -31,7 +31,7 @@ import numpy as np
 from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
-from policies.learned.cards import code_text, plot_curves
+from policies.learned.cards import CURVE_BASELINES, code_text, plot_curves, refresh_baselines_curve
 from policies.learned.training.base import Trainer, card_machine, jsonl, spread_episodes
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
 from policies.learned.training.sb3 import make_model as sb3_model
@@ -335,6 +335,11 @@ class FlatTrainer(SB3Trainer):
         path = cls.remeasure(shlex.join(["mjhot", "train", cls.name, *argv]), Path(args.card), args.checkpoint)
         card = json.loads(Path(args.card).with_suffix(".json").read_text())
         return {"remeasured": str(path), "card": args.card, "val_shipped": card["val_shipped"]}
+
+    def write_card(self, card: dict, checkpoint: Path, path: Path) -> None:
+        super().write_card(card, checkpoint, path)
+        if self.name in CURVE_BASELINES:  # the figure that shows this card beside the other: current with it
+            refresh_baselines_curve(Path(path).parent)
 
     def card_lines(self, card: dict, checkpoint: Path, curve: Path) -> list[str]:
         """The card of a flat baseline (NoMap, OracleMap), its learning curve beside it."""

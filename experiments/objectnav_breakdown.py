@@ -2,14 +2,14 @@
 
 Runs a policy (the shipped one, an exported checkpoint, or a training run's folder: its last checkpoint, or
 its last DAgger round's weights while PPO has not started) on the ObjectNav val episodes of
-`policies.learned.objectnav` with a start kind (``--starts any|in_view``), several sampling seeds, and
+`policies.learned.training.objectnav` with a start kind (``--starts any|in_view``), several sampling seeds, and
 groups the episodes by: whether the object is in sight (the reach rule's rays) and in the picture (within
 35 degrees of the heading) at the start, the geodesic start-object distance (whole metres), the house's
 size class and the object's kind. Val houses only; nothing here looks at a test house.
 
-    python scripts/objectnav_breakdown.py --policy shipped --starts any --seeds 4 \\
+    python experiments/objectnav_breakdown.py --policy shipped --starts any --seeds 4 \\
         --out docs/results/objectnav_breakdown_shipped_any.json
-    python scripts/objectnav_breakdown.py --policy runs/train/objectnav_inview --starts in_view --per-house 4
+    python experiments/objectnav_breakdown.py --policy runs/train/objectnav_inview --starts in_view --per-house 4
 """
 
 from __future__ import annotations
@@ -27,14 +27,12 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 
 def load_policy(where: str):
     """(model with a ``.policy``, ObjectNavTrainSettings it runs under) for ``where``: "shipped", an exported
     checkpoint (.pt) or a training run's folder."""
-    from policies.learned import objectnav as on
     from policies.learned import store
+    from policies.learned.training import objectnav as on
 
     if where == "shipped" or where.endswith(".pt"):
         path = store.checkpoint_path("objectnav") if where == "shipped" else Path(where)
@@ -46,11 +44,12 @@ def load_policy(where: str):
         raise FileNotFoundError(f"{run}: no settings.json; give 'shipped', an exported .pt, or a run folder")
     settings = on.ObjectNavTrainSettings(**json.loads((run / "settings.json").read_text()))
     cls = on.algorithm(settings)[0]
-    if (run / on.CHECKPOINT).exists():
-        return cls.load(run / on.CHECKPOINT, device="cpu"), settings, str(run / on.CHECKPOINT)
+    checkpoint = run / on.ObjectNavTrainer.CHECKPOINT
+    if checkpoint.exists():
+        return cls.load(checkpoint, device="cpu"), settings, str(checkpoint)
     weights = run / "imitation" / "policy.pt"
     if not weights.exists():
-        raise FileNotFoundError(f"{run}: neither {on.CHECKPOINT} nor imitation/policy.pt; train it first")
+        raise FileNotFoundError(f"{run}: neither {checkpoint.name} nor imitation/policy.pt; train it first")
     import torch
 
     episodes = on._episodes(settings.val, 1, settings.seed + 1, houses=1)
@@ -106,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from mjhot.bench.common import machine_info
-    from policies.learned import objectnav as on
+    from policies.learned.training import objectnav as on
 
     torch.set_num_threads(1)
     model, settings, source = load_policy(args.policy)
@@ -119,7 +118,9 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"seed": settings.seed + i, **metrics.as_dict(), **view})
         print(f"seed {settings.seed + i}: {np.mean([r['success'] for r in rows[-len(episodes) :]]):.3f}", flush=True)
     report = {
-        "command": " ".join(["python", "scripts/objectnav_breakdown.py", *(sys.argv[1:] if argv is None else argv)]),
+        "command": " ".join(
+            ["python", "experiments/objectnav_breakdown.py", *(sys.argv[1:] if argv is None else argv)]
+        ),
         "policy": source,
         "starts": args.starts,
         "val": settings.val,
