@@ -69,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         "--remake",
         metavar="NAME",
         default=None,
-        help="make block NAME's JSONs again with this code, from what each records (prints the plan; --run does it)",
+        help="make block NAME's JSONs again with this code, from what each records (prints the plan; --run does it); "
+        "'all': every block, as the pages show them",
     )
     ap.add_argument("--run", action="store_true", help="with --remake: run the plan, then rewrite the block")
     ap.add_argument("--json", nargs="+", default=None, help="with --remake: only these of the block's JSONs")
@@ -85,16 +86,22 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.remake:
-        steps, by_hand = plan(args.remake, args.workers, args.json)
-        for step in steps:
-            print(f"{'remake' if args.run else 'would remake'} {step.what}")
-            if args.run:
-                step.run()
-        for line in by_hand:
-            print(f"by hand: {line}")
+        names = [b.name for b in BLOCKS] if args.remake == "all" else [args.remake]
+        if args.json and len(names) > 1:
+            ap.error("--json names JSONs of one block: give --remake NAME")
+        done: set[str] = set()  # a JSON several blocks show is remade once
+        for name in names:
+            steps, by_hand = plan(name, args.workers, args.json)
+            for step in (s for s in steps if s.what not in done):
+                done.add(step.what)
+                print(f"{'remake' if args.run else 'would remake'} {step.what}")
+                if args.run:
+                    step.run()
+            for line in by_hand:
+                print(f"by hand: {line}")
         if args.run:
-            write({args.remake})
-            print(f"figures:{args.remake} rewritten: check it with mjhot report --check --only {args.remake}")
+            write(set(names))
+            print(f"{', '.join(names)} rewritten: check with mjhot report --check --only {' '.join(names)}")
         return 0
     if args.check:
         t0 = time.process_time()

@@ -29,6 +29,31 @@ from policies.report.pages import BLOCKS
 from policies.report.provenance import ROOT
 
 RUNS = Path("runs/remake")
+# Commands of scripts that became mjhot commands or experiments: what a JSON they made is remade with now.
+RENAMED = {
+    "python scripts/readme_media.py": "mjhot media world",
+    "python scripts/path_length_histogram.py": "mjhot media paths",
+    "python scripts/failure_videos.py": "mjhot failures",
+    "python scripts/calibrate_htp.py": "mjhot calibrate",
+    "python scripts/k_sweep.py": "python experiments/k_sweep.py",
+    "python scripts/objectnav_breakdown.py": "python experiments/objectnav_breakdown.py",
+}
+
+
+# What --remake runs itself; any other command is named, to run by hand.
+RUNNABLE = ("mjhot ", "python experiments/", "python -m ")
+
+
+def current(command: str, path: Path) -> str:
+    """``command`` as it is run today (a renamed script's new command; PointNav's table now comes from
+    ``mjhot evaluate --task pointnav``, written to ``path``)."""
+    if command.startswith("python scripts/pointnav_eval.py"):
+        rest = command.removeprefix("python scripts/pointnav_eval.py")
+        return f"mjhot evaluate --task pointnav{rest} --out {path.relative_to(ROOT)}"
+    for old, new in RENAMED.items():
+        if command.startswith(old):
+            return new + command.removeprefix(old)
+    return command
 
 
 @dataclass(frozen=True)
@@ -93,7 +118,9 @@ def _paired_step(path: Path, d: dict, workers: int, command: str) -> Step:
 
 def _command_step(path: Path, command: str) -> Step:
     def run() -> None:
-        subprocess.run([sys.executable, "-m", "mjhot.cli", *shlex.split(command)[1:]], cwd=ROOT, check=True)
+        words = shlex.split(command)
+        program = [sys.executable, "-m", "mjhot.cli"] if words[0] == "mjhot" else [sys.executable]
+        subprocess.run([*program, *words[1:]], cwd=ROOT, check=True)
 
     return Step(f"{path.name}: {command}", run)
 
@@ -120,12 +147,14 @@ def plan(name: str, workers: int = 2, only: list[str] | None = None) -> tuple[li
     steps, by_hand = [], []
     for path in paths:
         d = json.loads(path.read_text())
-        command = d.get("command", "")
+        command = current(d.get("command", ""), path)
         if d.get("per_episode") and d.get("rows") and all("setting" in r for r in d["rows"]):
             steps.append(_paired_step(path, d, workers, remade))
         elif "setting" in d and "dataset" in d and command.startswith("mjhot evaluate"):
             steps.append(_summary_step(path, d, workers, remade))
-        elif command.startswith("mjhot ") and not command.startswith("mjhot report"):
+        elif command.startswith(("mjhot ", "python experiments/", "python -m ")) and not command.startswith(
+            "mjhot report"
+        ):
             steps.append(_command_step(path, command))
         else:
             by_hand.append(f"{path.relative_to(ROOT)}: made by `{command or 'an unrecorded command'}`")

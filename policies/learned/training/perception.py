@@ -444,7 +444,7 @@ class PerceptionTrainer(Trainer):
             "--data",
             nargs="+",
             default=["data/perception/train", "data/perception/train_more"],
-            help="folders of train frames (scripts/train_perception.sh collects these)",
+            help="folders of train frames (experiments/train_perception.sh collects these)",
         )
         p.add_argument("--val", nargs="+", default=["data/perception/val"], help="folders of val frames")
         p.add_argument("--epochs", type=int, default=None, help=f"default: the module's CPU default ({cls.EPOCHS})")

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # HTP's learned perception from nothing: train episodes, frames (train and val houses), the three modules,
 # their shipped checkpoints and cards (docs/models/). Every step resumes where it stopped: run it again.
-#   scripts/train_perception.sh                 # CPU defaults, about 2-3 hours on 2 cores
-#   WORKERS=16 DEVICE=cuda scripts/train_perception.sh
+#   experiments/train_perception.sh                 # CPU defaults, about 2-3 hours on 2 cores
+#   WORKERS=16 DEVICE=cuda experiments/train_perception.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh >/dev/null
