@@ -262,7 +262,7 @@ def validate_block(_: dict) -> str:
         "| size class | houses | failed | rooms (min-max) | min reachable fraction | ray casts | grid/ray mismatches |",
         "|---|---|---|---|---|---|---|",
     ]
-    runs = []
+    runs, made_by = [], []
     limits: dict = {}
     for size in ("small", "medium", "large"):
         path = ROOT / f"docs/bench/world_validate_{size}.json"
@@ -274,8 +274,11 @@ def validate_block(_: dict) -> str:
             f"| {size} | {r['houses']:,} | {r['failed']} | {r['rooms_min_max'][0]}-{r['rooms_min_max'][1]} | "
             f"{r['min_reachable_fraction']:.3f} | {r['rays']:,} | {r['ray_mismatches']:,} |"
         )
-        runs.append(f"- {made(d)} ({d['seconds']:.0f} s)")
+        made_by.append((size, d))
         limits = r.get("thresholds", limits)
+    if made_by:
+        took = ", ".join(f"{size} {d['seconds']:.0f} s" for size, d in made_by)
+        runs.append(f"Measured by {made(made_by[0][1])} and the same for the other size classes ({took}).")
     if limits:
         runs.append(
             f"\nA house fails on a MuJoCo warning, an unreachable room, a reachable fraction under "
