@@ -98,15 +98,15 @@ class Checker:
         rel = result.path.relative_to(ROOT) if result.path.is_relative_to(ROOT) else result.path
         at = f"{rel}{' ' + result.where if result.where else ''}"
         if result.setting is None or result.fingerprint is None:
-            return f"{at} records no agent setting and behaviour fingerprint (remake it: {result.command})"
+            return f"{at} records no agent setting and behaviour fingerprint (it was made by `{result.command}`)"
         if self.agents is not None and result.setting["agent"] not in self.agents:
             return None
         now = self.fingerprint(result.setting)
         if "error" in now:
-            return f"{at}: its agent no longer runs ({now['error']}); remake it: {result.command}"
+            return f"{at}: its agent no longer runs ({now['error']})"
         if now["digest"] != result.fingerprint.get("digest"):
             why = first_difference(result.fingerprint, now)
-            return f"{at}: {result.setting['agent']} now behaves differently ({why}); remake it: {result.command}"
+            return f"{at}: {result.setting['agent']} now behaves differently ({why})"
         return None
 
     def problems(self, block: Block, text: str) -> list[str]:
@@ -128,7 +128,8 @@ class Checker:
                 d = json.loads(path.read_text())
                 if d.get("dirty"):
                     found.append(f"{head}: {path.name} was made with uncommitted changes ({d.get('dirty_paths')})")
-                found += [f"{head}: {why}" for r in results_in(path) if (why := self.stale(r))]
+                remake = f"mjhot report --remake {block.name} --json {path.name} --run"
+                found += [f"{head}: {why}; remake it: {remake}" for r in results_in(path) if (why := self.stale(r))]
         return found
 
 

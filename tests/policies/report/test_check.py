@@ -50,7 +50,8 @@ def test_a_block_typed_by_hand_a_result_without_fingerprint_and_a_stale_card_are
     assert "has no <!-- figures:demo --> block" in ck.check({"README.md": ""}, [block])[0]
     block, pages = _block(tmp_path, "results", {"agent": "oracle", "command": "mjhot evaluate --agent oracle"})
     (problem,) = ck.check(pages, [block])
-    assert "records no agent setting and behaviour fingerprint (remake it: mjhot evaluate --agent oracle)" in problem
+    assert "records no agent setting and behaviour fingerprint (it was made by `mjhot evaluate --agent oracle`)" in problem
+    assert problem.endswith("remake it: mjhot report --remake demo --json result.json --run")
     card = {"module": "closeness", "checkpoint": "closeness.pt", "checkpoint_sha": "0123456789abcdef"}
     block, pages = _block(tmp_path, "cards", card)
     assert "describes another closeness.pt than the one shipped" in ck.check(pages, [block])[0]
@@ -74,7 +75,7 @@ def test_a_result_is_current_while_its_agent_acts_alike(tmp_path) -> None:
         moved = dict(now, digest="0" * 16, actions=[first[:5] + "2" + first[6:], now["actions"][1]])
         (problem,) = problems({**payload, "fingerprint": moved})
         assert "now behaves differently (acts differently from step 5 of test-small" in problem
-        assert "remake it: cmd" in problem
+        assert "remake it: mjhot report --remake demo --json result.json --run" in problem
         assert "made with uncommitted changes" in problems({**payload, "dirty": True, "dirty_paths": ["x.py"]})[0]
         gone = {**payload, "setting": {**setting, "agent": "tests.policies.report.test_check:Gone"}}
         assert "its agent no longer runs" in problems(gone)[0]
