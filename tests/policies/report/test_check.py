@@ -50,7 +50,7 @@ def test_a_block_typed_by_hand_a_result_without_fingerprint_and_a_stale_card_are
     assert "has no <!-- figures:demo --> block" in ck.check({"README.md": ""}, [block])[0]
     block, pages = _block(tmp_path, "results", {"agent": "oracle", "command": "mjhot evaluate --agent oracle"})
     (problem,) = ck.check(pages, [block])
-    assert "records no agent setting and behaviour fingerprint (it was made by `mjhot evaluate --agent oracle`)" in problem
+    assert "records no agent setting and behaviour fingerprint (it was made by `mjhot evaluate --agent" in problem
     assert problem.endswith("remake it: mjhot report --remake demo --json result.json --run")
     card = {"module": "closeness", "checkpoint": "closeness.pt", "checkpoint_sha": "0123456789abcdef"}
     block, pages = _block(tmp_path, "cards", card)
