@@ -131,11 +131,11 @@ def run_probe(root: Path, requests: list[dict]) -> list[dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--write", action="store_true", help="write setting and fingerprint into the JSONs")
-    ap.add_argument("--only", default="", help="only JSONs whose name contains this")
+    ap.add_argument("--only", nargs="+", default=[""], help="only JSONs whose name contains one of these")
     args = ap.parse_args()
     todo = []
     for path in sources():
-        if args.only not in path.name:
+        if not any(pattern in path.name for pattern in args.only):
             continue
         d = json.loads(path.read_text())
         for e in entries(path, d):

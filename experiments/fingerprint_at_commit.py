@@ -32,14 +32,32 @@ PROBE_STEPS = 36
 PROBE = "v1: 36 steps of test-small-2000003-default-k4-001, test-large-2000001-default-k4-001"
 
 
-def resolve(setting: dict) -> dict:
+def registered(name: str) -> str:
+    """The ``module:Class`` this checkout's own pyproject registers ``name`` as (the installed entry points
+    may be a later commit's, whose module paths this code does not have); ``name`` itself if unregistered."""
+    import tomllib
+    from pathlib import Path
+
+    pyproject = Path.cwd() / "pyproject.toml"
+    if not pyproject.exists():
+        return name
+    agents = tomllib.loads(pyproject.read_text()).get("project", {}).get("entry-points", {}).get("mjhot.agents", {})
+    return agents.get(name, name)
+
+
+def make(setting: dict):
     from mjhot.agents import make_agent
+
+    return make_agent(registered(setting["agent"]), setting.get("agent_kwargs") or {})
+
+
+def resolve(setting: dict) -> dict:
     from mjhot.tasks.longhot import LongHOTConfig
 
     out = dict(setting)
     if out.get("config") is None:
         config = LongHOTConfig()
-        if make_agent(out["agent"], out.get("agent_kwargs") or {}).requires_privileged:
+        if make(out).requires_privileged:
             config = LongHOTConfig(**{**asdict(config), "privileged": True})
         out["config"] = asdict(config)
     out.setdefault("agent_kwargs", {})
@@ -78,11 +96,11 @@ def pin_torch() -> None:
 
 
 def fingerprint(setting: dict, envs: dict, datasets: dict) -> dict:
-    from mjhot.agents import episode_seed, make_agent
+    from mjhot.agents import episode_seed
     from mjhot.episodes.dataset import load_dataset
 
     pin_torch()
-    agent = make_agent(setting["agent"], setting["agent_kwargs"])
+    agent = make(setting)
     digest = hashlib.sha256()
     actions = []
     for name, episode_id in PROBE_EPISODES:
