@@ -6,8 +6,9 @@ oracle scorer and HTP-NearestFrontier: on the first probe tried (the first episo
 large houses, 40 steps) the first four acted alike. This plays those five on the first two episodes of
 every small and medium house of the standard set and of the first eight large houses of the large default
 set, for 50 steps each, and prints for each episode the step at which each pair first acts differently (99:
-not within 50 steps). Chosen: test-small-2000003-default-k4-001 (every pair by step 32) and
-test-large-2000001-default-k4-001 (every pair by step 25).
+not within 50 steps). Chosen: test-large-2000001-default-k4-001 (every pair by step 25), alone, cut at 32
+steps (probe version 2; version 1 added test-small-2000003-default-k4-001, every pair by step 32, and cost
+the check 70-80 s of CPU, over its minute).
 
     python experiments/choose_probe.py > probe_search.txt     # about 40 minutes on 2 cores
 """

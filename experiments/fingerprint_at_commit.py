@@ -1,7 +1,7 @@
 """Behaviour fingerprints of settings under the code of another commit: how the results made before
 fingerprints existed (0.1.0's docs/results) got theirs, from the code that made them.
 
-It hashes the probe exactly as `mjhot.fingerprint` does (version 1), but imports nothing of it, so it runs
+It hashes the probe exactly as `mjhot.fingerprint` does (version 2), but imports nothing of it, so it runs
 against a checkout of any commit since the agent contract of `mjhot.agents` (2026-12-10). Run it with that
 checkout first on the path (`experiments/backfill_fingerprints.py` makes the worktrees and calls it):
 
@@ -23,13 +23,10 @@ from dataclasses import asdict
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-# mjhot.fingerprint's probe, version 1.
-PROBE_EPISODES = (
-    ("standard", "test-small-2000003-default-k4-001"),
-    ("large_default", "test-large-2000001-default-k4-001"),
-)
-PROBE_STEPS = 36
-PROBE = "v1: 36 steps of test-small-2000003-default-k4-001, test-large-2000001-default-k4-001"
+# mjhot.fingerprint's probe, version 2.
+PROBE_EPISODES = (("large_default", "test-large-2000001-default-k4-001"),)
+PROBE_STEPS = 32
+PROBE = "v2: 32 steps of test-large-2000001-default-k4-001"
 
 
 def registered(name: str) -> str:

@@ -2,13 +2,13 @@
 its agent behaves as it did when the result was made (whatever the code around it became).
 
 A fingerprint plays the agent, with its `Setting` (keyword arguments, task config, camera, sensors), on a
-fixed probe -- the first `PROBE_STEPS` steps of one small-house and one large-house episode of the shipped
-sets -- through the evaluation's own episode loop (`mjhot.rollout.play`) and hashes, step by step, the
-action and its outcome: the robot's true pose (mm, mrad), whether it collided, and what a PICKUP or DROP
-did. The reward is left out: no agent reads it while it is evaluated and no table shows it, so settings that
-differ only in the task's reward weights or shaping act alike (`Setting.behaviour_key`). Two codes that
-make the agent act alike on the probe give one fingerprint; a change of behaviour on the probe gives
-another, and the actions show where the two first part.
+fixed probe -- the first `PROBE_STEPS` steps of a large-house episode of a shipped set -- through the
+evaluation's own episode loop (`mjhot.rollout.play`) and hashes, step by step, the action and its outcome:
+the robot's true pose (mm, mrad), whether it collided, and what a PICKUP or DROP did. The reward is left
+out: no agent reads it while it is evaluated and no table shows it, so settings that differ only in the
+task's reward weights or shaping act alike (`Setting.behaviour_key`). Two codes that make the agent act
+alike on the probe give one fingerprint; a change of behaviour on the probe gives another, and the actions
+show where the two first part.
 
     from mjhot.fingerprint import fingerprint
     from mjhot.rollout import Setting
@@ -30,19 +30,17 @@ from mjhot.agents import make_agent
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.rollout import Observer, Setting, make_env, play
 
-# The probe: a small-house episode of the standard set and a large-house one of the large default set, each
-# cut at PROBE_STEPS steps. They were chosen (experiments/choose_probe.py) among the first two episodes of
-# every small and medium house of the standard set and eight large houses of the large default set as the
-# ones where the agents that act most alike (the paper's three HTP variants, HTP with the oracle scorer and
-# HTP-NearestFrontier) part soonest: every pair within 32 steps of the small one and 25 of the large one.
-# Changing any of these makes every recorded fingerprint another probe's: the version names the probe, and a
-# fingerprint of another probe version is never compared.
-PROBE_VERSION = 1
-PROBE_EPISODES: tuple[tuple[str, str], ...] = (
-    ("standard", "test-small-2000003-default-k4-001"),
-    ("large_default", "test-large-2000001-default-k4-001"),
-)
-PROBE_STEPS = 36
+# The probe: one large-house episode of the large default set, cut at PROBE_STEPS steps. It was chosen
+# (experiments/choose_probe.py) among the first two episodes of every small and medium house of the standard
+# set and eight large houses of the large default set as one where the agents that act most alike (the
+# paper's three HTP variants, HTP with the oracle scorer and HTP-NearestFrontier) part soonest, every pair
+# within 25 steps; its robot picks an object up in its first 15 steps. One episode of one house keeps the
+# check of every shown agent within a minute of CPU (an environment per task config, not per house and
+# config). Changing any of these makes every recorded fingerprint another probe's: the version names the
+# probe, and a fingerprint of another probe version is never compared.
+PROBE_VERSION = 2
+PROBE_EPISODES: tuple[tuple[str, str], ...] = (("large_default", "test-large-2000001-default-k4-001"),)
+PROBE_STEPS = 32
 
 
 def probe_name() -> str:

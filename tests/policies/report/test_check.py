@@ -72,9 +72,9 @@ def test_a_result_is_current_while_its_agent_acts_alike(tmp_path) -> None:
 
         assert problems(payload) == []
         first = now["actions"][0]
-        moved = dict(now, digest="0" * 16, actions=[first[:5] + "2" + first[6:], now["actions"][1]])
+        moved = dict(now, digest="0" * 16, actions=[first[:5] + "2" + first[6:]])
         (problem,) = problems({**payload, "fingerprint": moved})
-        assert "now behaves differently (acts differently from step 5 of test-small" in problem
+        assert "now behaves differently (acts differently from step 5 of test-large" in problem
         assert "remake it: mjhot report --remake demo --json result.json --run" in problem
         assert "made with uncommitted changes" in problems({**payload, "dirty": True, "dirty_paths": ["x.py"]})[0]
         gone = {**payload, "setting": {**setting, "agent": "tests.policies.report.test_check:Gone"}}

@@ -32,7 +32,7 @@ def test_a_summary_is_remade_from_its_setting(tmp_path, monkeypatch) -> None:
     step.run()
     again = json.loads(path.read_text())
     assert again["command"] == "mjhot report --remake demo --run"
-    assert again["fingerprint"]["actions"] == ["1" * 4, "1" * 4]  # the probe cut at the task's 4 steps
+    assert again["fingerprint"]["actions"] == ["1" * 4]  # the probe cut at the task's 4 steps
     assert again["setting"] == {**made["setting"], "camera": {}}
     assert again["episode_ids"] == made["episode_ids"] and again["per_episode"] == made["per_episode"]
 
