@@ -19,6 +19,11 @@ environment with the oracle observations (``privileged/*``) and hand over the ho
 
 Agents are found by name without importing them: the ``mjhot.agents`` entry-point group (ours are
 registered by the ``policies`` package in pyproject.toml), or ``package.module:Class`` for a user's own.
+
+An agent reads the files it needs (checkpoints, configurations) when it is built. `make_agent_reading`
+builds one and names every data file its construction read, with its SHA-256 (``mjhot evaluate`` keeps them
+in a run's manifest, so that a resume under other weights is refused), whatever the agent and however it
+names them: shipped checkpoints, a path in its keyword arguments, a path in a configuration file.
 """
 
 from __future__ import annotations
@@ -26,8 +31,12 @@ from __future__ import annotations
 import hashlib
 import importlib
 import inspect
+import os
+import site
+import sys
 from dataclasses import dataclass
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import dm_env
@@ -233,7 +242,10 @@ def load_agent_class(spec: str) -> type:
 def make_agent(spec: str, kwargs: dict | None = None) -> Agent:
     """Build the agent ``spec`` names with ``kwargs``, as the whole contract (`as_agent`); errors name the
     problem."""
-    cls = load_agent_class(spec)
+    return _build(spec, load_agent_class(spec), kwargs)
+
+
+def _build(spec: str, cls: type, kwargs: dict | None) -> Agent:
     kwargs = dict(kwargs or {})
     try:
         inspect.signature(cls).bind(**kwargs)
@@ -242,3 +254,92 @@ def make_agent(spec: str, kwargs: dict | None = None) -> Agent:
     except ValueError:  # no signature to read (a builtin): let the call say what is wrong
         pass
     return as_agent(cls(**kwargs))
+
+
+# ------------------------------------------------------------------------------------------------------
+# The files an agent reads while it is built: an audit hook (`sys.addaudithook`, installed on first use and
+# a no-op while no capture is open) sees every ``open`` the interpreter makes, whoever makes it (torch.load,
+# a zip reader, a JSON config), so no agent has to list its files and mjhot never imports the agents'
+# packages. Only data files count: not Python code or extension modules, not the interpreter's and the
+# installed packages' own files (those are the code, which `mjhot.bench.common.code_version` names), not
+# package metadata, not /proc, /dev or /sys, not files opened for writing.
+
+_CAPTURES: list[list[str]] = []
+_HOOKED = False
+_WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_APPEND | os.O_CREAT | os.O_TRUNC
+_CODE_SUFFIXES = (".py", ".pyc", ".pyo", ".so", ".pyd", ".pth")
+ROOT = Path(__file__).resolve().parents[1]  # the checkout (or site-packages) mjhot runs from
+
+
+def _audit(event: str, args: tuple) -> None:
+    if event != "open" or not _CAPTURES:
+        return
+    path, mode, flags = args
+    if not isinstance(path, str | bytes | os.PathLike):
+        return  # a file descriptor
+    if (mode is not None and any(c in mode for c in "wax+")) or (mode is None and flags & _WRITE_FLAGS):
+        return
+    _CAPTURES[-1].append(os.path.abspath(os.fsdecode(path)))
+
+
+def _is_under(path: str, folder: str | None) -> bool:
+    return bool(folder) and (path == folder or path.startswith(folder.rstrip(os.sep) + os.sep))
+
+
+def _is_data(path: str, home: str | None) -> bool:
+    """Whether ``path`` is one of the agent's data files: not code, package metadata or a special file, and
+    either in the agent's own package (``home``: shipped checkpoints, also in an installed wheel) or
+    outside the interpreter's and the installed packages' folders."""
+    if path.endswith(_CODE_SUFFIXES) or any(p.endswith((".dist-info", ".egg-info")) for p in Path(path).parts):
+        return False
+    if any(_is_under(path, s) for s in ("/proc", "/dev", "/sys")) or not os.path.isfile(path):
+        return False
+    system = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix, *site.getsitepackages()}
+    system.add(site.getusersitepackages())
+    return _is_under(path, home) or not any(_is_under(path, s) for s in system)
+
+
+def _home(cls: type) -> str | None:
+    """The folder of the top-level package ``cls`` comes from (or its module file)."""
+    top = sys.modules.get(cls.__module__.partition(".")[0])
+    file = getattr(top, "__file__", None)
+    if not file:
+        return None
+    file = os.path.abspath(file)
+    return os.path.dirname(file) if os.path.basename(file) == "__init__.py" else file
+
+
+def file_digest(path: str | Path) -> str:
+    """The SHA-256 of a file's contents (hex)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def display_path(path: str | Path) -> str:
+    """``path`` relative to the checkout mjhot runs from where it is inside it (the same in every clone),
+    else absolute."""
+    path = Path(path).resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def make_agent_reading(spec: str, kwargs: dict | None = None) -> tuple[Agent, dict[str, str]]:
+    """`make_agent`, and the data files the agent's construction read: ``{path: sha256}`` (paths as
+    `display_path` gives them, sorted). Files an agent reads later (in ``configure`` or on a step) are not
+    seen: an agent reads its checkpoints when it is built."""
+    global _HOOKED
+    if not _HOOKED:
+        sys.addaudithook(_audit)
+        _HOOKED = True
+    cls = load_agent_class(spec)  # the imports' own reads are code, not the agent's files
+    seen: list[str] = []
+    _CAPTURES.append(seen)
+    try:
+        agent = _build(spec, cls, kwargs)
+    finally:
+        _CAPTURES.remove(seen)
+    home = _home(cls)
+    files = {display_path(p): file_digest(p) for p in dict.fromkeys(seen) if _is_data(p, home)}
+    return agent, dict(sorted(files.items()))

@@ -27,6 +27,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, 0 or more, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number, 0 or more, got {value}")
+    return value
+
+
 def _seed(text: str) -> int:
     try:
         value = int(text)
@@ -160,6 +170,22 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _config_file(name: str) -> dict:
+    """``--config FILE.json``: the JSON object the file holds."""
+    path = Path(name)
+    if not path.is_file():
+        raise FileNotFoundError(f"--config {name}: no such file (a JSON agent configuration)")
+    try:
+        content = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"--config {name}: not JSON ({e}); fix the file or pass a preset name") from None
+    if not isinstance(content, dict):
+        raise ValueError(
+            f"--config {name}: expected a JSON object of the agent's settings, got {type(content).__name__}"
+        )
+    return content
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from mjhot.evaluate import evaluate, markdown_table
@@ -174,13 +200,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if not isinstance(agent_kwargs, dict):
         raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
     if args.config:
-        path = Path(args.config)
-        if path.suffix == ".json":
-            if not path.is_file():
-                raise FileNotFoundError(f"--config {args.config}: no such file (a JSON agent configuration)")
-            agent_kwargs["config"] = str(path.resolve())  # workers may start elsewhere
-        else:
-            agent_kwargs["config"] = args.config  # a preset name, which the agent checks
+        # A file's content, not its path: the run's manifest keeps what the agent ran with, and a resume after
+        # the file was edited is refused (mjhot.evaluate). A preset name stays a name, which the agent checks.
+        agent_kwargs["config"] = _config_file(args.config) if Path(args.config).suffix == ".json" else args.config
     summary = evaluate(
         args.agent,
         args.dataset,
@@ -353,7 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=_positive_int, default=max(1, (os.cpu_count() or 1)))
     p.add_argument("--out", default="runs/eval", help="output folder (a rerun with the same folder resumes)")
-    p.add_argument("--video", type=int, default=0, metavar="N", help="save videos of the first N episodes")
+    p.add_argument("--video", type=_count, default=0, metavar="N", help="save videos of the first N episodes")
     p.add_argument("--wrong-pickup-terminates", action="store_true", help="appendix A.2's early termination")
     p.add_argument(
         "--reach",
@@ -420,30 +442,45 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# What a command's user errors raise: a bad value or type, a missing or unreadable file or folder (OSError), a
+# missing key, a refused state (RuntimeError: a run folder in use, a renderer that cannot start). Each becomes
+# one line and exit status 2; MJHOT_DEBUG=1 shows the traceback instead (for an error that is mjhot's own bug).
+USER_ERRORS = (ValueError, TypeError, OSError, KeyError, RuntimeError)
+
+
+def one_line(e: BaseException) -> str:
+    """An exception's message on one line, with what a bare message leaves out (a KeyError's is the key)."""
+    if isinstance(e, KeyError):
+        text = f"missing key {e.args[0]!r}" if len(e.args) == 1 else str(e)
+    elif isinstance(e, OSError) and e.strerror and e.filename is not None:
+        text = f"{e.filename}: {e.strerror}"
+    else:
+        text = str(e) or type(e).__name__
+    return " ".join(part.strip() for part in text.splitlines() if part.strip())
+
+
+def _run(command: str, call) -> int:
+    try:
+        return int(call() or 0)
+    except USER_ERRORS as e:
+        if os.environ.get("MJHOT_DEBUG"):
+            raise
+        print(f"mjhot {command}: error: {one_line(e)} (set MJHOT_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     plugins = _plugin_commands()
-    if argv and (argv[0] in plugins or argv[0] in OWN_PARSERS):
-        try:
-            if argv[0] in OWN_PARSERS:
-                import importlib
+    if argv and argv[0] in OWN_PARSERS:
+        import importlib
 
-                return int(importlib.import_module(OWN_PARSERS[argv[0]][0]).main(argv[1:]) or 0)
-            return int(plugins[argv[0]].load()(argv[1:]) or 0)
-        except (ValueError, TypeError, FileNotFoundError) as e:
-            if os.environ.get("MJHOT_DEBUG"):
-                raise
-            print(f"mjhot {argv[0]}: error: {e} (set MJHOT_DEBUG=1 for the traceback)", file=sys.stderr)
-            return 2
+        return _run(argv[0], lambda: importlib.import_module(OWN_PARSERS[argv[0]][0]).main(argv[1:]))
+    if argv and argv[0] in plugins:
+        return _run(argv[0], lambda: plugins[argv[0]].load()(argv[1:]))
     args = build_parser().parse_args(argv)
     args.argv = argv
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, TypeError, FileNotFoundError) as e:
-        if os.environ.get("MJHOT_DEBUG"):
-            raise
-        print(f"mjhot {args.command}: error: {e} (set MJHOT_DEBUG=1 for the traceback)", file=sys.stderr)
-        return 2
+    return _run(args.command, lambda: args.func(args))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,16 @@
 result as it finishes (JSONL), resume a killed run without repeating or losing an episode, and report
 the paper-style table (Markdown, CSV, JSON), optionally with episode videos.
 
+A run folder is one evaluation's: ``run.json`` (the manifest) holds everything that decides the results --
+the agent, its keyword arguments (a configuration file's content, not its path), the SHA-256 of every file
+the agent read when it was built (its checkpoints: `mjhot.agents.make_agent_reading`), the dataset and its
+digest, the task config, camera, sensors and stride, the code (``code_id``) and, where one was made, the
+agent's behaviour fingerprint (`mjhot.fingerprint`) -- and a rerun into the folder resumes only when all of
+them are the same, else it is refused with the differences named. One evaluation writes into a folder at a
+time (a lock, ``run.lock``, that a killed process gives up with it). A line of ``results.jsonl`` that is not
+a whole result row (a kill mid-write, an edit) is moved to ``results.rejected.jsonl``, never dropped, and
+every valid row around it is kept.
+
 Each episode runs the agent contract of `mjhot.agents`: seed, configure with the environment's `EnvInfo`,
 reset, then one call per step. Each JSONL row holds the episode's metrics and, per target, whether it was
 picked and delivered and its geodesic distance to the goal at the start and the end, so every metric can
@@ -13,20 +23,26 @@ noise preset (``sensors``: its name and every parameter, `mjhot.robot.noise`), w
 from __future__ import annotations
 
 import csv
+import fcntl
 import json
 import os
+import socket
+import sys
 import time
+from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, wait
+from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from mjhot.agents import Agent, make_agent
+from mjhot.agents import Agent, file_digest, make_agent_reading
 from mjhot.bench.common import code_version, machine_info, utc_now
 from mjhot.episodes.dataset import load_dataset, resolve_dataset_path
 from mjhot.fingerprint import fingerprint as behaviour
+from mjhot.fingerprint import first_difference
 from mjhot.metrics import TABLE_COLUMNS, aggregate, format_cell
 from mjhot.palette import CONTAINER_RGB, GOAL_RGB, TARGET_PALETTE
 from mjhot.parallel import process_pool
@@ -39,24 +55,101 @@ from mjhot.tasks.longhot import LongHOTConfig
 from mjhot.tasks.rules import Where
 
 RESULTS = "results.jsonl"
+SET_ASIDE = "results.rejected.jsonl"  # lines of results.jsonl that were no result row, kept for a look
+LOCK = "run.lock"
 
 
-def _read_results(path: Path) -> list[dict]:
-    """Results written so far; a torn last line (a kill mid-write) is cut off so the file stays valid."""
+class RunInUseError(RuntimeError):
+    """Another evaluation is writing into the same folder."""
+
+
+@contextmanager
+def run_lock(out: Path) -> Iterator[None]:
+    """Hold ``out``'s lock (an exclusive `fcntl.flock` on ``out/run.lock``, released when the holder exits,
+    however it exits), or raise `RunInUseError` naming its holder."""
+    f = open(out / LOCK, "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        f.seek(0)
+        holder = f.read().strip() or "another process"
+        f.close()
+        raise RunInUseError(
+            f"{out} is in use by another evaluation ({holder}): wait for it to end, or use another --out"
+        ) from None
+    try:
+        f.seek(0)
+        f.truncate()
+        f.write(f"pid {os.getpid()} on {socket.gethostname()}, since {utc_now()}\n")
+        f.flush()
+        yield
+    finally:
+        f.close()
+
+
+def _row(text: bytes) -> dict | None:
+    try:
+        row = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    return row if isinstance(row, dict) and isinstance(row.get("episode_id"), str) else None
+
+
+def _split_line(line: bytes) -> tuple[bytes, dict | None]:
+    """A line's junk and its row: the whole line when it is a row, else the longest tail that is one (a torn
+    row glued to the row after it) with the junk before it, else all junk."""
+    row = _row(line)
+    if row is not None:
+        return b"", row
+    start = line.find(b'{"', 1)
+    while start > 0:
+        row = _row(line[start:])
+        if row is not None:
+            return line[:start], row
+        start = line.find(b'{"', start + 1)
+    return line, None
+
+
+def _read_results(path: Path) -> tuple[list[dict], list[str]]:
+    """The result rows written so far, and a note for each line set aside. A line that is not a whole row (a
+    kill mid-write tears the last one; an edit or a disk fault any other) and a second row of an episode are
+    moved to `SET_ASIDE` (appended: nothing is lost), and the file is rewritten with every valid row, in
+    order, each on a line of its own."""
     if not path.exists():
-        return []
-    rows, good_bytes = [], 0
-    with open(path, "rb") as f:
-        for line in f:
-            try:
-                rows.append(json.loads(line))
-            except (json.JSONDecodeError, UnicodeDecodeError):
-                break
-            good_bytes += len(line)
-    if good_bytes != path.stat().st_size:
-        with open(path, "r+b") as f:
-            f.truncate(good_bytes)
-    return rows
+        return [], []
+    raw = path.read_bytes()
+    rows, kept, aside, notes, seen = [], [], [], [], set()
+    for n, line in enumerate(raw.splitlines(), 1):
+        if not line.strip():
+            continue
+        junk, row = _split_line(line)
+        if junk.strip():
+            aside.append(junk)
+            notes.append(f"line {n} is not a whole result row (torn by a kill, or edited)")
+        if row is None:
+            continue
+        if row["episode_id"] in seen:
+            aside.append(line[len(junk) :])
+            notes.append(f"line {n} is a second row of episode {row['episode_id']} (the first is kept)")
+            continue
+        seen.add(row["episode_id"])
+        rows.append(row)
+        kept.append(line[len(junk) :] + b"\n")
+    good = b"".join(kept)
+    if good != raw:
+        if aside:
+            with open(path.with_name(SET_ASIDE), "ab") as f:
+                f.write(b"".join(a + b"\n" for a in aside))
+                f.flush()
+                os.fsync(f.fileno())
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "wb") as f:
+            f.write(good)
+            f.flush()
+            os.fsync(f.fileno())
+        tmp.replace(path)
+    aside_path = path.with_name(SET_ASIDE)
+    return rows, [f"{path}: {note}: moved to {aside_path}" for note in notes]
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -187,10 +280,13 @@ def evaluate(
     environment fixes). ``sensors``: the robot's noise preset (``"paper"``, noiseless as in the paper, or
     ``"noisy"``; `mjhot.robot.noise`) or a `SensorNoise`; its name and parameters go into the manifest and
     the summary, and a resumed run must have the same. ``stride``: every ``stride``-th of the first
-    ``episodes`` episodes (datasets are grouped by house, so this samples every house evenly)."""
+    ``episodes`` episodes (datasets are grouped by house, so this samples every house evenly). ``video``:
+    videos of the first ``video`` of them. ``fingerprint``: the agent's behaviour fingerprint, made before
+    the episodes, goes into the manifest (a resume whose agent acts otherwise is refused) and the summary."""
     agent_kwargs = dict(agent_kwargs or {})
     noise = sensor_noise(sensors)
-    probe = make_agent(agent, agent_kwargs)  # fail here, naming the problem, rather than in every worker
+    # Fail here, naming the problem, rather than in every worker; and learn which files the agent reads.
+    probe, agent_files = make_agent_reading(agent, agent_kwargs)
     config = config or LongHOTConfig()
     if camera:
         try:
@@ -206,13 +302,18 @@ def evaluate(
         raise ValueError(f"--episodes must be positive, got {episodes}")
     if not (isinstance(stride, int) and stride >= 1):
         raise ValueError(f"--stride must be a positive integer, got {stride!r}")
+    if isinstance(video, bool) or not isinstance(video, int) or video < 0:
+        raise ValueError(f"--video takes the number of episodes to film, 0 or more; got {video!r}")
     chosen = list(range(0, n, stride))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    setting = Setting(agent, agent_kwargs, asdict(config), dict(camera or {}), noise.as_dict())
     manifest = {
         "agent": agent,
         "agent_kwargs": agent_kwargs,
+        "agent_files": agent_files,  # {path: sha256} of every file the agent read when it was built
         "dataset": str(dataset_path),
+        "dataset_sha256": file_digest(dataset_path),
         "dataset_name": ds.name,
         "episodes": n,
         "stride": stride,
@@ -220,108 +321,172 @@ def evaluate(
         "camera": dict(camera or {}),
         "sensors": noise.as_dict(),
     }
-    settings = ("agent", "agent_kwargs", "dataset", "config", "camera", "sensors", "stride")
-    manifest_path = out / "run.json"
-    code = code_version()
-    if manifest_path.exists():
-        old = json.loads(manifest_path.read_text())
-        before = {
-            "camera": {},
-            "sensors": sensor_noise("paper").as_dict(),
-            "stride": 1,
-        }  # what a manifest without the key meant
-        if {k: old.get(k, before.get(k)) for k in settings} != {k: manifest[k] for k in settings}:
-            raise ValueError(
-                f"{out} holds a run with other settings ({manifest_path}); use another --out to start anew"
-            )
-        if old.get("code_id") != code["code_id"]:  # a resumed run must not mix episodes of two versions of the code
-            raise ValueError(
-                f"{out} holds a run made by other code (commit {old.get('commit')}, code {old.get('code_id')}; now "
-                f"{code['commit']}, code {code['code_id']}); use another --out, or delete the folder to start anew"
-            )
-    manifest.update(commit=code["commit"], code_id=code["code_id"])
-    manifest_path.write_text(json.dumps(manifest, indent=2, default=str))
-    results_path = out / RESULTS
-    done = {r["episode_id"]: r for r in _read_results(results_path)}
-    todo = [i for i in chosen if ds.episodes[i].episode_id not in done]
-    resumed = len(todo) < len(chosen)
-    videos = out / "videos"
-    video_for = {i: str(videos / f"{ds.episodes[i].episode_id}.mp4") for i in chosen[:video]}
-    cfg_dict = asdict(config)
-    bar = tqdm(
-        total=len(chosen),
-        initial=len(chosen) - len(todo),
-        desc=f"evaluate {agent} on {ds.name}",
-        disable=not progress,
-        unit="ep",
-    )
-    with open(results_path, "a") as sink:
+    with run_lock(out):
+        manifest_path = out / "run.json"
+        old = json.loads(manifest_path.read_text()) if manifest_path.exists() else None
+        code = code_version()
+        if old is not None:
+            _check_resume(out, old, manifest, code)
+        made = behaviour(setting) if fingerprint else None
+        if old is not None and made is not None and old.get("fingerprint"):
+            _check_behaviour(out, old["fingerprint"], made)
+        manifest.update(commit=code["commit"], code_id=code["code_id"])
+        if made is not None:
+            manifest["fingerprint"] = made
+        manifest_path.write_text(json.dumps(manifest, indent=2, default=str))
+        results_path = out / RESULTS
+        found, notes = _read_results(results_path)
+        for note in notes:
+            print(f"mjhot evaluate: {note} (an episode left without a row runs again)", file=sys.stderr)
+        done = {r["episode_id"]: r for r in found}
+        todo = [i for i in chosen if ds.episodes[i].episode_id not in done]
+        resumed = len(todo) < len(chosen)
+        videos = out / "videos"
+        video_for = {i: str(videos / f"{ds.episodes[i].episode_id}.mp4") for i in chosen[:video]}
+        bar = tqdm(
+            total=len(chosen),
+            initial=len(chosen) - len(todo),
+            desc=f"evaluate {agent} on {ds.name}",
+            disable=not progress,
+            unit="ep",
+        )
+        initargs = (str(dataset_path), agent, agent_kwargs, asdict(config), camera, manifest["sensors"])
+        with open(results_path, "a") as sink:
 
-        def record(row: dict) -> None:
-            sink.write(json.dumps(row, default=float) + "\n")
-            sink.flush()
-            os.fsync(sink.fileno())
-            done[row["episode_id"]] = row
-            bar.update(1)
-            bar.set_postfix(success=f"{100 * np.mean([r['success'] for r in done.values()]):.0f}%")
+            def record(row: dict) -> None:
+                sink.write(json.dumps(row, default=float) + "\n")
+                sink.flush()
+                os.fsync(sink.fileno())
+                done[row["episode_id"]] = row
+                bar.update(1)
+                bar.set_postfix(success=f"{100 * np.mean([r['success'] for r in done.values()]):.0f}%")
 
-        if workers <= 1:
-            _init_worker(str(dataset_path), agent, agent_kwargs, cfg_dict, camera, manifest["sensors"])
-            for i in todo:
-                record(run_episode(i, video_for.get(i)))
-        elif todo:
-            with process_pool(
-                workers,
-                initializer=_init_worker,
-                initargs=(str(dataset_path), agent, agent_kwargs, cfg_dict, camera, manifest["sensors"]),
-            ) as pool:
-                # Episodes go out in dataset order (grouped by house) so each worker keeps its house warm.
-                pending = {pool.submit(run_episode, i, video_for.get(i)) for i in todo[: workers * 2]}
-                queue = todo[workers * 2 :]
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        record(fut.result())
-                        if queue:
-                            nxt = queue.pop(0)
-                            pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
-    bar.close()
-    rows = [done[ds.episodes[i].episode_id] for i in chosen]
-    times = sorted(r["finished_at"] for r in rows if r.get("finished_at"))
-    setting = Setting(agent, agent_kwargs, asdict(config), dict(camera or {}), noise.as_dict())
-    meta = {
-        **machine_info(),
-        "command": command,
-        "agent": agent,
-        "agent_kwargs": agent_kwargs,
-        "dataset": ds.name,
-        "config": asdict(config),
-        "camera": dict(camera or {}),
-        "sensors": noise.as_dict(),
-        "workers": workers,
-        "resumed": resumed,  # some episodes come from an earlier invocation into the same --out
-        "episode_ids": [ds.episodes[i].episode_id for i in chosen],
-        # Each episode's outcome and house, so a table's intervals (mjhot.stats) come from the summary alone.
-        "per_episode": {
-            "house": [r["house"] for r in rows],
-            "success": [bool(r["success"]) for r in rows],
-            "progress": [round(float(r["progress"]), 4) for r in rows],
-            "spl": [round(float(r["spl"]), 4) for r in rows],
-            "steps": [int(r["steps"]) for r in rows],
-        },
-        "first_episode_at": times[0] if times else None,
-        "last_episode_at": times[-1] if times else None,
-    }
-    if fingerprint:
-        meta["setting"] = asdict(setting)
-        meta["fingerprint"] = behaviour(setting)
-    notes = [f"{len(chosen)} episodes" + (f", one in {stride}" if stride > 1 else ""), f"{config.visuals} visuals"]
-    if not config.distractors:
-        notes.append("no distractors")
-    if noise.name != "paper":
-        notes.append(f"sensors {noise.name}")
-    title = f"{agent} on {ds.name} ({', '.join(notes)})"
-    return write_report(rows, out, title=title, meta=meta)
+            _play(todo, video_for, workers, initargs, record)
+        bar.close()
+        rows = [done[ds.episodes[i].episode_id] for i in chosen]
+        times = sorted(r["finished_at"] for r in rows if r.get("finished_at"))
+        meta = {
+            **machine_info(),
+            "command": command,
+            "agent": agent,
+            "agent_kwargs": agent_kwargs,
+            "agent_files": agent_files,
+            "dataset": ds.name,
+            "config": asdict(config),
+            "camera": dict(camera or {}),
+            "sensors": noise.as_dict(),
+            "workers": workers,
+            "resumed": resumed,  # some episodes come from an earlier invocation into the same --out
+            "episode_ids": [ds.episodes[i].episode_id for i in chosen],
+            # Each episode's outcome and house, so a table's intervals (mjhot.stats) come from the summary alone.
+            "per_episode": {
+                "house": [r["house"] for r in rows],
+                "success": [bool(r["success"]) for r in rows],
+                "progress": [round(float(r["progress"]), 4) for r in rows],
+                "spl": [round(float(r["spl"]), 4) for r in rows],
+                "steps": [int(r["steps"]) for r in rows],
+            },
+            "first_episode_at": times[0] if times else None,
+            "last_episode_at": times[-1] if times else None,
+        }
+        if made is not None:
+            meta["setting"] = asdict(setting)
+            meta["fingerprint"] = made
+        notes = [f"{len(chosen)} episodes" + (f", one in {stride}" if stride > 1 else ""), f"{config.visuals} visuals"]
+        if not config.distractors:
+            notes.append("no distractors")
+        if noise.name != "paper":
+            notes.append(f"sensors {noise.name}")
+        title = f"{agent} on {ds.name} ({', '.join(notes)})"
+        return write_report(rows, out, title=title, meta=meta)
+
+
+def _play(todo: list[int], video_for: dict[int, str], workers: int, initargs: tuple, record) -> None:
+    """Run episodes ``todo`` (in this process, or in ``workers`` processes), each row to ``record`` as it
+    finishes."""
+    if workers <= 1:
+        _init_worker(*initargs)
+        for i in todo:
+            record(run_episode(i, video_for.get(i)))
+    elif todo:
+        with process_pool(workers, initializer=_init_worker, initargs=initargs) as pool:
+            # Episodes go out in dataset order (grouped by house) so each worker keeps its house warm.
+            pending = {pool.submit(run_episode, i, video_for.get(i)) for i in todo[: workers * 2]}
+            queue = todo[workers * 2 :]
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    record(fut.result())
+                    if queue:
+                        nxt = queue.pop(0)
+                        pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
+
+
+# What a manifest written before a key existed meant by its absence.
+_BEFORE = {"camera": {}, "sensors": sensor_noise("paper").as_dict(), "stride": 1}
+SETTINGS = ("agent", "agent_kwargs", "dataset", "dataset_sha256", "config", "camera", "sensors", "stride")
+
+
+def _check_resume(out: Path, old: dict, new: dict, code: dict) -> None:
+    """Refuse to resume the run in ``out`` (manifest ``old``) under other settings, with files the agent
+    read changed, or with other code, naming each difference."""
+    fresh = "use another --out, or delete the folder to start anew"
+    then = {k: old.get(k, _BEFORE.get(k, _ABSENT)) for k in SETTINGS}
+    changed = differences(then, {k: new[k] for k in SETTINGS})
+    if changed:
+        raise ValueError(f"{out} holds a run with other settings ({out / 'run.json'}): {'; '.join(changed)}; {fresh}")
+    changed = differences(old.get("agent_files", _ABSENT), new["agent_files"], "agent_files")
+    if changed:
+        raise ValueError(
+            f"{out} holds a run whose agent read other files (checkpoints, configurations): {'; '.join(changed)}; "
+            f"{fresh}"
+        )
+    if old.get("code_id") != code["code_id"]:  # a resumed run must not mix episodes of two versions of the code
+        raise ValueError(
+            f"{out} holds a run made by other code (commit {old.get('commit')}, code {old.get('code_id')}; now "
+            f"{code['commit']}, code {code['code_id']}); {fresh}"
+        )
+
+
+def _check_behaviour(out: Path, then: dict, now: dict) -> None:
+    """Refuse to resume a run whose agent, on the fingerprint's probe, acted otherwise than it does now
+    (a library or platform change the code's identity does not see)."""
+    if then.get("probe") == now["probe"] and then.get("digest") != now["digest"]:
+        raise ValueError(
+            f"{out} holds a run whose agent behaved otherwise (fingerprint {then.get('digest')} then, "
+            f"{now['digest']} now: it {first_difference(then, now)}); use another --out, or delete the folder "
+            "to start anew"
+        )
+
+
+_ABSENT = object()
+
+
+def _show(value) -> str:
+    if value is _ABSENT:
+        return "(absent)"
+    if isinstance(value, str) and len(value) == 64 and all(c in "0123456789abcdef" for c in value):
+        return f"sha256 {value[:12]}"  # a file's digest
+    text = json.dumps(value, sort_keys=True, default=str)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _as_json(value):
+    """``value`` as a manifest holds it (tuples as lists; 1 and 1.0 stay equal)."""
+    return json.loads(json.dumps(value, default=str))
+
+
+def differences(then, now, where: str = "") -> list[str]:
+    """What differs between two JSON values, one ``key.path: X then, Y now`` per difference."""
+    if isinstance(then, dict) and isinstance(now, dict):
+        out = []
+        for key in sorted(set(then) | set(now), key=str):
+            path = f"{where}.{key}" if where else str(key)
+            out += differences(then.get(key, _ABSENT), now.get(key, _ABSENT), path)
+        return out
+    if then is not _ABSENT and now is not _ABSENT and _as_json(then) == _as_json(now):
+        return []
+    return [f"{where or 'value'}: {_show(then)} then, {_show(now)} now"]
 
 
 def write_report(rows: list[dict], out: Path, title: str, meta: dict | None = None) -> dict:

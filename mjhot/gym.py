@@ -8,7 +8,8 @@ flattening a float depth image into an MLP (21M parameters at 256 x 256). ``imag
 observations as the composer task gives them (H, W, 3 uint8 and H, W float metres).
 
 `import mjhot` registers ``mjhot/LongHOT-v0`` and ``mjhot/ObjectNav-v0``, so
-`gymnasium.make("mjhot/LongHOT-v0", dataset="train_mini")` works after it;
+`gymnasium.make("mjhot/LongHOT-v0", dataset="train_mini")` works after it (``render_mode="rgb_array"``, the
+one mode, for Gymnasium's ``RecordVideo`` and SB3's ``VecVideoRecorder``: `render` gives the camera's frame);
 ``gymnasium.make("mjhot.gym:mjhot/LongHOT-v0")`` needs no import at all (Gymnasium 1.x dropped entry-point
 plugins).
 """
@@ -106,11 +107,24 @@ def _gym_shape(spec: specs.Array) -> specs.Array:
     return spec
 
 
+RENDER_MODES = ("rgb_array",)
+
+
+def _render_mode(mode: str | None) -> str | None:
+    if mode is not None and mode not in RENDER_MODES:
+        raise ValueError(
+            f"render_mode {mode!r}: these environments render {', '.join(map(repr, RENDER_MODES))} only (the "
+            "camera's frame; Gymnasium's RecordVideo and SB3's VecVideoRecorder take it) or None"
+        )
+    return mode
+
+
 class DmEnvToGym(gym.Env):
     """Wraps a dm_env.Environment. ``keys`` picks observations (default: all); ``info_fn(env)`` adds info;
-    ``images``: the camera's frames as SB3 images (see the module docstring)."""
+    ``images``: the camera's frames as SB3 images (see the module docstring); ``render_mode``: "rgb_array"
+    (`render` gives the camera's last RGB frame, H x W x 3) or None (no frames)."""
 
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(
         self,
@@ -119,7 +133,9 @@ class DmEnvToGym(gym.Env):
         info_fn: Callable[[dm_env.Environment], dict] | None = None,
         render_key: str = "robot/rgb",
         images: bool = False,
+        render_mode: str | None = "rgb_array",
     ) -> None:
+        self.render_mode = _render_mode(render_mode)
         self._env = env
         obs_spec = env.observation_spec()
         self._keys = list(keys) if keys is not None else sorted(obs_spec)
@@ -138,7 +154,6 @@ class DmEnvToGym(gym.Env):
         self._info_fn = info_fn
         self._render_key = render_key
         self._last: dm_env.TimeStep | None = None
-        self.render_mode = "rgb_array"
 
     @property
     def dm_env(self) -> dm_env.Environment:
@@ -179,7 +194,7 @@ class DmEnvToGym(gym.Env):
         return self._obs(ts), float(ts.reward or 0.0), bool(terminated), bool(truncated), self._info()
 
     def render(self) -> np.ndarray | None:
-        if self._last is None:
+        if self._last is None or self.render_mode is None:
             return None
         return np.asarray(self._last.observation[self._render_key])  # H, W, 3 as the camera gives it
 
@@ -203,17 +218,20 @@ def make_longhot_gym(
     seed: int = 0,
     order: str = "random",
     images: bool = True,
+    render_mode: str | None = "rgb_array",
     **config: Any,
 ) -> DmEnvToGym:
     """Long-HOT over ``dataset`` as a Gymnasium env; ``config`` fields go to `LongHOTConfig`, except
     ``camera`` (`CameraConfig` or its fields as a dict) and ``sensors`` (the noise preset, ``"paper"`` by
-    default), which go to the robot. ``images``: SB3 images (see the module docstring)."""
+    default), which go to the robot. ``images``: SB3 images (see the module docstring). ``render_mode``:
+    "rgb_array" (the camera's frame) or None."""
+    _render_mode(render_mode)
     camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     env = make_longhot_env(
         dataset, config=LongHOTConfig(**config), camera=camera, sensors=sensors, seed=seed, order=order
     )
-    return DmEnvToGym(env, keys=keys, info_fn=_longhot_info, images=images)
+    return DmEnvToGym(env, keys=keys, info_fn=_longhot_info, images=images, render_mode=render_mode)
 
 
 def _camera(camera: Any) -> Any:
@@ -243,19 +261,21 @@ def make_objectnav_gym(
     order: str = "random",
     images: bool = True,
     starts: str = "any",
+    render_mode: str | None = "rgb_array",
     **config: Any,
 ) -> DmEnvToGym:
     """ObjectNav (`mjhot.tasks.objectnav`) as a Gymnasium env: ``episodes``, or ``per_house`` sampled in each
     house of the Long-HOT ``dataset`` (from ``sampling_seed``, with ``starts`` "any" or "in_view").
     ``config`` fields go to `ObjectNavConfig`, except ``camera`` and ``sensors``, which go to the robot.
-    ``images``: SB3 images."""
+    ``images``: SB3 images. ``render_mode``: "rgb_array" (the camera's frame) or None."""
+    _render_mode(render_mode)
     camera = _camera(config.pop("camera", None))
     sensors = config.pop("sensors", "paper")
     cfg = ObjectNavConfig(**config)
     if episodes is None:
         episodes = objectnav_episodes(dataset, per_house=per_house, seed=sampling_seed, starts=starts)
     env = make_objectnav_env(episodes, config=cfg, camera=camera, sensors=sensors, seed=seed, order=order)
-    return DmEnvToGym(env, keys=keys, info_fn=_objectnav_info, images=images)
+    return DmEnvToGym(env, keys=keys, info_fn=_objectnav_info, images=images, render_mode=render_mode)
 
 
 def register_envs() -> None:

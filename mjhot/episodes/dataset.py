@@ -203,9 +203,11 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
     ids = [ep.episode_id for ep in episodes]
     if len(set(ids)) != len(ids):
         raise DatasetError(f"{path}: duplicate episode ids")
+    split = data.get("split")
+    check_split(split, episodes, str(path))
     return EpisodeDataset(
         name=str(data.get("name", path.stem)),
-        split=str(data.get("split", "")),
+        split=split,
         level=level.name,
         k=k,
         episodes=episodes,
@@ -213,6 +215,25 @@ def load_dataset(name_or_file: str | Path) -> EpisodeDataset:
         command=str(data.get("command", "")),
         meta=dict(data.get("meta", {})),
     )
+
+
+def check_split(split: object, episodes: list[Episode], where: str) -> None:
+    """Raise `DatasetError` unless ``split`` is a split name and every episode's house is of that split (its
+    seed in the split's range, `split_of`): a label alone does not make a test set a training set."""
+    if split not in SPLITS:
+        raise DatasetError(
+            f"{where}: split {split!r} is not one of {', '.join(SPLITS)}; regenerate it with `mjhot generate`"
+        )
+    ranges = ", ".join(f"{name} from {base}" for name, base in SPLITS.items())
+    for ep in episodes:
+        actual = split_of(ep.house_seed) if ep.house_seed >= 0 else None
+        if actual != split:
+            house = f"a {actual} house" if actual else "of no split"
+            raise DatasetError(
+                f"{where}: the dataset says split {split!r}, but episode {ep.episode_id}'s house seed "
+                f"{ep.house_seed} is {house} (house seeds: {ranges}); a dataset holds houses of its own split "
+                "only: make it with `mjhot generate --split`"
+            )
 
 
 def check_episode_points(ep: Episode) -> None:

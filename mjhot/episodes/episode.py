@@ -78,6 +78,19 @@ class Episode:
             dists = tuple(float(d) for d in rec["object_goal_distances"])
             if len(dists) != len(objects):
                 raise DatasetError(f"{where}: object_goal_distances needs one value per object")
+            if not all(math.isfinite(d) and d >= 0 for d in dists):
+                raise DatasetError(f"{where}: object_goal_distances must be finite distances >= 0 m, got {dists}")
+            g_ref = float(rec["reference_path_length"])
+            if not (math.isfinite(g_ref) and g_ref > 0):  # SPL divides by it
+                raise DatasetError(
+                    f"{where}: reference_path_length must be a finite length > 0 m, got {g_ref!r}; regenerate the "
+                    "dataset with `mjhot generate`"
+                )
+            if "distractors" not in rec:  # schema 2: every episode lists them, [] for none
+                raise DatasetError(
+                    f"{where}: missing field 'distractors' (schema 2 lists each episode's, [] for none); regenerate "
+                    "the dataset with `mjhot generate`"
+                )
             return cls(
                 episode_id=str(rec["episode_id"]),
                 house_seed=int(house["seed"]),
@@ -87,12 +100,11 @@ class Episode:
                 goal=_point(rec["goal"], f"{where}.goal"),
                 container=_point(rec["container"], f"{where}.container"),
                 objects=objects,
-                reference_path_length=float(rec["reference_path_length"]),
+                reference_path_length=g_ref,
                 reference_order=order,
                 object_goal_distances=dists,
                 distractors=tuple(
-                    Distractor.from_json(d, f"{where}.distractors[{i}]")
-                    for i, d in enumerate(rec.get("distractors", []))
+                    Distractor.from_json(d, f"{where}.distractors[{i}]") for i, d in enumerate(rec["distractors"])
                 ),
             )
         except KeyError as e:

@@ -18,6 +18,7 @@ capacity -- it takes from the environment's `EnvInfo` (``configure``), never fro
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -384,6 +385,8 @@ class _PresetVariant(HTPAgent):
     def __init__(
         self, config: HTPConfig | Mapping[str, Any] | str | Path | None = None, seed: int = 0, **overrides: Any
     ) -> None:
+        if isinstance(config, str | Path) and str(config).endswith(".json"):
+            config = json.loads(Path(config).read_text())  # a file is its content, as `mjhot evaluate` passes it
         if config is None:
             config = self.PRESET
         elif isinstance(config, Mapping) and "preset" not in config:

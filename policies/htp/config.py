@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
+from numbers import Integral, Real
 from pathlib import Path
 from typing import Any
 
@@ -96,6 +97,7 @@ class HTPConfig:
     options: dict[str, Any] = field(default_factory=dict)  # free-form notes kept with the run
 
     def __post_init__(self) -> None:
+        _check_types(self)
         for name, registry in (
             ("encoder", ENCODERS),
             ("closeness", CLOSENESS),
@@ -154,6 +156,31 @@ class HTPConfig:
                 )
             out.append(thr)
         return out[0], out[1]
+
+
+# Each field's accepted JSON types, by its annotation (the module slots: a name or {"name": ..., **options}).
+_KINDS: dict[str, tuple[tuple[type, ...], str]] = {
+    "int": ((Integral,), "an integer"),
+    "float": ((Real,), "a number"),
+    "float | None": ((Real, type(None)), "a number or null"),
+    "str": ((str,), "a string"),
+    "bool": ((bool,), "true or false"),
+    "ModuleSpec": ((str, Mapping), 'a module name or {"name": ..., **options}'),
+    "dict[str, Any]": ((dict,), "an object"),
+}
+
+
+def _check_types(cfg: HTPConfig) -> None:
+    """Refuse a field of the wrong type (``"t_p": "30"``) by name, before a comparison fails on it."""
+    for f in fields(cfg):
+        value = getattr(cfg, f.name)
+        types, kind = _KINDS[str(f.type)]
+        wrong = not isinstance(value, types) or (isinstance(value, bool) and bool not in types)
+        if wrong:
+            raise ValueError(
+                f"HTP config {f.name!r} must be {kind}, got {value!r} ({type(value).__name__}): fix it in the "
+                "configuration (a JSON file, --config, or --agent-kwargs)"
+            )
 
 
 def spec_name(spec: ModuleSpec, registry: Mapping[str, Callable[..., Any]], slot: str) -> str:
