@@ -121,3 +121,16 @@ def test_make_agent_names_bad_arguments_but_not_a_constructor_bug() -> None:
     with pytest.raises(TypeError, match="a bug inside the constructor"):
         make_agent("tests.mjhot.test_agents:Broken")
     assert make_agent("oracle", {"approach": 0.8}).requires_privileged
+
+
+def test_the_files_an_agent_reads_when_built_are_named_with_their_digests():
+    """Shipped checkpoints included, and nothing else: not code, package metadata or a library's own data."""
+    import hashlib
+    from pathlib import Path
+
+    from mjhot.agents import make_agent_reading
+
+    agent, files = make_agent_reading("oraclemap-occ")
+    shipped = Path(__file__).resolve().parents[2] / "policies" / "learned" / "checkpoints" / "oraclemap-occ.pt"
+    assert files == {"policies/learned/checkpoints/oraclemap-occ.pt": hashlib.sha256(shipped.read_bytes()).hexdigest()}
+    assert callable(agent) and make_agent_reading("oracle")[1] == {}

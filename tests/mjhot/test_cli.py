@@ -6,6 +6,8 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
+import pytest
+
 from mjhot.cli import main
 
 
@@ -64,3 +66,41 @@ def test_bench_agent_choices_are_checked(capsys):
     assert out.returncode != 0 and "benchmark 'world' takes no --agent" in out.stderr
     out = _main(capsys, "bench", "htp", "--agent", "oracle")
     assert out.returncode != 0 and "'oracle' is not one: choose from" in out.stderr and "htp-gcn" in out.stderr
+
+
+def test_user_errors_are_one_line_naming_them(tmp_path, capsys, monkeypatch):
+    """OSError, KeyError and RuntimeError (besides ValueError and TypeError) end in one line and exit 2;
+    MJHOT_DEBUG=1 shows the traceback, for an error that is mjhot's own bug."""
+    monkeypatch.delenv("MJHOT_DEBUG", raising=False)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    out = _main(capsys, "evaluate", "--agent", "oracle", "--episodes", "1", "--out", str(blocker / "run"))
+    assert out.returncode == 2 and out.stderr.startswith("mjhot evaluate: error: ") and str(blocker) in out.stderr
+    assert len(out.stderr.splitlines()) == 1
+    out = _main(capsys, "evaluate", "--agent", "htp", "--agent-kwargs", '{"t_p": "30"}', "--out", str(tmp_path))
+    assert out.returncode == 2 and "HTP config 't_p' must be an integer, got '30' (str)" in out.stderr
+    bad = tmp_path / "bad.json"
+    bad.write_text("[1, 2]")
+    out = _main(capsys, "evaluate", "--agent", "htp", "--config", str(bad), "--out", str(tmp_path))
+    assert out.returncode == 2 and "expected a JSON object of the agent's settings, got list" in out.stderr
+    import mjhot.evaluate
+
+    for error, shown in [
+        (KeyError("success"), "error: missing key 'success' (set MJHOT_DEBUG=1"),
+        (
+            RuntimeError("the renderer cannot start:\nno EGL display"),
+            "error: the renderer cannot start: no EGL display",
+        ),
+        (PermissionError(13, "Permission denied", "/x/run.json"), "error: /x/run.json: Permission denied"),
+    ]:
+
+        def fail(*args, error=error, **kwargs):
+            raise error
+
+        monkeypatch.setattr(mjhot.evaluate, "evaluate", fail)
+        out = _main(capsys, "evaluate", "--out", str(tmp_path))
+        assert out.returncode == 2 and shown in out.stderr and len(out.stderr.splitlines()) == 1, out.stderr
+        monkeypatch.setenv("MJHOT_DEBUG", "1")
+        with pytest.raises(type(error)):
+            main(["evaluate", "--out", str(tmp_path)])
+        monkeypatch.delenv("MJHOT_DEBUG")

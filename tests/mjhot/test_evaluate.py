@@ -2,6 +2,7 @@
 so), every metric can be recomputed from the per-episode JSONL by an independent script, what the
 environment fixes reaches the agent, and a user's own agent runs by module path."""
 
+import hashlib
 import json
 import os
 import signal
@@ -25,6 +26,15 @@ class SpinAgent(AgentBase):
 
     def __call__(self, time_step) -> int:
         return self.require_info().action("TURN_LEFT")
+
+
+class ConfiguredSpin(SpinAgent):
+    """Turns; takes a configuration (what `mjhot evaluate --config FILE.json` passes: the file's content) and
+    reads a weights file named by path when it is built, as a checkpointed agent does."""
+
+    def __init__(self, config: dict | None = None, weights: str | None = None) -> None:
+        self.config = dict(config or {})
+        self.weights = Path(weights).read_bytes() if weights else b""
 
 
 class NotAnAgent:
@@ -267,3 +277,204 @@ def test_a_stride_samples_every_house_and_resumes_only_with_the_same_stride(tmp_
         evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "r", episodes=30, stride=5, **spin)
     with pytest.raises(ValueError, match="--stride must be a positive integer"):
         evaluate("tests.mjhot.test_evaluate:SpinAgent", "standard", tmp_path / "s", stride=0, **spin)
+
+
+SPIN = "tests.mjhot.test_evaluate:SpinAgent"
+# Cheap episodes: the bookkeeping is under test, not the agent.
+QUICK = dict(workers=1, progress=False, config=LongHOTConfig(max_steps=2, visuals="flat"))
+
+
+def _evaluate(capsys, *args: str):
+    """`mjhot evaluate ARGS` in this process: (exit status, stderr)."""
+    from mjhot.cli import main
+
+    code = main(["evaluate", *args])
+    return code, capsys.readouterr().err
+
+
+def test_a_resume_is_refused_when_the_config_file_or_a_file_the_agent_read_changed(tmp_path, capsys):
+    """run.json keeps the config file's content (not its path) and the SHA-256 of every file the agent read
+    when it was built; a rerun into the folder after either changed is refused with the difference named."""
+    config, weights, out = tmp_path / "agent.json", tmp_path / "weights.bin", tmp_path / "run"
+    config.write_text(json.dumps({"turn": "left"}))
+    weights.write_bytes(b"one")
+    args = (
+        *("--agent", "tests.mjhot.test_evaluate:ConfiguredSpin", "--config", str(config)),
+        *("--agent-kwargs", json.dumps({"weights": str(weights)}), "--episodes", "1", "--max-steps", "2"),
+        *("--visuals", "flat", "--workers", "1", "--no-fingerprint", "--out", str(out)),
+    )
+    assert _evaluate(capsys, *args)[0] == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["agent_kwargs"]["config"] == {"turn": "left"}  # the content: the path is nowhere
+    assert str(config) not in json.dumps(run)
+    assert run["agent_files"] == {str(weights.resolve()): hashlib.sha256(b"one").hexdigest()}
+    assert _evaluate(capsys, *args)[0] == 0  # the same settings and files: it resumes
+    config.write_text(json.dumps({"turn": "right"}))
+    code, err = _evaluate(capsys, *args)
+    assert code == 2 and "holds a run with other settings" in err
+    assert 'agent_kwargs.config.turn: "left" then, "right" now' in err and len(err.splitlines()) == 1
+    config.write_text(json.dumps({"turn": "left"}))
+    weights.write_bytes(b"two")
+    code, err = _evaluate(capsys, *args)
+    assert code == 2 and "holds a run whose agent read other files" in err
+    assert f"agent_files.{weights.resolve()}: sha256 {hashlib.sha256(b'one').hexdigest()[:12]} then" in err
+    weights.write_bytes(b"one")
+    assert _evaluate(capsys, *args)[0] == 0
+
+
+def test_a_resume_is_refused_when_the_agent_behaves_otherwise(tmp_path, monkeypatch):
+    """With a fingerprint, made before the episodes, the manifest keeps it: an agent that acts otherwise on the
+    probe (a library upgrade the code's identity does not see) cannot add episodes to the run."""
+    from mjhot import evaluate as ev
+
+    made = {"probe": "v1: test", "digest": "a" * 16, "actions": ["0000", "11"]}
+    monkeypatch.setattr(ev, "behaviour", lambda setting: dict(made))
+    summary = evaluate(SPIN, "standard", tmp_path / "r", episodes=1, fingerprint=True, **QUICK)
+    assert summary["fingerprint"] == made == json.loads((tmp_path / "r" / "run.json").read_text())["fingerprint"]
+    evaluate(SPIN, "standard", tmp_path / "r", episodes=1, fingerprint=True, **QUICK)  # the same: resumes
+    made.update(digest="b" * 16, actions=["0010", "11"])
+    with pytest.raises(
+        ValueError, match=r"behaved otherwise \(fingerprint a{16} then, b{16} now: it acts differently "
+    ):
+        evaluate(SPIN, "standard", tmp_path / "r", episodes=1, fingerprint=True, **QUICK)
+
+
+def test_a_damaged_line_keeps_every_valid_row_and_is_moved_aside(tmp_path, capsys):
+    out = tmp_path / "r"
+    evaluate(SPIN, "standard", out, episodes=3, **QUICK)
+    results = out / "results.jsonl"
+    first, second, third = results.read_text().splitlines()
+    # A torn second row glued to the third, and a second copy of the first row.
+    results.write_text(first + "\n" + second[:40] + third + "\n" + first + "\n")
+    capsys.readouterr()
+    summary = evaluate(SPIN, "standard", out, episodes=3, **QUICK)
+    err = capsys.readouterr().err
+    rows = _rows(out)
+    assert [r["episode_id"] for r in rows] == [json.loads(x)["episode_id"] for x in (first, third, second)]
+    assert rows[0] == json.loads(first) and rows[1] == json.loads(third)  # kept as they were, not run again
+    assert summary["episodes"] == 3 and summary["resumed"] is True
+    assert (out / "results.rejected.jsonl").read_text() == second[:40] + "\n" + first + "\n"
+    assert "line 2 is not a whole result row" in err and "line 3 is a second row of episode" in err
+    assert err.count("moved to") == 2
+
+
+def test_a_second_evaluation_into_the_same_folder_is_refused(tmp_path):
+    """One evaluation writes into a folder at a time; the lock goes with its holder, killed or not."""
+    out = tmp_path / "r"
+    out.mkdir()
+    hold = "import sys, time; from pathlib import Path; from mjhot.evaluate import run_lock\n"
+    hold += "with run_lock(Path(sys.argv[1])):\n    print('held', flush=True); time.sleep(60)"
+    holder = subprocess.Popen([sys.executable, "-c", hold, str(out)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(RuntimeError, match=rf"{out} is in use by another evaluation \(pid {holder.pid} on "):
+            evaluate(SPIN, "standard", out, episodes=1, **QUICK)
+        assert not (out / "results.jsonl").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    assert evaluate(SPIN, "standard", out, episodes=1, **QUICK)["episodes"] == 1
+
+
+def test_video_counts_below_zero_are_refused(tmp_path):
+    from mjhot.cli import build_parser
+
+    with pytest.raises(ValueError, match="--video takes the number of episodes to film, 0 or more; got -1"):
+        evaluate(SPIN, "standard", tmp_path / "r", episodes=2, video=-1, **QUICK)
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["evaluate", "--video", "-1"])
+
+
+TIMING = ("wall_s", "steps_per_s", "finished_at")
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_an_evaluation_killed_at_random_moments_ends_with_a_clean_runs_rows(tmp_path):
+    """The process backend (2 workers) killed at random moments, 22 times -- while it starts, or just after
+    it wrote a row; the driver alone or with its workers -- and now and then a second invocation started
+    beside a running one: the rows it ends with are a clean run's, none lost, none doubled, and each second
+    invocation was refused. One house of 60 short episodes, so that most of a round is the episodes."""
+    import random
+
+    from mjhot.episodes.dataset import generate_dataset
+
+    data = generate_dataset("soak", "test", "default", ["small"], houses=1, per_house=60, k=1, progress=False)
+    data.save(tmp_path / "soak.json.gz")
+    args = (
+        *("--dataset", str(tmp_path / "soak.json.gz"), "--agent", SPIN, "--max-steps", "40", "--visuals", "flat"),
+        *("--width", "64", "--height", "64", "--workers", "2", "--no-fingerprint"),
+    )
+
+    def start(out: Path) -> subprocess.Popen:
+        return subprocess.Popen(
+            [sys.executable, "-m", "mjhot.cli", "evaluate", "--out", str(out), *args],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,  # its own process group: the workers can be killed with it
+            env={**os.environ, "MUJOCO_GL": "egl"},
+        )
+
+    clean = start(tmp_path / "clean")
+    _, err = clean.communicate(timeout=300)
+    assert clean.returncode == 0, err
+    expected = {r["episode_id"]: {k: v for k, v in r.items() if k not in TIMING} for r in _rows(tmp_path / "clean")}
+    out, rng, kills = tmp_path / "killed", random.Random(0), 0
+    for round_ in range(22):
+        before = len(_whole_rows(out))
+        proc = start(out)
+        if round_ % 7 == 6:  # a second invocation while this one holds the folder (frozen, so it cannot end)
+            _wait_for(lambda p=proc: f"pid {p.pid} " in _text(out / "run.lock"), proc, 30)
+            os.kill(proc.pid, signal.SIGSTOP)
+            second = start(out)
+            _, err = second.communicate(timeout=120)
+            assert second.returncode == 2 and "is in use by another evaluation" in err, err
+        elif round_ % 2:
+            time.sleep(rng.uniform(0.2, 5.0))  # while it starts: imports, manifest, workers, the house
+        else:
+            _wait_for(lambda n=before: len(_whole_rows(out)) > n, proc, 60)  # while it writes rows
+            time.sleep(rng.uniform(0.0, 0.3))
+        if proc.poll() is None:
+            kills += 1
+            # The driver alone (its workers see it gone and exit), or its whole process group.
+            os.kill(proc.pid, signal.SIGKILL) if rng.random() < 0.5 else os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        ids = [r["episode_id"] for r in _whole_rows(out)]
+        assert len(ids) == len(set(ids)), round_
+    assert kills >= 20
+    last = start(out)
+    _, err = last.communicate(timeout=300)
+    assert last.returncode == 0, err
+    rows = _rows(out)
+    assert len(rows) == len(expected) and {r["episode_id"] for r in rows} == set(expected)
+    for r in rows:
+        assert {k: v for k, v in r.items() if k not in TIMING} == expected[r["episode_id"]]
+    assert not [line for line in _text(out / "results.rejected.jsonl").splitlines() if _whole(line)]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == len(expected) and summary["resumed"] is True
+
+
+def _wait_for(condition, proc: subprocess.Popen, timeout_s: float) -> None:
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and proc.poll() is None and not condition():
+        time.sleep(0.02)
+
+
+def _text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except FileNotFoundError:
+        return ""
+
+
+def _whole(line: str) -> bool:
+    try:
+        return "success" in json.loads(line)
+    except json.JSONDecodeError:
+        return False
+
+
+def _whole_rows(out: Path) -> list[dict]:
+    """The whole rows of a run folder's results so far (a killed writer may have torn the last line)."""
+    return [json.loads(line) for line in _text(out / "results.jsonl").splitlines() if _whole(line)]

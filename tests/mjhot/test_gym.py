@@ -87,3 +87,83 @@ def test_objectnav_env_trains_with_sb3_ppo_as_it_is():
         assert model.num_timesteps == 32
     finally:
         e.close()
+
+
+@pytest.fixture
+def moviepy(monkeypatch):
+    """MoviePy, which Gymnasium's RecordVideo and SB3's VecVideoRecorder write videos with; where it is not
+    installed (the pinned Pillow is newer than MoviePy takes), a stand-in of its one class they use,
+    writing the frames with imageio-ffmpeg as mjhot's own videos are."""
+    try:
+        import moviepy  # noqa: F401
+
+        return
+    except ImportError:
+        pass
+    import sys
+    import types
+
+    from mjhot.render.video import VideoWriter
+
+    class ImageSequenceClip:
+        def __init__(self, frames, fps):
+            self.frames, self.fps = list(frames), fps
+
+        def write_videofile(self, path, logger=None):
+            with VideoWriter(path, fps=self.fps) as writer:
+                for frame in self.frames:
+                    writer.write(frame)
+
+    names = ("moviepy", "moviepy.video", "moviepy.video.io", "moviepy.video.io.ImageSequenceClip")
+    for name in names:
+        monkeypatch.setitem(sys.modules, name, types.ModuleType(name))
+    sys.modules["moviepy.video.io.ImageSequenceClip"].ImageSequenceClip = ImageSequenceClip
+
+
+def _frames(path) -> int:
+    import imageio.v3 as iio
+
+    return len(list(iio.imiter(path)))
+
+
+def test_render_mode_and_the_video_recorders_of_gymnasium_and_sb3(tmp_path, moviepy):
+    """`gymnasium.make(..., render_mode="rgb_array")` for both envs, as the video recorders need."""
+    from gymnasium.wrappers import RecordVideo
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecVideoRecorder
+
+    from mjhot.house import generate_house
+    from mjhot.tasks.objectnav import sample_objectnav_episodes
+
+    ds = load_dataset("train_mini")
+    scenes = [
+        e for e in ds.episodes if (e.house_size, e.house_seed) == (ds.episodes[0].house_size, ds.episodes[0].house_seed)
+    ]
+    one_house = replace(ds, episodes=scenes)
+    small = dict(camera={"width": 64, "height": 48}, max_steps=5, visuals="flat")
+    make = lambda: gym.make("mjhot/LongHOT-v0", dataset=one_house, render_mode="rgb_array", **small)  # noqa: E731
+    env = RecordVideo(make(), str(tmp_path / "gym"), episode_trigger=lambda e: e == 0, disable_logger=True)
+    env.reset(seed=0)
+    assert env.render().shape == (48, 64, 3)
+    done = False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(1)
+        done = terminated or truncated
+    env.close()
+    assert [_frames(p) for p in (tmp_path / "gym").glob("*.mp4")] == [6]  # the reset's frame and 5 steps'
+    venv = VecVideoRecorder(DummyVecEnv([make]), str(tmp_path / "sb3"), lambda step: step == 0, video_length=3)
+    venv.reset()
+    for _ in range(3):
+        venv.step([2])
+    venv.close()
+    assert [_frames(p) for p in (tmp_path / "sb3").glob("*.mp4")] == [4]
+    house = generate_house(scenes[0].house_seed, scenes[0].house_size)
+    episodes = sample_objectnav_episodes(house, scenes[:1], 1, seed=0)
+    nav = gym.make("mjhot/ObjectNav-v0", episodes=episodes, render_mode="rgb_array", **small)
+    try:
+        assert nav.unwrapped.render_mode == "rgb_array"
+        nav.reset(seed=0)
+        assert nav.render().shape == (48, 64, 3)
+    finally:
+        nav.close()
+    with pytest.raises(ValueError, match=r"render_mode 'human': these environments render 'rgb_array' only"):
+        gym.make("mjhot/LongHOT-v0", dataset=one_house, render_mode="human")

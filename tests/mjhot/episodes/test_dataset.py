@@ -57,6 +57,26 @@ def _write(tmp_path, data, name="bad.json.gz"):
         (lambda d: d["episodes"][1].update(episode_id=d["episodes"][0]["episode_id"]), "duplicate episode ids"),
         (lambda d: d["episodes"][0].update(start=[0, "x", 0]), "episodes\\[0\\]"),
         (lambda d: d.update(k=5), "has 3 objects, the dataset says k=5"),
+        # The split is checked by the houses' seeds, not by the label (the set is of val houses).
+        (
+            lambda d: d.update(split="test"),
+            r"says split 'test', but episode val-small-1000000-\S+ house seed 1000000 is a val",
+        ),
+        (lambda d: d.update(split="train"), "says split 'train', but .* is a val house"),
+        (lambda d: d.update(split="dev"), "split 'dev' is not one of train, val, test"),
+        (lambda d: d.pop("split"), "split None is not one of"),
+        # G_ref divides SPL: NaN or a length <= 0 made SPL nan or -18.
+        (
+            lambda d: d["episodes"][1].update(reference_path_length=float("nan")),
+            r"episodes\[1\]: reference_path_length must be a finite length > 0",
+        ),
+        (lambda d: d["episodes"][0].update(reference_path_length=-2.5), "reference_path_length must be .* got -2.5"),
+        (lambda d: d["episodes"][0].update(reference_path_length=0), "reference_path_length must be .* got 0.0"),
+        (
+            lambda d: d["episodes"][0].update(object_goal_distances=[1.0, -1.0, 2.0]),
+            "object_goal_distances must be finite",
+        ),
+        (lambda d: d["episodes"][2].pop("distractors"), r"episodes\[2\]: missing field 'distractors' \(schema 2"),
     ],
 )
 def test_malformed_datasets_name_the_problem(tmp_path, edit, message):

@@ -83,6 +83,26 @@ def test_bad_configuration_is_named() -> None:
         HTPAgent(random_object_nav=1.5)
     with pytest.raises(ValueError, match="drop_before_search"):
         HTPAgent(drop_before_search=-1)
+    # A value of the wrong type is named with the type it needs, not a failed comparison's TypeError.
+    with pytest.raises(ValueError, match=r"HTP config 't_p' must be an integer, got '30' \(str\)"):
+        HTPConfig.from_dict({"t_p": "30"})
+    with pytest.raises(ValueError, match="'l_th' must be a number, got '2'"):
+        HTPAgent(l_th="2")
+    with pytest.raises(ValueError, match="'initial_scan' must be true or false, got 1"):
+        HTPAgent(initial_scan=1)
+    with pytest.raises(ValueError, match=r"'scorer' must be a module name or \{\"name\""):
+        HTPAgent(scorer=3)
+
+
+def test_a_variant_takes_a_json_file_as_its_content(tmp_path) -> None:
+    """`mjhot evaluate --config FILE.json` hands the agent the file's content: a registered variant's preset
+    under a partial file's slots, whether it is given the file or its content."""
+    from policies.htp.agent import HTPNearestPaper
+
+    path = tmp_path / "partial.json"
+    path.write_text(json.dumps({"t_p": 40}))
+    by_file, by_content = HTPNearestPaper(path).config, HTPNearestPaper({"t_p": 40}).config
+    assert by_file == by_content and by_file.t_p == 40 and by_file.closeness == "cnn"
 
 
 # -- the high-level controller inside the agent, on synthetic frames ------------------------------------
