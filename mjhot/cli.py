@@ -17,34 +17,26 @@ from mjhot.robot.noise import SENSOR_PRESETS
 from mjhot.tasks.rules import LINE_OF_SIGHT, REACH_RULES
 
 
-def _positive_int(text: str) -> int:
+def _integer(text: str, low: int, wants: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+        raise argparse.ArgumentTypeError(f"{wants}, got {text!r}") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"{wants}, got {value}")
     return value
+
+
+def _positive_int(text: str) -> int:
+    return _integer(text, 1, "expected a positive integer")
 
 
 def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, 0 or more, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number, 0 or more, got {value}")
-    return value
+    return _integer(text, 0, "expected a number, 0 or more")
 
 
 def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {value}")
-    return value
+    return _integer(text, 0, "seed must be a non-negative integer")
 
 
 def _add_house_args(p: argparse.ArgumentParser, default_size: str = "medium") -> None:
@@ -196,7 +188,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.no_distractors:
         given["distractors"] = False
     config = LongHOTConfig(wrong_pickup_terminates=args.wrong_pickup_terminates, reward_shaping=False, **given)
-    agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
+    try:
+        agent_kwargs = json.loads(args.agent_kwargs) if args.agent_kwargs else {}
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--agent-kwargs is not JSON ({e}): pass an object such as '{{\"seed\": 1}}'") from None
     if not isinstance(agent_kwargs, dict):
         raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
     if args.config:

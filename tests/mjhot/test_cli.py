@@ -79,6 +79,8 @@ def test_user_errors_are_one_line_naming_them(tmp_path, capsys, monkeypatch):
     assert len(out.stderr.splitlines()) == 1
     out = _main(capsys, "evaluate", "--agent", "htp", "--agent-kwargs", '{"t_p": "30"}', "--out", str(tmp_path))
     assert out.returncode == 2 and "HTP config 't_p' must be an integer, got '30' (str)" in out.stderr
+    out = _main(capsys, "evaluate", "--agent", "htp", "--agent-kwargs", "{t_p: 30}", "--out", str(tmp_path))
+    assert out.returncode == 2 and "--agent-kwargs is not JSON (Expecting property name" in out.stderr
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2]")
     out = _main(capsys, "evaluate", "--agent", "htp", "--config", str(bad), "--out", str(tmp_path))

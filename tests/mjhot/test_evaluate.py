@@ -32,8 +32,8 @@ class ConfiguredSpin(SpinAgent):
     """Turns; takes a configuration (what `mjhot evaluate --config FILE.json` passes: the file's content) and
     reads a weights file named by path when it is built, as a checkpointed agent does."""
 
-    def __init__(self, config: dict | None = None, weights: str | None = None) -> None:
-        self.config = dict(config or {})
+    def __init__(self, config: dict | str | None = None, weights: str | None = None) -> None:
+        self.config = json.loads(Path(config).read_text()) if isinstance(config, str) else dict(config or {})
         self.weights = Path(weights).read_bytes() if weights else b""
 
 
