@@ -87,12 +87,17 @@ def run_lock(out: Path) -> Iterator[None]:
         f.close()
 
 
+# What the summary reads of a row: a row without one of these is no whole result row.
+ROW_KEYS = ("episode_id", "house", "success", "progress", "spl", "ppl", "energy", "picked", "steps", "path_length")
+
+
 def _row(text: bytes) -> dict | None:
     try:
         row = json.loads(text)
     except (json.JSONDecodeError, UnicodeDecodeError):
         return None
-    return row if isinstance(row, dict) and isinstance(row.get("episode_id"), str) else None
+    whole = isinstance(row, dict) and all(k in row for k in ROW_KEYS) and isinstance(row["episode_id"], str)
+    return row if whole else None
 
 
 def _split_line(line: bytes) -> tuple[bytes, dict | None]:
@@ -323,7 +328,7 @@ def evaluate(
     }
     with run_lock(out):
         manifest_path = out / "run.json"
-        old = json.loads(manifest_path.read_text()) if manifest_path.exists() else None
+        old = _read_manifest(manifest_path)
         code = code_version()
         if old is not None:
             _check_resume(out, old, manifest, code)
@@ -331,9 +336,11 @@ def evaluate(
         if old is not None and made is not None and old.get("fingerprint"):
             _check_behaviour(out, old["fingerprint"], made)
         manifest.update(commit=code["commit"], code_id=code["code_id"])
-        if made is not None:
-            manifest["fingerprint"] = made
-        manifest_path.write_text(json.dumps(manifest, indent=2, default=str))
+        if made is not None or (old or {}).get("fingerprint"):
+            manifest["fingerprint"] = made or old["fingerprint"]  # a resume without one keeps the run's
+        tmp = manifest_path.with_name(manifest_path.name + ".tmp")  # whole or not at all, whenever it is killed
+        tmp.write_text(json.dumps(manifest, indent=2, default=str))
+        tmp.replace(manifest_path)
         results_path = out / RESULTS
         found, notes = _read_results(results_path)
         for note in notes:
@@ -420,6 +427,21 @@ def _play(todo: list[int], video_for: dict[int, str], workers: int, initargs: tu
                     if queue:
                         nxt = queue.pop(0)
                         pending.add(pool.submit(run_episode, nxt, video_for.get(nxt)))
+
+
+def _read_manifest(path: Path) -> dict | None:
+    if not path.exists():
+        return None
+    try:
+        manifest = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        manifest = e
+    if not isinstance(manifest, dict):
+        raise ValueError(
+            f"{path} is not a run manifest ({manifest}): the folder was not written by mjhot evaluate, or was "
+            "edited; use another --out, or delete the folder to start anew"
+        )
+    return manifest
 
 
 # What a manifest written before a key existed meant by its absence.

@@ -344,8 +344,8 @@ def test_a_damaged_line_keeps_every_valid_row_and_is_moved_aside(tmp_path, capsy
     evaluate(SPIN, "standard", out, episodes=3, **QUICK)
     results = out / "results.jsonl"
     first, second, third = results.read_text().splitlines()
-    # A torn second row glued to the third, and a second copy of the first row.
-    results.write_text(first + "\n" + second[:40] + third + "\n" + first + "\n")
+    # A torn second row glued to the third, a second copy of the first row, and a row that lacks its metrics.
+    results.write_text(first + "\n" + second[:40] + third + "\n" + first + "\n" + '{"episode_id": "x"}\n')
     capsys.readouterr()
     summary = evaluate(SPIN, "standard", out, episodes=3, **QUICK)
     err = capsys.readouterr().err
@@ -353,9 +353,10 @@ def test_a_damaged_line_keeps_every_valid_row_and_is_moved_aside(tmp_path, capsy
     assert [r["episode_id"] for r in rows] == [json.loads(x)["episode_id"] for x in (first, third, second)]
     assert rows[0] == json.loads(first) and rows[1] == json.loads(third)  # kept as they were, not run again
     assert summary["episodes"] == 3 and summary["resumed"] is True
-    assert (out / "results.rejected.jsonl").read_text() == second[:40] + "\n" + first + "\n"
+    aside = (out / "results.rejected.jsonl").read_text()
+    assert aside == second[:40] + "\n" + first + "\n" + '{"episode_id": "x"}\n'
     assert "line 2 is not a whole result row" in err and "line 3 is a second row of episode" in err
-    assert err.count("moved to") == 2
+    assert "line 4 is not a whole result row" in err and err.count("moved to") == 3
 
 
 def test_a_second_evaluation_into_the_same_folder_is_refused(tmp_path):
@@ -394,12 +395,12 @@ def test_an_evaluation_killed_at_random_moments_ends_with_a_clean_runs_rows(tmp_
     """The process backend (2 workers) killed at random moments, 22 times -- while it starts, or just after
     it wrote a row; the driver alone or with its workers -- and now and then a second invocation started
     beside a running one: the rows it ends with are a clean run's, none lost, none doubled, and each second
-    invocation was refused. One house of 60 short episodes, so that most of a round is the episodes."""
+    invocation was refused. One house of 100 short episodes: a round's kill leaves most of them to the next."""
     import random
 
     from mjhot.episodes.dataset import generate_dataset
 
-    data = generate_dataset("soak", "test", "default", ["small"], houses=1, per_house=60, k=1, progress=False)
+    data = generate_dataset("soak", "test", "default", ["small"], houses=1, per_house=100, k=1, progress=False)
     data.save(tmp_path / "soak.json.gz")
     args = (
         *("--dataset", str(tmp_path / "soak.json.gz"), "--agent", SPIN, "--max-steps", "40", "--visuals", "flat"),
@@ -426,7 +427,8 @@ def test_an_evaluation_killed_at_random_moments_ends_with_a_clean_runs_rows(tmp_
         proc = start(out)
         if round_ % 7 == 6:  # a second invocation while this one holds the folder (frozen, so it cannot end)
             _wait_for(lambda p=proc: f"pid {p.pid} " in _text(out / "run.lock"), proc, 30)
-            os.kill(proc.pid, signal.SIGSTOP)
+            if proc.poll() is None:
+                os.kill(proc.pid, signal.SIGSTOP)
             second = start(out)
             _, err = second.communicate(timeout=120)
             assert second.returncode == 2 and "is in use by another evaluation" in err, err
@@ -434,7 +436,7 @@ def test_an_evaluation_killed_at_random_moments_ends_with_a_clean_runs_rows(tmp_
             time.sleep(rng.uniform(0.2, 5.0))  # while it starts: imports, manifest, workers, the house
         else:
             _wait_for(lambda n=before: len(_whole_rows(out)) > n, proc, 60)  # while it writes rows
-            time.sleep(rng.uniform(0.0, 0.3))
+            time.sleep(rng.uniform(0.0, 0.2))
         if proc.poll() is None:
             kills += 1
             # The driver alone (its workers see it gone and exit), or its whole process group.
