@@ -340,6 +340,8 @@ def make_agent_reading(spec: str, kwargs: dict | None = None) -> tuple[Agent, di
         agent = _build(spec, cls, kwargs)
     finally:
         _CAPTURES.remove(seen)
+        if _CAPTURES:  # an agent built inside another's construction: its files are the outer one's too
+            _CAPTURES[-1].extend(seen)
     home = _home(cls)
     files = {display_path(p): file_digest(p) for p in dict.fromkeys(seen) if _is_data(p, home)}
     return agent, dict(sorted(files.items()))

@@ -454,10 +454,10 @@ def _check_resume(out: Path, old: dict, new: dict, code: dict) -> None:
     read changed, or with other code, naming each difference."""
     fresh = "use another --out, or delete the folder to start anew"
     then = {k: old.get(k, _BEFORE.get(k, _ABSENT)) for k in SETTINGS}
-    changed = differences(then, {k: new[k] for k in SETTINGS})
+    changed = _differences(then, {k: new[k] for k in SETTINGS})
     if changed:
         raise ValueError(f"{out} holds a run with other settings ({out / 'run.json'}): {'; '.join(changed)}; {fresh}")
-    changed = differences(old.get("agent_files", _ABSENT), new["agent_files"], "agent_files")
+    changed = _differences(old.get("agent_files", _ABSENT), new["agent_files"], "agent_files")
     if changed:
         raise ValueError(
             f"{out} holds a run whose agent read other files (checkpoints, configurations): {'; '.join(changed)}; "
@@ -498,13 +498,13 @@ def _as_json(value):
     return json.loads(json.dumps(value, default=str))
 
 
-def differences(then, now, where: str = "") -> list[str]:
+def _differences(then, now, where: str = "") -> list[str]:
     """What differs between two JSON values, one ``key.path: X then, Y now`` per difference."""
     if isinstance(then, dict) and isinstance(now, dict):
         out = []
         for key in sorted(set(then) | set(now), key=str):
             path = f"{where}.{key}" if where else str(key)
-            out += differences(then.get(key, _ABSENT), now.get(key, _ABSENT), path)
+            out += _differences(then.get(key, _ABSENT), now.get(key, _ABSENT), path)
         return out
     if then is not _ABSENT and now is not _ABSENT and _as_json(then) == _as_json(now):
         return []
