@@ -88,7 +88,10 @@ def run_lock(out: Path) -> Iterator[None]:
 
 
 # What the summary reads of a row: a row without one of these is no whole result row.
-ROW_KEYS = ("episode_id", "house", "success", "progress", "spl", "ppl", "energy", "picked", "steps", "path_length")
+ROW_KEYS = (
+    *("episode_id", "house", "success", "progress", "spl", "ppl", "energy", "picked", "steps", "path_length"),
+    "reference_path_length",
+)
 
 
 def _row(text: bytes) -> dict | None:

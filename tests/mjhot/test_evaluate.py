@@ -340,18 +340,19 @@ def test_a_resume_is_refused_when_the_agent_behaves_otherwise(tmp_path, monkeypa
 
 
 def test_a_damaged_line_keeps_every_valid_row_and_is_moved_aside(tmp_path, capsys):
+    from mjhot.evaluate import ROW_KEYS
+
     out = tmp_path / "r"
-    evaluate(SPIN, "standard", out, episodes=3, **QUICK)
-    results = out / "results.jsonl"
-    first, second, third = results.read_text().splitlines()
-    # A torn second row glued to the third, a second copy of the first row, and a row that lacks its metrics.
-    results.write_text(first + "\n" + second[:40] + third + "\n" + first + "\n" + '{"episode_id": "x"}\n')
-    capsys.readouterr()
+    out.mkdir()
+    ids = [e.episode_id for e in load_dataset("standard").episodes[:3]]
+    first, second, third = (json.dumps({**dict.fromkeys(ROW_KEYS, 0), "episode_id": i, "house": "h"}) for i in ids)
+    # A torn row glued to the next one, a second copy of a row, and a row that lacks its metrics, between
+    # whole rows: every whole row is kept, in order, and none runs again.
+    lines = [first, second[:40] + third, first, '{"episode_id": "x"}', second]
+    (out / "results.jsonl").write_text("\n".join(lines) + "\n")
     summary = evaluate(SPIN, "standard", out, episodes=3, **QUICK)
     err = capsys.readouterr().err
-    rows = _rows(out)
-    assert [r["episode_id"] for r in rows] == [json.loads(x)["episode_id"] for x in (first, third, second)]
-    assert rows[0] == json.loads(first) and rows[1] == json.loads(third)  # kept as they were, not run again
+    assert _rows(out) == [json.loads(x) for x in (first, third, second)]
     assert summary["episodes"] == 3 and summary["resumed"] is True
     aside = (out / "results.rejected.jsonl").read_text()
     assert aside == second[:40] + "\n" + first + "\n" + '{"episode_id": "x"}\n'
@@ -360,21 +361,18 @@ def test_a_damaged_line_keeps_every_valid_row_and_is_moved_aside(tmp_path, capsy
 
 
 def test_a_second_evaluation_into_the_same_folder_is_refused(tmp_path):
-    """One evaluation writes into a folder at a time; the lock goes with its holder, killed or not."""
+    """One evaluation writes into a folder at a time (the lock is an open file's: another process's, or
+    another in this one, as here; a killed holder's goes with it, as the killed-run test shows)."""
+    from mjhot.evaluate import run_lock
+
     out = tmp_path / "r"
     out.mkdir()
-    hold = "import sys, time; from pathlib import Path; from mjhot.evaluate import run_lock\n"
-    hold += "with run_lock(Path(sys.argv[1])):\n    print('held', flush=True); time.sleep(60)"
-    holder = subprocess.Popen([sys.executable, "-c", hold, str(out)], stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline().strip() == "held"
-        with pytest.raises(RuntimeError, match=rf"{out} is in use by another evaluation \(pid {holder.pid} on "):
+    with run_lock(out):
+        with pytest.raises(RuntimeError, match=rf"{out} is in use by another evaluation \(pid {os.getpid()} on "):
             evaluate(SPIN, "standard", out, episodes=1, **QUICK)
-        assert not (out / "results.jsonl").exists()
-    finally:
-        holder.kill()
-        holder.wait()
-    assert evaluate(SPIN, "standard", out, episodes=1, **QUICK)["episodes"] == 1
+    assert not (out / "results.jsonl").exists() and not (out / "run.json").exists()
+    with run_lock(out):  # free again
+        pass
 
 
 def test_video_counts_below_zero_are_refused(tmp_path):

@@ -140,21 +140,21 @@ def test_render_mode_and_the_video_recorders_of_gymnasium_and_sb3(tmp_path, movi
     ]
     one_house = replace(ds, episodes=scenes)
     small = dict(camera={"width": 64, "height": 48}, max_steps=5, visuals="flat")
-    make = lambda: gym.make("mjhot/LongHOT-v0", dataset=one_house, render_mode="rgb_array", **small)  # noqa: E731
-    env = RecordVideo(make(), str(tmp_path / "gym"), episode_trigger=lambda e: e == 0, disable_logger=True)
+    base = gym.make("mjhot/LongHOT-v0", dataset=one_house, render_mode="rgb_array", **small)
+    env = RecordVideo(base, str(tmp_path / "gym"), episode_trigger=lambda e: e == 0, disable_logger=True)
     env.reset(seed=0)
     assert env.render().shape == (48, 64, 3)
     done = False
     while not done:
         _, _, terminated, truncated, _ = env.step(1)
         done = terminated or truncated
-    env.close()
-    assert [_frames(p) for p in (tmp_path / "gym").glob("*.mp4")] == [6]  # the reset's frame and 5 steps'
-    venv = VecVideoRecorder(DummyVecEnv([make]), str(tmp_path / "sb3"), lambda step: step == 0, video_length=3)
+    # SB3's recorder over the same env (its reset ends RecordVideo's first episode, which writes the video).
+    venv = VecVideoRecorder(DummyVecEnv([lambda: env]), str(tmp_path / "sb3"), lambda step: step == 0, video_length=3)
     venv.reset()
     for _ in range(3):
         venv.step([2])
     venv.close()
+    assert [_frames(p) for p in (tmp_path / "gym").glob("*.mp4")] == [6]  # the reset's frame and 5 steps'
     assert [_frames(p) for p in (tmp_path / "sb3").glob("*.mp4")] == [4]
     house = generate_house(scenes[0].house_seed, scenes[0].house_size)
     episodes = sample_objectnav_episodes(house, scenes[:1], 1, seed=0)

@@ -101,8 +101,8 @@ def test_a_variant_takes_a_json_file_as_its_content(tmp_path) -> None:
 
     path = tmp_path / "partial.json"
     path.write_text(json.dumps({"t_p": 40}))
-    by_file, by_content = HTPNearestPaper(path).config, HTPNearestPaper({"t_p": 40}).config
-    assert by_file == by_content and by_file.t_p == 40 and by_file.closeness == "cnn"
+    by_file = HTPNearestPaper(path).config
+    assert by_file == HTPConfig.from_dict({"preset": "nearest_paper", "t_p": 40}) and by_file.closeness == "cnn"
 
 
 # -- the high-level controller inside the agent, on synthetic frames ------------------------------------
