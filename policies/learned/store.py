@@ -1,9 +1,14 @@
 """Shipped checkpoints of the learned modules: small files in ``policies/learned/checkpoints/``, loaded by name.
 
-A checkpoint is a torch file of plain data (loaded with ``weights_only=True``): the format version, the model's
-name and class, its constructor arguments, the weights in float16, and its card (the command, data, steps and
-measured val quality that `mjhot train` wrote). A missing, corrupt or incompatible file is an error that names
-the file and the command that rebuilds it.
+A checkpoint is a torch file of plain data (loaded with ``weights_only=True``: nothing in it can run code,
+`policies.learned.safe`): the format version, the model's name and class, its constructor arguments, the
+weights in float16, its card (the command, data, steps and measured val quality that `mjhot train` wrote),
+and the digest of all of it (`policies.learned.safe.digest`: every tensor byte, the arguments and the card),
+checked on every load, as is that every weight is finite. A missing, corrupt, altered, non-finite, unsafe or
+incompatible file is an error that names the file and the command that rebuilds it.
+
+Format 2 added the digest; a format-1 file (none) is refused: ``python experiments/migrate_checkpoints.py``
+moved the shipped ones to format 2, their tensors unchanged.
 """
 
 from __future__ import annotations
@@ -11,14 +16,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import torch
 from torch import nn
 
+from policies.learned import safe
 from policies.learned.networks.actors import FlatActor, ObjectNavActor
 from policies.learned.networks.gcn import GCNQNet
 from policies.learned.networks.perception import AutoEncoder, ClosenessCNN, ExplorationCNN
 
-FORMAT = 1
+FORMAT = 2  # 2: the file records a digest of its content (1: none)
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
 MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "closeness": ClosenessCNN,
@@ -68,6 +73,12 @@ def pack(name: str, model: nn.Module, kwargs: dict[str, Any], card: dict[str, An
             continue
         first[key] = k
         state[k] = (v.half() if v.is_floating_point() else v).cpu()
+    bad = safe.non_finite(state)
+    if bad:
+        raise ValueError(
+            f"the {name} model's weights {bad[:3]} hold NaN or infinity (in float16): its training diverged, "
+            f"nothing to ship; train it again (`{rebuild_command(name)}`, --fresh)"
+        )
     return {
         "format": FORMAT,
         "name": name,
@@ -80,10 +91,8 @@ def pack(name: str, model: nn.Module, kwargs: dict[str, Any], card: dict[str, An
 
 
 def save(path: Path, packed: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(packed, tmp)
-    tmp.replace(path)
+    """Write ``packed`` atomically, with the digest of its content (`policies.learned.safe.save`)."""
+    safe.save(path, packed)
 
 
 def resolve(name: str, path: str | Path | None = None) -> Path:
@@ -97,22 +106,26 @@ def resolve(name: str, path: str | Path | None = None) -> Path:
 
 def load(name: str, path: str | Path | None = None) -> tuple[nn.Module, dict[str, Any]]:
     """The module ``name`` in eval mode on the CPU, and its card; ``path`` overrides the shipped file
-    (`resolve`: a path, or a bare stem in the package's checkpoints folder)."""
+    (`resolve`: a path, or a bare stem in the package's checkpoints folder). Refused, naming the file and the
+    command that rebuilds it: a file that is missing, unreadable, holds more than plain data, is not format
+    `FORMAT`, does not match its digest, holds non-finite weights or does not fit this code's class."""
     path = resolve(name, path)
     fix = f"rebuild it with `{rebuild_command(name)}`"
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint for the learned {name} module at {path}: {fix}")
-    try:
-        packed = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:  # torch raises several kinds for a truncated or foreign file
-        first = (str(e).splitlines() or [""])[0][:160]
-        raise ValueError(f"{path} is not a readable checkpoint ({type(e).__name__}: {first}): {fix}") from None
+    packed = safe.read_torch(path, fix)
     if not isinstance(packed, dict) or packed.get("format") != FORMAT or packed.get("name") != name:
         got = (packed.get("format"), packed.get("name")) if isinstance(packed, dict) else type(packed).__name__
-        raise ValueError(f"{path} is not a format-{FORMAT} {name} checkpoint (found {got}): {fix}")
+        if isinstance(packed, dict) and packed.get("format") == 1 and packed.get("name") == name:
+            fix = f"move it to format {FORMAT} with `python experiments/migrate_checkpoints.py {path}`, or {fix}"
+        raise safe.CorruptFileError(f"{path} is not a format-{FORMAT} {name} checkpoint (found {got}): {fix}")
+    safe.check_digest(path, packed, fix)
     cls = MODEL_CLASSES[name]
     if packed.get("class") != cls.__name__:
         raise ValueError(f"{path} holds a {packed.get('class')}, this code's {name} module is a {cls.__name__}: {fix}")
+    bad = safe.non_finite(packed["state_dict"])
+    if bad:
+        raise safe.CorruptFileError(f"{path}'s weights {bad[:3]} hold NaN or infinity: {fix}")
     try:
         model = cls(**packed["kwargs"])
         state = {k: v.float() if v.is_floating_point() else v for k, v in packed["state_dict"].items()}
@@ -121,4 +134,10 @@ def load(name: str, path: str | Path | None = None) -> tuple[nn.Module, dict[str
     except (RuntimeError, TypeError, KeyError) as e:
         raise ValueError(f"{path} does not fit this code's {cls.__name__} ({e}): {fix}") from None
     model.eval()
+    LOADED[str(path.resolve())] = packed[safe.DIGEST]
     return model, dict(packed.get("card", {}))
+
+
+# Every checkpoint `load` accepted in this process, by resolved path: its digest (what a training run that
+# loads checkpoints records, `policies.learned.training.base.Trainer.check_inputs`).
+LOADED: dict[str, str] = {}

@@ -60,7 +60,7 @@ def test_bad_checkpoints_name_the_file_and_the_fix(tmp_path) -> None:
     from policies.learned.networks.perception import ExplorationCNN
 
     store.save(tmp_path / "other.pt", store.pack("exploration", ExplorationCNN(64), {"resolution": 64}, {}))
-    with pytest.raises(ValueError, match="not a format-1 closeness checkpoint"):
+    with pytest.raises(ValueError, match="not a format-2 closeness checkpoint"):
         store.load("closeness", tmp_path / "other.pt")
     with pytest.raises(ValueError, match="unknown learned module"):
         store.checkpoint_path("resnet")
