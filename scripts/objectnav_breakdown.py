@@ -45,19 +45,20 @@ def load_policy(where: str):
     if not (run / "settings.json").exists():
         raise FileNotFoundError(f"{run}: no settings.json; give 'shipped', an exported .pt, or a run folder")
     settings = on.ObjectNavTrainSettings(**json.loads((run / "settings.json").read_text()))
-    cls = on.algorithm(settings)[0]
-    if (run / on.CHECKPOINT).exists():
-        return cls.load(run / on.CHECKPOINT, device="cpu"), settings, str(run / on.CHECKPOINT)
+    if (run / on.CHECKPOINT).exists():  # plain data with a digest (policies.learned.training.sb3.save_run)
+        from policies.learned.training.sb3 import saved_model
+
+        return saved_model(run / on.CHECKPOINT), settings, str(run / on.CHECKPOINT)
     weights = run / "imitation" / "policy.pt"
     if not weights.exists():
         raise FileNotFoundError(f"{run}: neither {on.CHECKPOINT} nor imitation/policy.pt; train it first")
-    import torch
+    from policies.learned.training.imitation import load_round_policy
 
     episodes = on._episodes(settings.val, 1, settings.seed + 1, houses=1)
     env = on.make_env(episodes[:1], settings, seed=0)
     model = on.make_ppo(env, settings)
     env.close()
-    model.policy.load_state_dict(torch.load(weights, map_location="cpu"))
+    model.policy.load_state_dict(load_round_policy(weights.parent))
     return model, settings, str(weights)
 
 

@@ -60,6 +60,7 @@ from policies.learned.frames import (
     true_view,
     write_shard,
 )
+from policies.learned.safe import read_npz
 
 AGENTS = ("htp", "random")
 FRONTIER_MIN_CELLS = 5  # HTPConfig.frontier_min_size: the frontiers HTP itself would consider
@@ -275,8 +276,8 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
     bar.close()
     total = 0
     for i in range(n):
-        with np.load(out / shard_name(ds.episodes[i].episode_id)) as z:
-            total += int(z["step"].shape[0])
+        path = out / shard_name(ds.episodes[i].episode_id)
+        total += int(read_npz(path, "delete it and run `mjhot collect` again", ["step"])["step"].shape[0])
     manifest = {
         "schema_version": SCHEMA_VERSION,
         "dataset": ds.name,

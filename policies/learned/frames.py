@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from policies.htp.perception import CLOSENESS_RANGE_M
+from policies.learned.safe import CorruptFileError, read_npz
 
 SCHEMA_VERSION = 1
 SHARD_GLOB = "frames-*.npz"
@@ -142,9 +143,21 @@ def write_shard(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None:
     tmp.replace(path)
 
 
+COLLECT_AGAIN = "delete it and run `mjhot collect` again"
+
+
 def read_meta(path: Path) -> dict:
-    with np.load(path, allow_pickle=False) as z:
-        return json.loads(str(z["meta"]))
+    return _meta_of(path, read_npz(path, COLLECT_AGAIN, ["meta"]))
+
+
+def _meta_of(path: Path, arrays: dict) -> dict:
+    try:
+        meta = json.loads(str(arrays["meta"]))
+    except (KeyError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path} is not a readable frames shard (its meta: {e}): {COLLECT_AGAIN}") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path} is not a readable frames shard (its meta is no JSON object): {COLLECT_AGAIN}")
+    return meta
 
 
 def _check_meta(path: Path, meta: dict) -> None:
@@ -176,16 +189,13 @@ def load_frames(folders: str | Path | Iterable[str | Path], keys: Sequence[str] 
     shape: tuple | None = None
     for folder in folders:
         for path in shard_paths(folder):
-            try:
-                z = np.load(path, allow_pickle=False)
-            except (OSError, ValueError) as e:
-                raise ValueError(
-                    f"{path} is not a readable frames shard ({e}): delete it and run `mjhot collect`"
-                ) from e
-            with z:
-                meta = json.loads(str(z["meta"]))
-                _check_meta(path, meta)
-                arrays = {k: z[k] for k in keys}  # each read once: an npz decompresses on every access
+            try:  # no pickled objects (`policies.learned.safe.read_npz`); each array read once
+                arrays = read_npz(path, COLLECT_AGAIN, ["meta", *keys])
+            except CorruptFileError as e:
+                raise CorruptFileError(str(e).replace("numpy archive", "frames shard", 1)) from None
+            meta = _meta_of(path, arrays)
+            _check_meta(path, meta)
+            arrays = {k: arrays[k] for k in keys}
             images = [a for k, a in arrays.items() if k in ("rgb", "depth", "mask")]
             this = (images[0].shape[1] if images else None, int(meta["k"]))
             if shape is None:

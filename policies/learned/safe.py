@@ -145,6 +145,11 @@ def non_finite(state: dict) -> list[str]:
     ]
 
 
+def _starts_like_a_pickle(path: Path) -> bool:
+    with open(path, "rb") as f:
+        return f.read(1) == b"\x80"  # a pickle's PROTO opcode (numpy reads any other non-archive bytes as one)
+
+
 def read_npz(path: str | Path, fix: str, keys: Any = None) -> dict[str, np.ndarray]:
     """The arrays ``keys`` (all where None) of numpy archive ``path``, read now, no object arrays
     (``allow_pickle=False``)."""
@@ -161,7 +166,7 @@ def read_npz(path: str | Path, fix: str, keys: Any = None) -> dict[str, np.ndarr
                 raise KeyError(f"no array {missing[0]!r}")
             return {k: z[k] for k in names}
     except ValueError as e:
-        if "allow_pickle" in str(e):
+        if "allow_pickle" in str(e) and ("Object arrays" in str(e) or _starts_like_a_pickle(path)):
             raise UnsafeFileError(
                 f"{path} holds pickled Python objects, and loading them could run code: refused; {fix}"
             ) from None

@@ -134,10 +134,16 @@ def load(name: str, path: str | Path | None = None) -> tuple[nn.Module, dict[str
     except (RuntimeError, TypeError, KeyError) as e:
         raise ValueError(f"{path} does not fit this code's {cls.__name__} ({e}): {fix}") from None
     model.eval()
-    LOADED[str(path.resolve())] = packed[safe.DIGEST]
+    LOADED.append((name, str(path.resolve()), packed[safe.DIGEST]))
     return model, dict(packed.get("card", {}))
 
 
-# Every checkpoint `load` accepted in this process, by resolved path: its digest (what a training run that
-# loads checkpoints records, `policies.learned.training.base.Trainer.check_inputs`).
-LOADED: dict[str, str] = {}
+def digest_of(name: str, path: str | Path | None = None) -> str:
+    """The digest checkpoint ``name`` (`resolve`) records of its content, checked (`load`)."""
+    load(name, path)
+    return LOADED[-1][2]
+
+
+# Every checkpoint `load` accepted in this process, in order: (module, resolved path, digest); what a training
+# run that loads checkpoints records (`policies.learned.training.base.Trainer.loaded_checkpoints`).
+LOADED: list[tuple[str, str, str]] = []

@@ -102,7 +102,8 @@ def policy_observation(spec: Baseline, obs: dict, space: spaces.Dict) -> dict[st
 
 class FlatAgent(AgentBase):
     """A flat baseline as an agent of the contract (`mjhot.agents`): the trained policy (an `FlatActor`
-    checkpoint of `policies.learned.store`, or a training run's ``checkpoint.zip``) fed the observations as
+    checkpoint of `policies.learned.store`, or a training run's ``checkpoint.pt``; never an SB3 ``.zip``,
+    which unpickles code) fed the observations as
     its training env gives them (`mjhot.gym.sb3_images` from the benchmark's camera, the hand and goal
     states, the previous action, the maps for OracleMap), the LSTM state carried through the episode. Actions
     are sampled from the policy with the agent's seeded generator, as the paper's habitat-baselines
@@ -115,9 +116,18 @@ class FlatAgent(AgentBase):
         self.spec = baseline(self.BASELINE)
         self.requires_privileged = self.spec.privileged
         if checkpoint is not None and str(checkpoint).endswith(".zip"):
-            from sb3_contrib import RecurrentPPO
+            from policies.learned.safe import UnsafeFileError
 
-            model = RecurrentPPO.load(checkpoint, device="cpu")
+            raise UnsafeFileError(
+                f"{checkpoint}: an SB3 .zip holds cloudpickled objects, whose loading could run code, and mjhot does "
+                f"not load one; give a training run's checkpoint.pt, or export the run (`mjhot train {self.BASELINE} "
+                "--export --checkpoint FILE.pt`)"
+            )
+        fix = f"train and export it again (`mjhot train {self.BASELINE} --export`)"
+        if checkpoint is not None and _is_run_checkpoint(checkpoint, fix):
+            from policies.learned.training.sb3 import saved_model
+
+            model = saved_model(checkpoint, fix)
             self.card = {"command": None, "steps": int(model.num_timesteps)}
             settings = Path(checkpoint).with_name("settings.json")  # the run folder's (policies.learned.training.base)
             if settings.exists():
@@ -152,6 +162,19 @@ class FlatAgent(AgentBase):
         )
         self.start[:] = False
         return action
+
+
+def _is_run_checkpoint(path: str | Path, fix: str) -> bool:
+    """Whether ``path`` is a training run's checkpoint (`policies.learned.training.sb3.save_run`, e.g. a run
+    folder's ``checkpoint.pt``), not an exported one (read as plain data, `policies.learned.safe`)."""
+    from policies.learned.safe import read_torch
+    from policies.learned.training.sb3 import RUN_KIND
+
+    path = Path(path)
+    if path.suffix != ".pt" or not path.exists():
+        return False
+    saved = read_torch(path, fix)
+    return isinstance(saved, dict) and saved.get("kind") == RUN_KIND
 
 
 class NoMapAgent(FlatAgent):

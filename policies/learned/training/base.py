@@ -6,8 +6,10 @@ A trainable module is a subclass of `Trainer` (listed by name in `policies.learn
 (`shippable`, `card_lines`). The base owns the rest, the same for every module:
 
 * the run folder (``--out``, default ``runs/train/NAME``): ``settings.json`` (a rerun resumes; a run with other
-  settings is refused unless ``--fresh``, which empties the folder first), the checkpoint (written through
-  the store's atomic `policies.learned.store.save`, or SB3's own file), ``runs.jsonl`` (each invocation's steps,
+  settings is refused unless ``--fresh``, which empties the folder first), ``inputs.json`` (what the settings
+  name, resolved to content: the digests of the datasets, frames and checkpoints the run reads, the resolved
+  config of a module it runs; a resume whose inputs differ is refused too, `Trainer.inputs`), the checkpoint
+  (plain data with a digest, written through `policies.learned.safe.save`), ``runs.jsonl`` (each invocation's steps,
   minutes, device and the code it started with, rewritten at every checkpoint), TensorBoard logs in ``tb/``;
 * seeding and torch's threads before the model is built (`seed`), ``--device`` (CUDA is checked), the time
   budget (``--max-minutes``: checkpoint and stop) and the progress bar;
@@ -42,6 +44,8 @@ from policies.learned.cards import checkpoint_text
 
 SETTINGS = "settings.json"
 RUNS = "runs.jsonl"
+INPUTS = "inputs.json"
+START_OVER = "use another --out, or --fresh to start over"
 
 
 # -- a run's files ---------------------------------------------------------------------------------------
@@ -49,6 +53,24 @@ def jsonl(path: Path) -> list[dict]:
     if not path.exists():
         return []
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def bytes_sha(paths: list[Path]) -> str:
+    """The sha256 (16 hex) of the files ``paths``, names and bytes, in order: their content, wherever they are."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(f"{Path(path).name}\0{Path(path).stat().st_size}\0".encode())
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()[:16]
+
+
+def dataset_sha(name: str) -> str:
+    """The content of episode dataset ``name`` (a shipped name or a file), as `bytes_sha`."""
+    from mjhot.episodes.dataset import resolve_dataset_path
+
+    return bytes_sha([resolve_dataset_path(name)])
 
 
 def same_run(settings: Any, other: dict, resumable: tuple[str, ...]) -> bool:
@@ -195,29 +217,69 @@ class Trainer:
         return self.fit()
 
     def open(self) -> None:
-        """The run folder: emptied with ``fresh``, refused when it holds a run with other settings, the
-        settings written; a CUDA device checked."""
+        """The run folder: emptied with ``fresh``, refused when it holds a run with other settings or other
+        inputs (`inputs`), the settings and inputs written; a CUDA device checked."""
         import torch
 
         self.out.mkdir(parents=True, exist_ok=True)
         saved = self.out / SETTINGS
+        resuming = False
         if self.fresh:
-            for name in (self.CHECKPOINT, RUNS, *self.RUN_FILES):
+            for name in (self.CHECKPOINT, RUNS, INPUTS, *self.RUN_FILES):
                 (self.out / name).unlink(missing_ok=True)
             for name in self.RUN_FOLDERS:
                 shutil.rmtree(self.out / name, ignore_errors=True)
         elif saved.exists() and any((self.out / n).exists() for n in (self.CHECKPOINT, *self.RESUME_FROM)):
+            resuming = True
             old = json.loads(saved.read_text())
             if not same_run(self.settings, old, self.RESUMABLE):
                 new = json.loads(json.dumps(asdict(self.settings)))
                 diff = {k: (old.get(k), v) for k, v in new.items() if old.get(k) != v and k not in self.RESUMABLE}
+                other = f"{self.out} holds a {self.name} run with other settings {diff} (old, new)"
+                raise ValueError(f"{other}: {START_OVER}")
+            if not (self.out / INPUTS).exists():
                 raise ValueError(
-                    f"{self.out} holds a {self.name} run with other settings {diff} (old, new): use another --out, "
-                    "or --fresh to start over"
+                    f"{self.out} holds a {self.name} run from before runs recorded their inputs ({INPUTS}): what it "
+                    f"trained on cannot be checked; {START_OVER}"
                 )
-        saved.write_text(json.dumps(asdict(self.settings), indent=2))
         if self.settings.device.startswith("cuda") and not torch.cuda.is_available():
             raise ValueError("--device cuda: torch sees no CUDA device here; use --device cpu")
+        if not resuming:
+            (self.out / INPUTS).unlink(missing_ok=True)
+        self.check_inputs(self.inputs())
+        saved.write_text(json.dumps(asdict(self.settings), indent=2))
+
+    def inputs(self) -> dict[str, Any]:
+        """What the run reads that its settings name but do not hold, resolved to content, by what it is
+        (e.g. ``"dataset train"``: the file's sha; ``"checkpoint init"``: the checkpoint's digest): recorded in
+        ``inputs.json`` when the run starts and compared when it resumes (`check_inputs`). None by default."""
+        return {}
+
+    def check_inputs(self, found: dict[str, Any]) -> None:
+        """Record ``found`` (`inputs`, or what the run loaded once set up, e.g. the checkpoints of the modules it
+        runs) in ``inputs.json``, refusing a resume whose inputs differ from what the run recorded, each
+        difference named."""
+        path = self.out / INPUTS
+        old = json.loads(path.read_text()) if path.exists() else {}
+        found = json.loads(json.dumps(found))
+        diff = [f"{k}: {old[k]} then, {v} now" for k, v in found.items() if k in old and old[k] != v]
+        if diff:
+            other = f"{self.out} holds a {self.name} run made with other inputs ({'; '.join(diff)})"
+            raise ValueError(f"{other}: {START_OVER}")
+        if any(k not in old for k in found):
+            path.write_text(json.dumps({**old, **found}, indent=2) + "\n")
+
+    def loaded_checkpoints(self, since: int = 0) -> dict[str, str]:
+        """The checkpoints this process loaded through the store since its ``since``-th load
+        (`policies.learned.store.LOADED`), as `check_inputs` records them: ``"checkpoint NAME"`` -> digest."""
+        from policies.learned.store import LOADED
+
+        out: dict[str, list[str]] = {}
+        for name, _, digest in LOADED[since:]:
+            out.setdefault(f"checkpoint {name}", [])
+            if digest not in out[f"checkpoint {name}"]:
+                out[f"checkpoint {name}"].append(digest)
+        return {k: ", ".join(sorted(v)) for k, v in out.items()}
 
     def seed(self) -> None:
         """Seed torch and set its threads (`threads`) before the model is built."""
@@ -250,10 +312,12 @@ class Trainer:
 
         save(self.checkpoint, state)
 
-    def load_checkpoint(self, weights_only: bool = True) -> dict:
-        import torch
+    def load_checkpoint(self) -> dict:
+        """The run's checkpoint, as plain data checked against its digest (`policies.learned.safe.load`)."""
+        from policies.learned.safe import load
 
-        return torch.load(self.checkpoint, map_location=self.settings.device, weights_only=weights_only)
+        fix = "start the run over with --fresh (or use another --out)"
+        return load(self.checkpoint, fix, map_location=self.settings.device, what="training checkpoint")
 
     def tensorboard(self):
         from torch.utils.tensorboard import SummaryWriter

@@ -32,7 +32,7 @@ from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.training.base import Trainer, card_machine, jsonl, spread_episodes
+from policies.learned.training.base import Trainer, card_machine, dataset_sha, jsonl, spread_episodes
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
 from policies.learned.training.sb3 import make_model as sb3_model
 from policies.learned.training.sb3 import vec_env as sb3_vec_env
@@ -206,6 +206,9 @@ class FlatTrainer(SB3Trainer):
 
         return RecurrentPPO
 
+    def inputs(self) -> dict[str, Any]:
+        return {"dataset train": dataset_sha(self.settings.train), "dataset val": dataset_sha(self.settings.val)}
+
     def prepare(self) -> None:
         self.val_eps = val_episodes(self.settings)
 
@@ -214,6 +217,21 @@ class FlatTrainer(SB3Trainer):
 
     def new_model(self, env):
         return make_model(env, self.settings, tensorboard_log=str(self.tb_dir))
+
+    bare_model = new_model
+
+    def actor_spec(self, model) -> tuple[type, dict[str, Any]]:
+        from policies.learned.baselines.specs import OCCUPANCY
+        from policies.learned.networks.actors import FlatActor
+
+        space = model.observation_space
+        return FlatActor, {
+            "baseline": self.settings.baseline,
+            "k": int(space["goal_state"].shape[0]),
+            "resolution": int(space["robot/rgb"].shape[-1]) if "robot/rgb" in space.spaces else 0,
+            "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
+            "lstm_hidden": self.settings.lstm_hidden,
+        }
 
     def evaluate(self, model) -> dict:
         return evaluate_model(model, self.val_eps, self.settings)
@@ -226,21 +244,14 @@ class FlatTrainer(SB3Trainer):
         the run's val episodes (actions sampled, as the agent acts) for its card."""
         import torch
 
-        from policies.learned.baselines.specs import OCCUPANCY
-        from policies.learned.networks.actors import FlatActor, recurrent_step
+        from policies.learned.networks.actors import recurrent_step
         from policies.learned.store import pack
 
         out, run = self.out, self.settings
         model = self.finished_model()
         space = model.observation_space
-        kwargs = {
-            "baseline": run.baseline,
-            "k": int(space["goal_state"].shape[0]),
-            "resolution": int(space["robot/rgb"].shape[-1]) if "robot/rgb" in space.spaces else 0,
-            "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
-            "lstm_hidden": run.lstm_hidden,
-        }
-        actor, shipped = shipped_actor(FlatActor, kwargs, model)
+        cls, kwargs = self.actor_spec(model)
+        actor, shipped = shipped_actor(cls, kwargs, model)
         val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
         val_eps = val_episodes(run)
         shipped_val = {"steps": int(model.num_timesteps), **evaluate_model(shipped, val_eps, run)}

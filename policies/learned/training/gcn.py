@@ -53,7 +53,15 @@ from policies.htp.fsm import Kind
 from policies.htp.graph import TopoGraph
 from policies.learned.cards import code_text, plot_curves
 from policies.learned.frames import true_view
-from policies.learned.training.base import Trainer, card_machine, jsonl, minutes, runs_code, spread_episodes
+from policies.learned.training.base import (
+    Trainer,
+    card_machine,
+    dataset_sha,
+    jsonl,
+    minutes,
+    runs_code,
+    spread_episodes,
+)
 
 # What HTP runs besides its scorer while the GCN learns: HTP-GCN's modules, or the colour agent's.
 COMPOSITIONS: dict[str, dict] = {"paper": {"preset": "gcn"}, "colour": {}}
@@ -248,6 +256,18 @@ class GCNTrainer(Trainer):
     def threads(self) -> int:
         return 1  # the actor steps one env; its networks run a frame at a time
 
+    def inputs(self) -> dict:
+        """The datasets' content and the actor's HTP configuration, resolved (presets expanded); the checkpoints
+        its modules load are recorded once it is built (`fit`)."""
+        from policies.htp.config import HTPConfig
+
+        s = self.settings
+        return {
+            "dataset train": dataset_sha(s.dataset),
+            "dataset val": dataset_sha(s.val),
+            "htp config": HTPConfig.from_dict(s.agent_config()).to_dict(),
+        }
+
     def fit(self) -> dict:
         """Q-learning in HTP (module docstring), resumed from the checkpoint; the summary."""
         import torch
@@ -258,7 +278,11 @@ class GCNTrainer(Trainer):
         ds = load_dataset(settings.dataset)
         if ds.split == "test":
             raise ValueError(f"{settings.dataset} is a test-split dataset: train on train houses only")
+        from policies.learned.store import LOADED
+
+        since = len(LOADED)
         agent = HTPAgent(settings.agent_config(), seed=settings.seed)
+        self.check_inputs(self.loaded_checkpoints(since))  # the checkpoints of HTP's learned modules
         feature_dim = int(agent.encoder.dim)
         net_kwargs = _net_kwargs(settings, feature_dim, agent.config.directions)
         online = GCNQNet(**net_kwargs).to(settings.device)

@@ -33,7 +33,7 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -329,15 +329,27 @@ def _save_round(folder: Path, i: int, data: dict) -> None:
 
 
 def _load_round(folder: Path, i: int) -> dict:
-    with np.load(folder / f"round_{i}.npz") as z:
-        return {
-            "expert": z["expert"],
-            "returns": z["returns"],
-            # Rounds saved before the recurrent fit (no stream layout) serve a feed-forward fit alone.
-            "start": z["start"] if "start" in z.files else np.zeros(len(z["expert"]), dtype=bool),
-            "envs": int(z["envs"]) if "envs" in z.files else 1,
-            "obs": {k[4:]: z[k] for k in z.files if k.startswith("obs:")},
-        }
+    from policies.learned.safe import read_npz
+
+    z = read_npz(folder / f"round_{i}.npz", "start the run over with --fresh")  # no pickled objects
+    return {
+        "expert": z["expert"],
+        "returns": z["returns"],
+        # Rounds saved before the recurrent fit (no stream layout) serve a feed-forward fit alone.
+        "start": z["start"] if "start" in z else np.zeros(len(z["expert"]), dtype=bool),
+        "envs": int(z["envs"]) if "envs" in z else 1,
+        "obs": {k[4:]: v for k, v in z.items() if k.startswith("obs:")},
+    }
+
+
+def load_round_policy(folder: Path, device: Any = "cpu") -> dict:
+    """The policy's state dict after the last finished round (``policy.pt``), as plain data (weights only)."""
+    from policies.learned.safe import read_torch
+
+    state = read_torch(Path(folder) / "policy.pt", "start the run over with --fresh", device, "round's policy")
+    if not isinstance(state, dict):
+        raise ValueError(f"{Path(folder) / 'policy.pt'} is no state dict: start the run over with --fresh")
+    return state
 
 
 def _concat(parts: list[dict]) -> dict:
@@ -385,7 +397,7 @@ def imitate(
     folder.mkdir(parents=True, exist_ok=True)
     done = rows(out)
     if done:
-        model.policy.load_state_dict(torch.load(folder / "policy.pt", map_location=model.policy.device))
+        model.policy.load_state_dict(load_round_policy(folder, model.policy.device))
     sizes = _round_frames(settings)
     parts = [_load_round(folder, i) for i in range(len(done))]
     for i in range(len(done), settings.rounds):

@@ -14,7 +14,7 @@ With ``--imitation-frames N``, PPO starts from a policy that first imitated a pr
 (DAgger, `policies.learned.training.imitation`) for N env steps on the same train episodes and workers; with
 ``--steps 0`` as well, the last DAgger round is the result.
 
-The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``checkpoint.zip`` (written every
+The run folder (default ``runs/train/objectnav``) holds ``settings.json``, ``checkpoint.pt`` (written every
 ``--checkpoint-every`` steps, on ``--max-minutes`` and at the end), TensorBoard logs (``tb/``) and
 ``val.jsonl`` (success, SPL and steps on the val episodes after every ``--eval-every`` steps, and at the
 end). Rerunning the command resumes from the checkpoint (a larger ``--steps`` continues); other settings are
@@ -49,7 +49,7 @@ from mjhot.gym import DmEnvToGym, _objectnav_info
 from mjhot.robot import CameraConfig
 from mjhot.tasks.objectnav import STARTS, ObjectNavConfig, make_objectnav_env, objectnav_episodes
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.training.base import file_sha, jsonl
+from policies.learned.training.base import dataset_sha, file_sha, jsonl
 from policies.learned.training.imitation import ExpertLabels, ImitationSettings, imitate
 from policies.learned.training.imitation import rows as imitation_rows
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, make_model, shipped_actor
@@ -418,6 +418,16 @@ class ObjectNavTrainer(SB3Trainer):
     def algorithm(self) -> type:
         return algorithm(self.settings)[0]
 
+    def inputs(self) -> dict:
+        """The datasets' content, and the ``--init`` checkpoint's digest (`policies.learned.store.digest_of`)."""
+        from policies.learned.store import digest_of
+
+        s = self.settings
+        found = {"dataset train": dataset_sha(s.train), "dataset val": dataset_sha(s.val)}
+        if s.init:
+            found["checkpoint init"] = digest_of("objectnav", None if s.init == "shipped" else Path(s.init))
+        return found
+
     def prepare(self) -> None:
         s = self.settings
         self.train_eps = _episodes(s.train, s.per_house, s.seed, s.houses, s.starts)
@@ -433,6 +443,21 @@ class ObjectNavTrainer(SB3Trainer):
         if self.settings.imitation_frames:
             self.imitate(model, env)
         return model
+
+    def bare_model(self, env):
+        return make_ppo(env, self.settings, tensorboard_log=str(self.tb_dir))
+
+    def actor_spec(self, model) -> tuple[type, dict]:
+        from policies.learned.networks.actors import PREVIOUS_ACTION, ObjectNavActor
+
+        space = model.observation_space
+        return ObjectNavActor, {
+            "resolution": int(space["robot/rgb"].shape[-1]),
+            "objects": int(space["objectgoal"].shape[0]),
+            "actions": int(model.action_space.n),
+            "previous_action": PREVIOUS_ACTION in space.spaces,
+            "lstm_hidden": int(self.settings.lstm_hidden),
+        }
 
     def imitate(self, model, env) -> list:
         """The DAgger rounds before PPO (`policies.learned.training.imitation`), each validated on the val
@@ -466,20 +491,13 @@ class ObjectNavTrainer(SB3Trainer):
         (sampled actions, from both kinds of val starts, and the most probable action) for its card."""
         import torch
 
-        from policies.learned.networks.actors import PREVIOUS_ACTION, ObjectNavActor
+        from policies.learned.networks.actors import PREVIOUS_ACTION
         from policies.learned.store import pack
 
         out, run = self.out, self.settings
         model = self.finished_model()
-        space = model.observation_space
-        kwargs = {
-            "resolution": int(space["robot/rgb"].shape[-1]),
-            "objects": int(space["objectgoal"].shape[0]),
-            "actions": int(model.action_space.n),
-            "previous_action": PREVIOUS_ACTION in space.spaces,
-            "lstm_hidden": int(run.lstm_hidden),
-        }
-        actor, shipped = shipped_actor(ObjectNavActor, kwargs, model)
+        cls, kwargs = self.actor_spec(model)
+        actor, shipped = shipped_actor(cls, kwargs, model)
         val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
         # The shipped weights as HTP runs them (sampled actions), on the same val episodes as the curve's rows.
         val_eps = val_episodes(run)

@@ -33,8 +33,8 @@ import numpy as np
 from mjhot.bench.common import machine_info
 from policies.htp.closeness import calibrate
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.frames import FrameSet, load_frames, network_input
-from policies.learned.training.base import Trainer, card_machine, file_sha, jsonl, runs_code
+from policies.learned.frames import FrameSet, load_frames, network_input, shard_paths
+from policies.learned.training.base import Trainer, bytes_sha, card_machine, file_sha, jsonl, runs_code
 from policies.learned.training.calibration import DISCOVER_THRESHOLD, PICK_THRESHOLD, fit_calibration
 
 AE_TARGET_WEIGHT = 2.0  # lambda of appendix B.3's weighted MSE, on object pixels
@@ -232,6 +232,13 @@ class PerceptionTrainer(Trainer):
     def finish_card(self, model, frames: FrameSet, card: dict, torch) -> None:
         """What the module adds to its card once the run is finished (on the CPU, in eval mode)."""
 
+    def inputs(self) -> dict[str, Any]:
+        """The frames' content (every shard's bytes) of ``--data`` and ``--val``."""
+        return {
+            "frames data": bytes_sha([p for folder in self.settings.data for p in shard_paths(folder)]),
+            "frames val": bytes_sha([p for folder in self.settings.val for p in shard_paths(folder)]),
+        }
+
     # -- the loop -----------------------------------------------------------------------------------------
     def fit(self) -> dict:
         """Epochs over the train frames, the val figures after each, a checkpoint after each and on time-out."""
@@ -255,7 +262,7 @@ class PerceptionTrainer(Trainer):
         epoch, step, history = 0, 0, []
         rng = np.random.default_rng(settings.seed)
         if self.resuming():
-            ckpt = self.load_checkpoint(weights_only=False)
+            ckpt = self.load_checkpoint()
             model.load_state_dict(ckpt["model"])
             opt.load_state_dict(ckpt["optimizer"])
             epoch, step, history = ckpt["epoch"], ckpt["step"], ckpt["history"]
@@ -373,12 +380,14 @@ class PerceptionTrainer(Trainer):
     # -- shipping -----------------------------------------------------------------------------------------
     def shippable(self, command: str) -> dict:
         """The run's ``model.pt`` (packed when its epochs finished), its card naming ``command``."""
-        import torch
+        from policies.learned.safe import read_torch
+        from policies.learned.store import load
 
         src = self.out / "model.pt"
         if not src.exists():
             raise FileNotFoundError(f"{src} is missing: the run has not finished its epochs (run the command again)")
-        packed = torch.load(src, map_location="cpu", weights_only=True)
+        load(self.name, src)  # checked: format, digest, finite weights
+        packed = read_torch(src, "start the run over with --fresh")
         packed["card"]["command"] = command
         return packed
 

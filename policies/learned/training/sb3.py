@@ -4,9 +4,13 @@ side work during learning (progress bar, periodic checkpoints and val rows, the 
 once per rollout, torch's threads by phase). `policies.learned.training.objectnav` (PPO) and
 `policies.learned.training.flat` (RecurrentPPO) are its subclasses.
 
-Their run folder holds, besides the base's files, ``checkpoint.zip`` (SB3's), ``train.jsonl`` (per rollout:
-steps, mean return, length and success of SB3's last 100 episodes) and ``val.jsonl`` (one row per
-evaluation). `SB3Trainer.finished_model` and `shipped_actor` are the first steps of every ``--export``.
+Their run folder holds, besides the base's files, ``checkpoint.pt`` (`save_run`: the policy's and its
+optimiser's state dicts, SB3's counters and episode window, and how the shipped actor rebuilds the policy; plain
+data with a digest, `policies.learned.safe`: SB3's own ``.zip`` holds cloudpickled objects, whose loading could
+run code, and is neither written nor read), ``train.jsonl`` (per rollout: steps, mean return, length and
+success of SB3's last 100 episodes) and ``val.jsonl`` (one row per evaluation). A resume builds the model
+afresh from the settings, as SB3's own load does, and puts the saved state back (`restore_run`).
+`SB3Trainer.finished_model` and `shipped_actor` are the first steps of every ``--export``.
 """
 
 from __future__ import annotations
@@ -14,13 +18,15 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections import deque
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
+from policies.learned import safe
 from policies.learned.training.base import Trainer, card_machine, cores, jsonl, minutes, runs_code, usable_cores
 
 
@@ -95,6 +101,102 @@ def make_model(cls, policy: str, env, settings: Any, tensorboard_log: str | None
     )
 
 
+RUN_FORMAT = 1
+RUN_KIND = "sb3-run"
+LEGACY_CHECKPOINT = "checkpoint.zip"  # SB3's own file, written by runs before `save_run`
+
+
+def save_run(path: Path, model, actor: tuple[type, dict[str, Any]]) -> None:
+    """An SB3 model's training state as plain data (`policies.learned.safe.save`): the policy and its
+    optimiser, the step and update counters, the episode window the training curve averages, and the actor
+    class and arguments that rebuild the policy without SB3's pickled spaces."""
+    import torch
+
+    infos = list(model.ep_info_buffer or [])
+    keys = list(infos[0]) if infos else []
+    if any(list(e) != keys for e in infos):
+        raise ValueError("the episode infos do not share their keys")
+    columns = {k: torch.from_numpy(np.asarray([e[k] for e in infos])) for k in keys}
+    safe.save(
+        path,
+        {
+            "format": RUN_FORMAT,
+            "kind": RUN_KIND,
+            "algorithm": type(model).__name__,
+            "policy": model.policy.state_dict(),
+            "optimizer": model.policy.optimizer.state_dict(),
+            "num_timesteps": int(model.num_timesteps),
+            "n_updates": int(model._n_updates),
+            "episode_infos": {"keys": keys, "columns": columns},
+            "successes": [bool(x) for x in (model.ep_success_buffer or [])],
+            "actor": {"class": actor[0].__name__, "kwargs": actor[1]},
+        },
+    )
+
+
+def read_run(path: str | Path, fix: str = "start the run over with --fresh", map_location: Any = "cpu") -> dict:
+    """A checkpoint `save_run` wrote, checked (its digest, its kind); ``fix`` ends every error."""
+    saved = safe.load(path, fix, map_location, what="training checkpoint")
+    if saved.get("kind") != RUN_KIND or saved.get("format") != RUN_FORMAT:
+        got = (saved.get("kind"), saved.get("format"))
+        raise safe.CorruptFileError(f"{path} is not a format-{RUN_FORMAT} SB3 training checkpoint (found {got}): {fix}")
+    return saved
+
+
+def restore_run(model, saved: dict) -> None:
+    """Put a `read_run` checkpoint's state into ``model``, built afresh from the run's settings (SB3's own load
+    rebuilds it so too, seeding it from the settings' seed, and resets the env before learning)."""
+    if type(model).__name__ != saved["algorithm"]:
+        raise ValueError(f"the checkpoint is a {saved['algorithm']} run's, this run trains a {type(model).__name__}")
+    model.policy.load_state_dict(saved["policy"])
+    model.policy.optimizer.load_state_dict(saved["optimizer"])
+    model.num_timesteps = int(saved["num_timesteps"])
+    model._n_updates = int(saved["n_updates"])
+    infos, window = saved["episode_infos"], model._stats_window_size
+    columns = [infos["columns"][k].numpy() for k in infos["keys"]]
+    rows = [dict(zip(infos["keys"], values, strict=True)) for values in zip(*columns, strict=True)]
+    model.ep_info_buffer = deque(rows, maxlen=window)
+    model.ep_success_buffer = deque(saved["successes"], maxlen=window)
+
+
+@dataclass
+class SavedModel:
+    """What an export reads of a finished run (an SB3 model's attributes of the same names): the policy
+    (an actor's, float32, eval mode), its spaces, its steps, and the actor it belongs to."""
+
+    actor: Any
+    num_timesteps: int
+
+    @property
+    def policy(self):
+        return self.actor.policy
+
+    @property
+    def observation_space(self):
+        return self.actor.policy.observation_space
+
+    @property
+    def action_space(self):
+        return self.actor.policy.action_space
+
+
+def saved_model(path: str | Path, fix: str = "start the run over with --fresh") -> SavedModel:
+    """The policy of a `save_run` checkpoint as its actor rebuilds it (`policies.learned.networks.actors`)."""
+    from policies.learned.networks import actors
+
+    saved = read_run(path, fix)
+    spec = saved["actor"]
+    classes = {"FlatActor": actors.FlatActor, "ObjectNavActor": actors.ObjectNavActor}
+    if spec.get("class") not in classes:
+        raise safe.CorruptFileError(f"{path} names no actor this code has ({spec.get('class')!r}): {fix}")
+    actor = classes[spec["class"]](**spec["kwargs"])
+    try:
+        actor.policy.load_state_dict(saved["policy"])
+    except RuntimeError as e:
+        raise ValueError(f"{path} does not fit this code's {spec['class']} ({safe.first_line(e)}): {fix}") from None
+    return SavedModel(actor.eval(), int(saved["num_timesteps"]))
+
+
 def shipped_actor(cls, kwargs: dict[str, Any], model) -> tuple[Any, Any]:
     """The run's policy rebuilt as ``cls(**kwargs)`` (an actor of `policies.learned.networks.actors` with a
     ``policy`` and an ``observation_space``), and a copy with its weights rounded to float16 as the package
@@ -143,7 +245,7 @@ def side_callback(trainer: SB3Trainer, on_checkpoint: Callable[[int], None] = la
             t = self.model.num_timesteps
             self.bar.update(t - self.bar.n)
             if t - self.last_ckpt >= settings.checkpoint_every:
-                self.model.save(trainer.checkpoint)
+                trainer.save_model(self.model)
                 on_checkpoint(t)
                 self.last_ckpt = t
             if t - self.last_eval >= settings.eval_every:
@@ -210,8 +312,7 @@ class SB3Trainer(Trainer):
     SB3 seeds the model from the settings' seed when it builds it, and the threads follow its phases
     (`phase_threads`): the base's `seed` is not run."""
 
-    CHECKPOINT = "checkpoint.zip"
-    RUN_FILES = ("val.jsonl", "train.jsonl", "imitation.jsonl")
+    RUN_FILES = ("val.jsonl", "train.jsonl", "imitation.jsonl", LEGACY_CHECKPOINT)
     RUN_FOLDERS = ("imitation",)  # policies.learned.training.imitation's rounds
     RESUME_FROM = ("imitation.jsonl",)
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
@@ -231,6 +332,43 @@ class SB3Trainer(Trainer):
 
     def new_model(self, env):
         raise NotImplementedError
+
+    def bare_model(self, env):
+        """The model a resume puts its checkpoint into: SB3's fresh one of the settings (no warm start)."""
+        raise NotImplementedError
+
+    def actor_spec(self, model) -> tuple[type, dict[str, Any]]:
+        """The shipped actor class of ``model``'s policy and its constructor arguments."""
+        raise NotImplementedError
+
+    def open(self) -> None:
+        legacy = self.out / LEGACY_CHECKPOINT
+        if legacy.exists() and not self.fresh:
+            raise safe.UnsafeFileError(
+                f"{legacy} is an SB3 checkpoint, which holds cloudpickled objects whose loading could run code: "
+                "mjhot no longer loads it; start the run over with --fresh (or use another --out)"
+            )
+        super().open()
+
+    def save_model(self, model) -> None:
+        """The run's checkpoint (`save_run`), the actor's spaces checked against the model's once."""
+        spec = self.actor_spec(model)
+        if not getattr(self, "_actor_checked", False):
+            import torch
+
+            with torch.random.fork_rng(devices=[]):  # building the actor must not move the training's RNG
+                actor = spec[0](**spec[1])
+            if actor.observation_space != model.observation_space:
+                space = model.observation_space
+                raise ValueError(f"the run's observation space {space} is not the one {spec[0].__name__} rebuilds")
+            self._actor_checked = True
+        save_run(self.checkpoint, model, spec)
+
+    def load_model(self, env):
+        """The run's model from its checkpoint, on ``env``, ready to learn on."""
+        model = self.bare_model(env)
+        restore_run(model, read_run(self.checkpoint, map_location=self.settings.device))
+        return model
 
     def before_learn(self, model, env) -> None:
         """After the model is built or loaded, before ``model.learn``."""
@@ -256,7 +394,7 @@ class SB3Trainer(Trainer):
         env = self.vec_env()
         try:
             if self.resuming():
-                model = self.algorithm().load(self.checkpoint, env=env, device=self.settings.device)
+                model = self.load_model(env)
             else:
                 model = self.new_model(env)
             self.before_learn(model, env)
@@ -288,7 +426,7 @@ class SB3Trainer(Trainer):
         callback = CallbackList([side_callback(self, on_checkpoint=log), phase_threads()])
         if start < steps:
             model.learn(steps - start, callback=callback, reset_num_timesteps=False, tb_log_name=self.TB_LOG_NAME)
-        model.save(self.checkpoint)
+        self.save_model(model)
         finished = int(model.num_timesteps) >= steps
         last = last_val(self.out)
         if finished and (last is None or last["steps"] != int(model.num_timesteps)):
@@ -315,12 +453,12 @@ class SB3Trainer(Trainer):
             "machine": card_machine(),
         }
 
-    def finished_model(self):
-        """The finished run's model (on the CPU), or an error saying what to run first: no run there, steps
-        left to train, no val figures for the card."""
+    def finished_model(self) -> SavedModel:
+        """The finished run's policy (`saved_model`, on the CPU), or an error saying what to run first: no run
+        there, steps left to train, no val figures for the card."""
         if not self.checkpoint.exists():
             raise FileNotFoundError(f"{self.out} holds no {self.name} run ({self.CHECKPOINT}): train it first")
-        model = self.algorithm().load(self.checkpoint, device="cpu")
+        model = saved_model(self.checkpoint)
         steps = int(self.settings.steps)
         if int(model.num_timesteps) < steps:
             raise ValueError(

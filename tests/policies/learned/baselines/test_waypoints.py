@@ -59,9 +59,9 @@ def test_a_step_drives_at_most_t_k_env_steps_and_acts_on_arrival() -> None:
 
 
 def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
-    from sb3_contrib import RecurrentPPO
-
+    from policies.learned.networks.actors import recurrent_step
     from policies.learned.training import flat as ft
+    from policies.learned.training.sb3 import read_run, saved_model
 
     tiny = ft.FlatTrainSettings(
         baseline="oraclemap-waypoints",
@@ -76,13 +76,13 @@ def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
     )
     first = ft.OracleMapWaypointsTrainer(tiny, tmp_path).train(progress=False)
     assert first["finished"] and first["steps"] == 32 and first["val"]["mean_steps"] <= 40
-    before = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
+    before = read_run(tmp_path / "checkpoint.pt")["policy"]
     assert ft.OracleMapWaypointsTrainer(replace(tiny, steps=48), tmp_path).train(progress=False)["steps_this_run"] == 16
-    model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
+    model = saved_model(tmp_path / "checkpoint.pt")
     assert any(not torch.equal(before[k], v) for k, v in model.policy.state_dict().items())
     assert model.action_space.n == 200
 
-    agent = wp.OracleMapWaypointsAgent(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
+    agent = wp.OracleMapWaypointsAgent(checkpoint=str(tmp_path / "checkpoint.pt"), deterministic=True)
     assert agent.requires_privileged and agent.driver.t_k == tiny.t_k
     env = ft.make_env(tiny, "val_mini", seed=0)
     try:
@@ -91,7 +91,7 @@ def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
         agent.reset()
         state, start = None, np.ones((1,), dtype=bool)
         for _ in range(4):  # each waypoint the model picks, the agent drives the same env steps
-            want, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+            want, state = recurrent_step(model.policy, obs, state, start)  # the most probable waypoint
             start[:] = False
             ts = env._last
             env.driver.begin(int(want), ts)
@@ -113,7 +113,7 @@ def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
         "val_mini",
         tmp_path / "eval",
         episodes=1,
-        agent_kwargs={"checkpoint": str(tmp_path / "checkpoint.zip")},
+        agent_kwargs={"checkpoint": str(tmp_path / "checkpoint.pt")},
         config=LongHOTConfig(max_steps=20, visuals="flat"),
         progress=False,
     )

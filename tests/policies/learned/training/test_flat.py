@@ -13,6 +13,7 @@ from policies.learned import store
 from policies.learned.baselines.flat import NoMapAgent, OracleMapOccAgent, OracleMapOccObjAgent
 from policies.learned.baselines.specs import BASELINES
 from policies.learned.training import flat as ft
+from policies.learned.training.sb3 import read_run
 
 
 def train(settings: ft.FlatTrainSettings, out) -> dict:
@@ -27,18 +28,17 @@ TINY = dict(
 def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None:
     """OracleMap (Occ+Obj), the largest encoder: RecurrentPPO trains from the command, resumes, the weights
     move, and the checkpoint as an agent acts as the trained model does on the training env's observations."""
-    from sb3_contrib import RecurrentPPO
-
     assert set(ft.FlatTrainer.BY_NAME) == set(BASELINES)  # a trainer each
     tiny = ft.FlatTrainSettings(baseline="oraclemap-occobj", **TINY)
     first = train(tiny, tmp_path)
     assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == 1
     assert 0.0 <= first["val"]["progress"] <= 1.0 and first["val"]["mean_steps"] <= 30
-    at_64 = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
+    at_64 = read_run(tmp_path / "checkpoint.pt")["policy"]
     more = train(replace(tiny, steps=96), tmp_path)
     assert more["steps"] == 96 and more["steps_this_run"] == 32  # resumed, not restarted
     assert [r["steps"] for r in ft.jsonl(tmp_path / "val.jsonl")] == [64, 96]
-    model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
+    model, env = _model(replace(tiny, steps=96), tmp_path)
+    assert model.num_timesteps == 96
     assert any(not torch.equal(at_64[k], v) for k, v in model.policy.state_dict().items())
     with pytest.raises(ValueError, match="other settings"):
         train(replace(tiny, lr=1e-3), tmp_path)
@@ -80,20 +80,28 @@ def test_the_training_command_resumes_and_a_checkpoint_reloads(tmp_path) -> None
 
     # The agent's most probable action is SB3's deterministic one, step after step (the LSTM state carried
     # alike); sampled, two agents seeded alike act alike, and a different seed acts otherwise somewhere.
-    agent = OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
-    sampled = [OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.zip"), seed=s) for s in (3, 3, 4)]
-    wanted, (argmax, *acted) = _replay(model, tiny, [agent, *sampled], 12)
+    agent = OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.pt"), deterministic=True)
+    sampled = [OracleMapOccObjAgent(checkpoint=str(tmp_path / "checkpoint.pt"), seed=s) for s in (3, 3, 4)]
+    wanted, (argmax, *acted) = _replay(model, env, [agent, *sampled], 12)
     assert argmax == wanted
     assert acted[0] == acted[1] and acted[0] != acted[2]
     assert all(0 <= a < 5 for a in acted[2])
 
 
-def _replay(model, settings, agents: list, steps: int) -> tuple[list[int], list[list[int]]]:
-    """The trained ``model``'s most probable actions on the val env for ``steps`` steps (its LSTM state
+def _model(settings, out):
+    """The run's model restored from its checkpoint onto one val env (`SB3Trainer.load_model`), and the env."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    env = DummyVecEnv([lambda: ft.make_env(settings, "val_mini", seed=0)])
+    return ft.FlatTrainer.BY_NAME[settings.baseline](settings, out).load_model(env), env
+
+
+def _replay(model, vec_env, agents: list, steps: int) -> tuple[list[int], list[list[int]]]:
+    """The trained ``model``'s most probable actions on its val env for ``steps`` steps (its LSTM state
     carried), and what each of ``agents`` chose from the same time steps."""
     wanted: list[int] = []
     acted: list[list[int]] = [[] for _ in agents]
-    env = ft.make_env(settings, "val_mini", seed=0)
+    env = vec_env.envs[0]
     try:
         obs, _ = env.reset()
         state, start = None, np.ones((1,), dtype=bool)
@@ -105,7 +113,7 @@ def _replay(model, settings, agents: list, steps: int) -> tuple[list[int], list[
                 row.append(a(env.unwrapped._last))
             obs, *_ = env.step(int(want))
     finally:
-        env.close()
+        vec_env.close()
     return wanted, acted
 
 
@@ -114,16 +122,14 @@ def _replay(model, settings, agents: list, steps: int) -> tuple[list[int], list[
 def test_the_other_image_baselines_train_and_reload(tmp_path, name: str) -> None:
     """NoMap and OracleMap (Occ), each trained a rollout from its command: the weights move, and the saved
     checkpoint as its agent takes the trained model's most probable actions."""
-    from sb3_contrib import RecurrentPPO
-
     tiny = ft.FlatTrainSettings(baseline=name, **{**TINY, "steps": 32})
     assert train(tiny, tmp_path)["steps"] == 32
-    before = {k: v.clone() for k, v in RecurrentPPO.load(tmp_path / "checkpoint.zip").policy.state_dict().items()}
+    before = read_run(tmp_path / "checkpoint.pt")["policy"]
     assert train(replace(tiny, steps=64), tmp_path)["steps_this_run"] == 32
-    model = RecurrentPPO.load(tmp_path / "checkpoint.zip", device="cpu")
+    model, env = _model(replace(tiny, steps=64), tmp_path)
     assert any(not torch.equal(before[k], v) for k, v in model.policy.state_dict().items())
     cls = {"nomap": NoMapAgent, "oraclemap-occ": OracleMapOccAgent}[name]
-    agent = cls(checkpoint=str(tmp_path / "checkpoint.zip"), deterministic=True)
+    agent = cls(checkpoint=str(tmp_path / "checkpoint.pt"), deterministic=True)
     assert agent.requires_privileged == (name != "nomap")
-    wanted, (acted,) = _replay(model, tiny, [agent], 4)
+    wanted, (acted,) = _replay(model, env, [agent], 4)
     assert acted == wanted

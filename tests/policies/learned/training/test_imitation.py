@@ -14,6 +14,7 @@ from mjhot.grid import OccupancyGrid
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
 from policies.learned.training import imitation
 from policies.learned.training import objectnav as on
+from policies.learned.training.sb3 import read_run
 from tests.policies.learned.training.test_objectnav import TINY as PPO_TINY
 from tests.policies.learned.training.test_objectnav import train
 
@@ -138,7 +139,7 @@ def test_train_imitates_then_resumes(tmp_path, monkeypatch):
     alone = train(on.ObjectNavTrainSettings(**{**TINY, "steps": 0}), tmp_path)
     assert alone["finished"] and alone["steps"] == 0 and alone["val"]["steps"] == 0
     rounds = torch.load(tmp_path / "imitation" / "policy.pt")
-    saved = on.algorithm(settings)[0].load(tmp_path / CHECKPOINT, device="cpu").policy.state_dict()
+    saved = read_run(tmp_path / CHECKPOINT)["policy"]
     assert all(torch.equal(v, rounds[k]) for k, v in saved.items())
     with pytest.raises(ValueError, match="0 only after --imitation-frames"):
         on.ObjectNavTrainSettings(**{**TINY, "steps": 0, "imitation_frames": 0})

@@ -10,6 +10,7 @@ import torch
 
 from policies.learned import store
 from policies.learned.training import objectnav as on
+from policies.learned.training.sb3 import read_run, saved_model
 
 CHECKPOINT = on.ObjectNavTrainer.CHECKPOINT
 
@@ -36,10 +37,8 @@ TINY = dict(
 
 
 def test_train_resume_and_reload(tmp_path):
-    from stable_baselines3 import PPO
-
     first = train(on.ObjectNavTrainSettings(**TINY), tmp_path)
-    at_64 = {k: v.clone() for k, v in PPO.load(tmp_path / CHECKPOINT, device="cpu").policy.state_dict().items()}
+    at_64 = read_run(tmp_path / CHECKPOINT)["policy"]
     assert first["finished"] and first["steps"] == 64 and first["val"]["episodes"] == first["val_episodes"]
     assert 0.0 <= first["val"]["success"] <= 1.0
     more = train(on.ObjectNavTrainSettings(**{**TINY, "steps": 96}), tmp_path)
@@ -50,7 +49,7 @@ def test_train_resume_and_reload(tmp_path):
     with pytest.raises(ValueError, match="other settings"):
         train(on.ObjectNavTrainSettings(**{**TINY, "lr": 1e-3}), tmp_path)
 
-    model = PPO.load(tmp_path / CHECKPOINT, device="cpu")
+    model = saved_model(tmp_path / CHECKPOINT)  # the run's float32 policy
     assert model.num_timesteps == 96
     # The updates moved the weights: the checkpoint at 96 steps is not the one at 64.
     assert any(not torch.equal(a, b) for a, b in zip(at_64.values(), model.policy.state_dict().values(), strict=True))
@@ -79,13 +78,13 @@ def test_train_resume_and_reload(tmp_path):
                 tensors, _ = model.policy.obs_to_tensor(obs)
                 ref = model.policy.get_distribution(tensors).distribution.probs[0].numpy()
             got = net.probabilities(obs)
-            assert np.allclose(got, ref, atol=5e-3) and np.argmax(got) == model.predict(obs, deterministic=True)[0]
+            assert np.allclose(got, ref, atol=5e-3) and np.argmax(got) == np.argmax(ref)
             obs, *_ = env.step(int(np.argmax(got)))
     finally:
         env.close()
 
     # A new run can start from the exported weights (--init): policy and value heads as shipped.
-    other = PPO.load(tmp_path / CHECKPOINT, device="cpu")
+    other = saved_model(tmp_path / CHECKPOINT)
     with torch.no_grad():
         for p in other.policy.parameters():
             p.zero_()
