@@ -60,7 +60,7 @@ from policies.learned.frames import (
     true_view,
     write_shard,
 )
-from policies.learned.safe import read_npz
+from policies.learned.safe import UnsafeFileError, read_npz
 
 AGENTS = ("htp", "random")
 FRONTIER_MIN_CELLS = 5  # HTPConfig.frontier_min_size: the frontiers HTP itself would consider
@@ -247,6 +247,8 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
         if path.exists():
             try:
                 same = read_meta(path).get("settings") == asdict(settings)
+            except UnsafeFileError:
+                raise
             except (OSError, ValueError, KeyError):
                 same = False
             if not same:

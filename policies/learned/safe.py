@@ -10,6 +10,7 @@ rebuilds it; a file whose content no longer matches its digest, with a `CorruptF
 from __future__ import annotations
 
 import hashlib
+import re
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -60,12 +61,10 @@ def read_torch(path: str | Path, fix: str, map_location: Any = "cpu", what: str 
 
 
 def _refused_global(e: BaseException) -> str | None:
-    """What torch's weights-only unpickler refused to import, from its message (e.g. "unsupported GLOBAL
+    """What torch's weights-only unpickler refused to import, from its message (e.g. "it imports
     posix.system"); None where it refused something else (bytes that are no pickle)."""
-    for line in str(e).splitlines():
-        if "GLOBAL" in line:
-            return line.strip().removeprefix("Trying to load ")[:160]
-    return None
+    found = re.search(r"GLOBAL ([\w.]+)", str(e))
+    return f"it imports {found.group(1)}" if found else None
 
 
 def _weights_only_error(e: BaseException) -> str:
@@ -161,10 +160,11 @@ def read_npz(path: str | Path, fix: str, keys: Any = None) -> dict[str, np.ndarr
             if not isinstance(z, np.lib.npyio.NpzFile):
                 raise ValueError("a single array, not an archive")
             names = z.files if keys is None else list(keys)
+            out = {k: z[k] for k in names if k in z.files}  # every array read (and checked) first
             missing = [k for k in names if k not in z.files]
             if missing:
                 raise KeyError(f"no array {missing[0]!r}")
-            return {k: z[k] for k in names}
+            return out
     except ValueError as e:
         if "allow_pickle" in str(e) and ("Object arrays" in str(e) or _starts_like_a_pickle(path)):
             raise UnsafeFileError(

@@ -285,8 +285,7 @@ class FlatTrainer(SB3Trainer):
         (``val_shipped_actions``, ``remeasured``: the command, machine and code); the run's own rows (its float32
         weights, the learning curve) keep the rule they were measured with. The weights are written back
         unchanged, tensor for tensor; only the card in the file changes."""
-        import torch
-
+        from policies.learned.safe import read_torch
         from policies.learned.store import load, resolve, save
 
         name = cls.name
@@ -304,7 +303,7 @@ class FlatTrainer(SB3Trainer):
                 f"{path}'s card was measured on val houses {card['val_houses']}, {run.val} now gives {houses}: "
                 f"the val set changed since; retrain and export with `mjhot train {name} --export`"
             )
-        packed = torch.load(path, map_location="cpu", weights_only=True)
+        packed = read_torch(path, f"export it again with `mjhot train {name} --export`")  # checked by load above
         card.setdefault("val_actions", ARGMAX)  # the rule of the run's rows (absent on cards that predate it)
         card["val_shipped"] = {"steps": int(card["steps"]), **evaluate_model(actor, val_eps, run)}
         card["val_shipped_actions"] = SAMPLED

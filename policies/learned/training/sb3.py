@@ -366,8 +366,9 @@ class SB3Trainer(Trainer):
 
     def load_model(self, env):
         """The run's model from its checkpoint, on ``env``, ready to learn on."""
+        saved = read_run(self.checkpoint, map_location=self.settings.device)  # refused before the model is built
         model = self.bare_model(env)
-        restore_run(model, read_run(self.checkpoint, map_location=self.settings.device))
+        restore_run(model, saved)
         return model
 
     def before_learn(self, model, env) -> None:
