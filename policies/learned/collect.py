@@ -61,6 +61,7 @@ from policies.learned.frames import (
     write_shard,
 )
 from policies.learned.safe import UnsafeFileError, read_npz
+from policies.learned.training.base import check_houses
 
 AGENTS = ("htp", "random")
 FRONTIER_MIN_CELLS = 5  # HTPConfig.frontier_min_size: the frontiers HTP itself would consider
@@ -238,6 +239,7 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
             f"dataset {ds.name!r} is of the test split: learned modules train and are checked on train and val "
             "houses only (e.g. --dataset train_mini, val_mini)"
         )
+    check_houses(ds, None, "mjhot collect")  # the frames' split is the dataset's: its houses must be of it
     n = len(ds.episodes) if settings.episodes is None else min(settings.episodes, len(ds.episodes))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -31,7 +31,8 @@ import shlex
 import shutil
 import sys
 import time
-from collections.abc import Sequence
+import typing
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any, ClassVar
@@ -39,7 +40,7 @@ from typing import Any, ClassVar
 from tqdm import tqdm
 
 from mjhot.bench.common import code_version, machine_info
-from mjhot.episodes.dataset import load_dataset
+from mjhot.episodes.dataset import load_dataset, split_of
 from policies.learned.cards import checkpoint_text
 
 SETTINGS = "settings.json"
@@ -131,12 +132,90 @@ def cores() -> int:
     return max(1, int(cap)) if cap.isdigit() else usable_cores()
 
 
+# -- settings and data a run is given ------------------------------------------------------------------------
+def check_types(settings: Any) -> None:
+    """Each field of a settings dataclass of the type it is declared (an int, a float (an int will do), a
+    string, a bool, a tuple of strings (a list will do), or None where the type allows it): else a one-line
+    error naming the setting, what it got and what it takes."""
+    hints = typing.get_type_hints(type(settings))
+    for f in fields(settings):
+        value, want = getattr(settings, f.name), hints[f.name]
+        options = typing.get_args(want) if typing.get_origin(want) in (typing.Union, type(int | None)) else (want,)
+        if not any(_is_a(value, t) for t in options):
+            takes = " or ".join(_type_words(t) for t in options)
+            flag = f"--{f.name.replace('_', '-')}"
+            raise ValueError(
+                f"setting {f.name} = {value!r} is a {type(value).__name__}; {f.name} takes {takes} "
+                f"({flag} on the command line, {f.name}= in Python or settings.json)"
+            )
+
+
+def _is_a(value: Any, t: Any) -> bool:
+    if t is type(None):
+        return value is None
+    if t is bool:
+        return isinstance(value, bool)
+    if t is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if t is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if t is str:
+        return isinstance(value, str)
+    if typing.get_origin(t) is tuple:
+        inner = typing.get_args(t)[0]
+        return isinstance(value, tuple | list) and all(_is_a(v, inner) for v in value)
+    return True  # a type these checks do not know: the settings' own __post_init__ says
+
+
+def _type_words(t: Any) -> str:
+    if typing.get_origin(t) is tuple:
+        inner = typing.get_args(t)[0]
+        return "a list of " + {int: "whole numbers", float: "numbers", str: "strings", bool: "bools"}.get(
+            inner, "values"
+        )
+    return {int: "a whole number", float: "a number", str: "a string", bool: "true or false"}.get(t, "None")
+
+
+def check_houses(ds, split: str | None, what: str) -> None:
+    """That every episode of dataset ``ds`` is in a house of the split the dataset claims (`split_of` of its
+    house seed: a test set relabelled ``"split": "train"`` is refused), and that split is ``split`` (None: train
+    or val; no trainer reads a test house); ``what`` reads it (for the errors)."""
+    wrong = [e for e in ds.episodes if split_of(e.house_seed) != ds.split]
+    if wrong:
+        e = wrong[0]
+        raise ValueError(
+            f"{ds.name} claims the {ds.split!r} split, but {len(wrong)} of its {len(ds.episodes)} episodes are in "
+            f"houses of another (episode {e.episode_id}: house seed {e.house_seed}, a {split_of(e.house_seed)} house): "
+            f"{what} reads {split or 'train and val'} houses only; use a dataset of them (`mjhot generate --split`)"
+        )
+    if ds.split not in ((split,) if split else ("train", "val")):
+        raise ValueError(
+            f"{ds.name} is a {ds.split}-split dataset: {what} reads {split or 'train and val'} houses only"
+        )
+
+
+def check_disjoint(train: Iterable[tuple[str, int]], val: Iterable[tuple[str, int]], what: str) -> None:
+    """That the houses (size, seed) a run trains on and those it validates on are apart."""
+    shared = sorted(set(train) & set(val), key=lambda h: (h[1], h[0]))
+    if shared:
+        named = ", ".join(f"{size} {seed}" for size, seed in shared[:3])
+        raise ValueError(
+            f"{what}: the train and val data share {len(shared)} house(s) ({named}): validate on houses the run "
+            "does not train on (a val-split dataset, or frames collected from one)"
+        )
+
+
+def houses_of(episodes: Iterable) -> set[tuple[str, int]]:
+    return {(e.house_size, e.house_seed) for e in episodes}
+
+
 def spread_episodes(dataset: str, n: int, per_house: int = 1) -> list:
     """The first ``per_house`` episodes of ``n`` houses of a val-split dataset spread evenly over its house
     list (which runs small to large: every size class is in the figure)."""
     ds = load_dataset(dataset)
     if ds.split != "val":
         raise ValueError(f"{dataset} is a {ds.split}-split dataset: val figures come from val houses")
+    check_houses(ds, "val", "a run's val figures")
     houses: dict[tuple[str, int], list] = {}
     for ep in ds.episodes:
         houses.setdefault((ep.house_size, ep.house_seed), [])
@@ -196,7 +275,12 @@ class Trainer:
         saved = Path(out) / SETTINGS
         if not saved.exists():
             raise FileNotFoundError(f"{out} holds no {cls.name} run ({SETTINGS}): train it first")
-        settings = cls.Settings(**json.loads(saved.read_text()))
+        known = {f.name for f in fields(cls.Settings)}
+        values = {k: v for k, v in json.loads(saved.read_text()).items() if k in known or k not in cls.RESUMABLE}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"{saved} holds settings this code does not know ({', '.join(unknown)}): retrain the run")
+        settings = cls.Settings(**values)
         return cls.trainer_of(settings)(settings, out)
 
     @classmethod

@@ -32,7 +32,17 @@ from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.training.base import Trainer, card_machine, dataset_sha, jsonl, spread_episodes
+from policies.learned.training.base import (
+    Trainer,
+    card_machine,
+    check_disjoint,
+    check_houses,
+    check_types,
+    dataset_sha,
+    houses_of,
+    jsonl,
+    spread_episodes,
+)
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
 from policies.learned.training.sb3 import make_model as sb3_model
 from policies.learned.training.sb3 import vec_env as sb3_vec_env
@@ -64,6 +74,7 @@ class FlatTrainSettings:
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every", "val_episodes")
 
     def __post_init__(self) -> None:
+        check_types(self)
         baseline(self.baseline)
         for name in ("steps", "val_episodes", "max_steps", "workers", "n_steps", "batch", "epochs", "lstm_hidden"):
             if int(getattr(self, name)) < 1:
@@ -96,6 +107,7 @@ def _dataset(name: str, split: str):
     ds = load_dataset(name)
     if ds.split != split:
         raise ValueError(f"{name} is a {ds.split}-split dataset; the flat baselines {split} on {split} houses only")
+    check_houses(ds, split, f"the flat baselines' {split} set")
     return ds
 
 
@@ -211,6 +223,10 @@ class FlatTrainer(SB3Trainer):
 
     def prepare(self) -> None:
         self.val_eps = val_episodes(self.settings)
+        train = _dataset(self.settings.train, "train")
+        check_disjoint(
+            houses_of(train.episodes), houses_of(self.val_eps), f"--train {train.name} --val {self.settings.val}"
+        )
 
     def vec_env(self):
         return vec_env(self.settings)

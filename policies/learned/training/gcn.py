@@ -56,7 +56,11 @@ from policies.learned.frames import true_view
 from policies.learned.training.base import (
     Trainer,
     card_machine,
+    check_disjoint,
+    check_houses,
+    check_types,
     dataset_sha,
+    houses_of,
     jsonl,
     minutes,
     runs_code,
@@ -100,6 +104,7 @@ class GCNTrainSettings:
     RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 
     def __post_init__(self) -> None:
+        check_types(self)
         for name in ("steps", "episode_steps", "decide_every", "batch", "buffer", "target_every", "hidden"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
@@ -278,6 +283,11 @@ class GCNTrainer(Trainer):
         ds = load_dataset(settings.dataset)
         if ds.split == "test":
             raise ValueError(f"{settings.dataset} is a test-split dataset: train on train houses only")
+        check_houses(ds, "train", "the GCN's training")
+        if settings.val_episodes > 0:
+            val = load_dataset(settings.val)
+            check_houses(val, "val", "the GCN's val figures")
+            check_disjoint(houses_of(ds.episodes), houses_of(val.episodes), f"--dataset {ds.name} --val {val.name}")
         from policies.learned.store import LOADED
 
         since = len(LOADED)

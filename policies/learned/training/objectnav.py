@@ -49,7 +49,15 @@ from mjhot.gym import DmEnvToGym, _objectnav_info
 from mjhot.robot import CameraConfig
 from mjhot.tasks.objectnav import STARTS, ObjectNavConfig, make_objectnav_env, objectnav_episodes
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.training.base import dataset_sha, file_sha, jsonl
+from policies.learned.training.base import (
+    check_disjoint,
+    check_houses,
+    check_types,
+    dataset_sha,
+    file_sha,
+    houses_of,
+    jsonl,
+)
 from policies.learned.training.imitation import ExpertLabels, ImitationSettings, imitate
 from policies.learned.training.imitation import rows as imitation_rows
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, make_model, shipped_actor
@@ -108,6 +116,7 @@ class ObjectNavTrainSettings:
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every")
 
     def __post_init__(self) -> None:
+        check_types(self)
         if self.resolution < MIN_RESOLUTION:
             raise ValueError(
                 f"resolution {self.resolution} px is below {MIN_RESOLUTION}, the smallest image SB3's NatureCNN "
@@ -168,10 +177,15 @@ GPU_SETTINGS = replace(
 )
 
 
-def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0, starts: str = "any") -> list:
+def _episodes(
+    dataset: str, per_house: int, seed: int, houses: int = 0, starts: str = "any", split: str | None = None
+) -> list:
+    """ObjectNav episodes from the scenes of Long-HOT ``dataset`` (its houses in the split it claims, and of
+    ``split`` where given: train or val, never test)."""
     ds = load_dataset(dataset)
     if ds.split == "test":
         raise ValueError(f"{dataset} is a test-split dataset: train and validate on train / val houses only")
+    check_houses(ds, split, "object-nav training")
     if houses:
         keep = list(dict.fromkeys(_house(e) for e in ds.episodes))[:houses]
         ds = replace(ds, episodes=[e for e in ds.episodes if _house(e) in keep])
@@ -180,7 +194,7 @@ def _episodes(dataset: str, per_house: int, seed: int, houses: int = 0, starts: 
 
 def val_episodes(settings: ObjectNavTrainSettings) -> list:
     """The val episodes of ``settings`` (its val set, per-house count, starts; seed + 1)."""
-    return _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses, settings.starts)
+    return _episodes(settings.val, settings.val_per_house, settings.seed + 1, settings.houses, settings.starts, "val")
 
 
 def _house(ep) -> tuple[str, int]:
@@ -430,8 +444,9 @@ class ObjectNavTrainer(SB3Trainer):
 
     def prepare(self) -> None:
         s = self.settings
-        self.train_eps = _episodes(s.train, s.per_house, s.seed, s.houses, s.starts)
+        self.train_eps = _episodes(s.train, s.per_house, s.seed, s.houses, s.starts, "train")
         self.val_eps = val_episodes(s)
+        check_disjoint(houses_of(self.train_eps), houses_of(self.val_eps), f"--train {s.train} --val {s.val}")
 
     def vec_env(self):
         return vec_env(self.train_eps, self.settings)

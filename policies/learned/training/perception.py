@@ -31,10 +31,20 @@ import cv2
 import numpy as np
 
 from mjhot.bench.common import machine_info
+from mjhot.episodes.dataset import split_of
 from policies.htp.closeness import calibrate
 from policies.learned.cards import code_text, plot_curves
 from policies.learned.frames import FrameSet, load_frames, network_input, shard_paths
-from policies.learned.training.base import Trainer, bytes_sha, card_machine, file_sha, jsonl, runs_code
+from policies.learned.training.base import (
+    Trainer,
+    bytes_sha,
+    card_machine,
+    check_disjoint,
+    check_types,
+    file_sha,
+    jsonl,
+    runs_code,
+)
 from policies.learned.training.calibration import DISCOVER_THRESHOLD, PICK_THRESHOLD, fit_calibration
 
 AE_TARGET_WEIGHT = 2.0  # lambda of appendix B.3's weighted MSE, on object pixels
@@ -55,10 +65,18 @@ class TrainSettings:
     RESUMABLE = ("epochs", "device", "max_minutes")
 
     def __post_init__(self) -> None:
+        check_types(self)
         object.__setattr__(self, "data", tuple(self.data))
         object.__setattr__(self, "val", tuple(self.val))
-        if self.epochs < 1 or self.batch < 1:
-            raise ValueError(f"--epochs and --batch must be >= 1, got {self.epochs} and {self.batch}")
+        # --epochs 0 is refused, not read as "the default": the epochs are the run's whole budget (a rerun with more
+        # continues), and a run of none would train nothing and could ship an untrained network.
+        if self.epochs < 1:
+            raise ValueError(
+                f"--epochs {self.epochs}: a run trains at least one epoch (leave --epochs out for the module's CPU "
+                "default; a rerun with a larger --epochs continues the run)"
+            )
+        if self.batch < 1:
+            raise ValueError(f"--batch {self.batch}: a batch holds at least one frame (the default is 64)")
 
 
 def _batch(frames: FrameSet, idx: np.ndarray, flip: np.ndarray | None, torch):
@@ -137,6 +155,28 @@ def _data_card(frames: FrameSet, folders: tuple[str, ...]) -> dict:
         "visuals": sorted({str(m["visuals"]) for m in frames.metas}),
         "resolution": frames.resolution,
     }
+
+
+def _houses(frames: FrameSet) -> set[tuple[str, int]]:
+    return {(m["house"]["size"], int(m["house"]["seed"])) for m in frames.metas}
+
+
+def check_frame_houses(frames: FrameSet, folders: tuple[str, ...]) -> None:
+    """That every shard's episode is in a house of the split its meta claims (`split_of` of the house seed),
+    and that split is train or val: learned modules never train or are checked on test houses."""
+    for m in frames.metas:
+        seed, claimed = int(m["house"]["seed"]), m["split"]
+        if split_of(seed) != claimed:
+            raise ValueError(
+                f"frames in {', '.join(folders)} claim the {claimed!r} split, but episode {m.get('episode_id')}'s "
+                f"house seed {seed} is a {split_of(seed)} house: collect frames from a {claimed} dataset "
+                "(`mjhot collect`)"
+            )
+        if claimed not in ("train", "val"):
+            raise ValueError(
+                f"frames in {', '.join(folders)} of the {claimed!r} split: learned modules train and are checked on "
+                "train and val houses only"
+            )
 
 
 def _inference_ms(model, frames: FrameSet, torch, repeats: int = 30) -> float:
@@ -248,9 +288,10 @@ class PerceptionTrainer(Trainer):
         keys = ("rgb", "depth", *self.KEYS)
         train_set = load_frames(settings.data, keys)
         val_set = load_frames(settings.val, keys)
-        bad = sorted({m["split"] for m in train_set.metas + val_set.metas} - {"train", "val"})
-        if bad:
-            raise ValueError(f"frames of the {bad} split: learned modules train and are checked on train and val only")
+        check_frame_houses(train_set, settings.data)
+        check_frame_houses(val_set, settings.val)
+        given = f"--data {' '.join(settings.data)} --val {' '.join(settings.val)}"
+        check_disjoint(_houses(train_set), _houses(val_set), given)
         if (train_set.k, train_set.resolution) != (val_set.k, val_set.resolution):
             raise ValueError(
                 f"train frames have K = {train_set.k} at {train_set.resolution} px, val frames K = {val_set.k} at "
@@ -468,7 +509,7 @@ class PerceptionTrainer(Trainer):
             cls.name,
             tuple(args.data),
             tuple(args.val),
-            args.epochs or cls.EPOCHS,
+            cls.EPOCHS if args.epochs is None else args.epochs,
             args.batch,
             args.lr,
             args.seed,
@@ -478,7 +519,7 @@ class PerceptionTrainer(Trainer):
     @classmethod
     def settings(cls, data, val, epochs: int | None = None, **kwargs: Any) -> TrainSettings:
         """This module's settings (the CPU default of epochs unless given)."""
-        return TrainSettings(cls.name, tuple(data), tuple(val), epochs or cls.EPOCHS, **kwargs)
+        return TrainSettings(cls.name, tuple(data), tuple(val), cls.EPOCHS if epochs is None else epochs, **kwargs)
 
 
 class ClosenessTrainer(PerceptionTrainer):
