@@ -47,6 +47,15 @@ def test_the_td_loss_fits_a_fixed_target() -> None:
         loss.backward()
         optim.step()
     assert float(loss.detach()) < 0.05 * first
+    # Each transition's Q-value is its own target (the rewards swapped between them would fit the other's): the
+    # terminal one its reward; the other its reward plus the discounted best frontier Q_target of the next state.
+    with torch.no_grad():
+        q = online(torch.from_numpy(x), torch.from_numpy(edge_index)).reshape(-1)
+        best = target(torch.from_numpy(x), torch.from_numpy(edge_index)).masked_fill(
+            ~torch.from_numpy(mask), -torch.inf
+        )
+    assert abs(float(q[1 * g.d + 3]) - 1.0) < 0.1
+    assert abs(float(q[3 * g.d + 7]) - (-0.5 + 0.9 * float(best.max()))) < 0.1
 
 
 def test_the_actor_runs_the_composition_it_is_told() -> None:

@@ -104,21 +104,24 @@ def test_train_imitates_then_resumes(tmp_path, monkeypatch):
     assert all(r["val"]["episodes"] == 1 for r in rows)
     assert (tmp_path / "imitation" / "round_1.npz").exists()
 
-    # The fitted policy agrees with the expert on its own frames more than chance does.
+    # DAgger's fit learns the expert's moves: a fresh policy fitted as the rounds are (images shifted) on every
+    # other frame of them predicts the frames in between, which it never saw, better than the moves' frequencies
+    # do (0.69 of their cross-entropy; 1.07 with the moves shuffled against the frames, which fails).
     data = imitation._concat([imitation._load_round(tmp_path / "imitation", i) for i in range(2)])
+    learn, held = _every_other(data, 0), _every_other(data, 1)
     env = _one_env(settings)
-    model = on.make_ppo(env, settings)
-    model.policy.load_state_dict(torch.load(tmp_path / "imitation" / "policy.pt"))
-    with torch.no_grad():
-        obs, _ = model.policy.obs_to_tensor(data["obs"])
-        logits = model.policy.get_distribution(obs).distribution.logits
-    fresh = on.make_ppo(env, settings)
-    with torch.no_grad():
-        fresh_logits = fresh.policy.get_distribution(obs).distribution.logits
+    model, fresh = on.make_ppo(env, settings), on.make_ppo(env, settings)
     env.close()
-    target = torch.as_tensor(data["expert"])
-    ce = torch.nn.functional.cross_entropy(logits, target)
-    assert ce < torch.nn.functional.cross_entropy(fresh_logits, target)
+    model.policy.load_state_dict(imitation.load_round_policy(tmp_path / "imitation"))  # the run's rounds reload
+    fit = imitation.ImitationSettings(frames=len(learn["expert"]), epochs=30, batch=32, shift=settings.imitation_shift)
+    imitation.fit(fresh, learn, fit, np.random.default_rng(0))
+    with torch.no_grad():
+        obs, _ = fresh.policy.obs_to_tensor(held["obs"])
+        logits = fresh.policy.get_distribution(obs).distribution.logits
+    ce = float(torch.nn.functional.cross_entropy(logits, torch.as_tensor(held["expert"])))
+    frequency = (np.bincount(learn["expert"], minlength=3) + 1) / (len(learn["expert"]) + 3)
+    constant = float(-np.log(frequency[held["expert"]]).mean())
+    assert ce < 0.85 * constant, (ce, constant)
 
     # A rerun after the rounds (the PPO checkpoint gone, as after a crash before its first save) does not
     # collect again: it loads the last round's policy.
@@ -151,6 +154,17 @@ def test_train_imitates_then_resumes(tmp_path, monkeypatch):
     text = card.read_text()
     assert "DAgger from the geodesic expert" in text and "| 2 | 0.5 | 192 |" in text
     assert "no PPO after it" in text
+
+
+def _every_other(data: dict, first: int) -> dict:
+    """Every other frame of DAgger's rounds (`imitation._concat`), from ``first``, as one env's stream."""
+    idx = np.arange(first, len(data["expert"]), 2)
+    return {
+        "obs": {k: v[idx] for k, v in data["obs"].items()},
+        **{k: data[k][idx] for k in ("expert", "returns", "start")},
+        "frames": [len(idx)],
+        "envs": [1],
+    }
 
 
 def _one_env(settings):
@@ -225,21 +239,35 @@ def test_recurrent_run_fits_stretches_and_ships_a_policy_that_carries_its_state(
     stretches = imitation.sequences(data, 8)
     assert stretches.shape == (24, 8)
 
+    # The fit learns from stretches: a fresh recurrent policy fitted on the even stretches predicts the odd ones,
+    # which it never saw, better than the moves' frequencies do (0.73 of their cross-entropy; 1.03 with the
+    # moves shuffled against the frames, which fails).
     env = _one_env(settings)
-    model, fresh = on.make_ppo(env, settings), on.make_ppo(env, settings)
+    fresh = on.make_ppo(env, settings)
     env.close()
-    model.policy.load_state_dict(torch.load(tmp_path / "imitation" / "policy.pt"))
-    idx = stretches.reshape(-1)
-    flags = data["start"][stretches].astype(np.float32)
+    learn, held = stretches[0::2], stretches[1::2]
+    stream = learn.reshape(-1)  # the even stretches end to end: one env's stream whose sequences they are
+    one = {
+        "obs": {k: v[stream] for k, v in data["obs"].items()},
+        **{k: data[k][stream] for k in ("expert", "returns", "start")},
+        "frames": [len(stream)],
+        "envs": [1],
+    }
+    fit = imitation.ImitationSettings(
+        frames=len(stream), epochs=30, batch=16, sequence=8, shift=settings.imitation_shift
+    )
+    imitation.fit(fresh, one, fit, np.random.default_rng(0))
+    idx = held.reshape(-1)
+    flags = data["start"][held].astype(np.float32)
     flags[:, 0] = 1.0
     target = torch.as_tensor(data["expert"][idx])
     with torch.no_grad():
-        ce = {}
-        for name, m in (("fitted", model), ("fresh", fresh)):
-            obs, _ = m.policy.obs_to_tensor({k: v[idx] for k, v in data["obs"].items()})
-            logits, _ = imitation._heads(m.policy, obs, torch.as_tensor(flags.reshape(-1)), len(stretches))
-            ce[name] = torch.nn.functional.cross_entropy(logits, target)
-    assert ce["fitted"] < ce["fresh"]
+        obs, _ = fresh.policy.obs_to_tensor({k: v[idx] for k, v in data["obs"].items()})
+        logits, _ = imitation._heads(fresh.policy, obs, torch.as_tensor(flags.reshape(-1)), len(held))
+    ce = float(torch.nn.functional.cross_entropy(logits, target))
+    frequency = (np.bincount(data["expert"][stream], minlength=3) + 1) / (len(stream) + 3)
+    constant = float(-np.log(frequency[data["expert"][idx]]).mean())
+    assert ce < 0.85 * constant, (ce, constant)
 
     on.ObjectNavTrainer.of_run(tmp_path).export(
         "mjhot train objectnav --lstm-hidden 16", dest=tmp_path / "objectnav.pt"
