@@ -32,17 +32,8 @@ from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.training.base import (
-    Trainer,
-    card_machine,
-    check_disjoint,
-    check_houses,
-    check_types,
-    dataset_sha,
-    houses_of,
-    jsonl,
-    spread_episodes,
-)
+from policies.learned.training import base
+from policies.learned.training.base import Trainer, card_machine, jsonl, spread_episodes
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
 from policies.learned.training.sb3 import make_model as sb3_model
 from policies.learned.training.sb3 import vec_env as sb3_vec_env
@@ -74,7 +65,7 @@ class FlatTrainSettings:
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every", "val_episodes")
 
     def __post_init__(self) -> None:
-        check_types(self)
+        base.check_types(self)
         baseline(self.baseline)
         for name in ("steps", "val_episodes", "max_steps", "workers", "n_steps", "batch", "epochs", "lstm_hidden"):
             if int(getattr(self, name)) < 1:
@@ -107,7 +98,7 @@ def _dataset(name: str, split: str):
     ds = load_dataset(name)
     if ds.split != split:
         raise ValueError(f"{name} is a {ds.split}-split dataset; the flat baselines {split} on {split} houses only")
-    check_houses(ds, split, f"the flat baselines' {split} set")
+    base.check_houses(ds, split, f"the flat baselines' {split} set")
     return ds
 
 
@@ -219,14 +210,14 @@ class FlatTrainer(SB3Trainer):
         return RecurrentPPO
 
     def inputs(self) -> dict[str, Any]:
-        return {"dataset train": dataset_sha(self.settings.train), "dataset val": dataset_sha(self.settings.val)}
+        s = self.settings
+        return {"dataset train": base.dataset_sha(s.train), "dataset val": base.dataset_sha(s.val)}
 
     def prepare(self) -> None:
         self.val_eps = val_episodes(self.settings)
         train = _dataset(self.settings.train, "train")
-        check_disjoint(
-            houses_of(train.episodes), houses_of(self.val_eps), f"--train {train.name} --val {self.settings.val}"
-        )
+        given = f"--train {train.name} --val {self.settings.val}"
+        base.check_disjoint(base.houses_of(train.episodes), base.houses_of(self.val_eps), given)
 
     def vec_env(self):
         return vec_env(self.settings)
