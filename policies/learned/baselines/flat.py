@@ -24,6 +24,8 @@ from mjhot.gym import make_longhot_gym, sb3_images
 from policies.learned import store
 from policies.learned.baselines.specs import OBJECTS, OCCUPANCY, Baseline, baseline
 from policies.learned.networks.actors import recurrent_step
+from policies.learned.safe import UnsafeFileError, read_torch
+from policies.learned.training.sb3 import RUN_KIND, saved_model
 
 
 class MapCells(gym.ObservationWrapper):
@@ -116,8 +118,6 @@ class FlatAgent(AgentBase):
         self.spec = baseline(self.BASELINE)
         self.requires_privileged = self.spec.privileged
         if checkpoint is not None and str(checkpoint).endswith(".zip"):
-            from policies.learned.safe import UnsafeFileError
-
             raise UnsafeFileError(
                 f"{checkpoint}: an SB3 .zip holds cloudpickled objects, whose loading could run code, and mjhot does "
                 f"not load one; give a training run's checkpoint.pt, or export the run (`mjhot train {self.BASELINE} "
@@ -125,8 +125,6 @@ class FlatAgent(AgentBase):
             )
         fix = f"train and export it again (`mjhot train {self.BASELINE} --export`)"
         if checkpoint is not None and _is_run_checkpoint(checkpoint, fix):
-            from policies.learned.training.sb3 import saved_model
-
             model = saved_model(checkpoint, fix)
             self.card = {"command": None, "steps": int(model.num_timesteps)}
             settings = Path(checkpoint).with_name("settings.json")  # the run folder's (policies.learned.training.base)
@@ -167,9 +165,6 @@ class FlatAgent(AgentBase):
 def _is_run_checkpoint(path: str | Path, fix: str) -> bool:
     """Whether ``path`` is a training run's checkpoint (`policies.learned.training.sb3.save_run`, e.g. a run
     folder's ``checkpoint.pt``), not an exported one (read as plain data, `policies.learned.safe`)."""
-    from policies.learned.safe import read_torch
-    from policies.learned.training.sb3 import RUN_KIND
-
     path = Path(path)
     if path.suffix != ".pt" or not path.exists():
         return False

@@ -41,6 +41,7 @@ from tqdm import tqdm
 
 from mjhot.bench.common import code_version, machine_info
 from mjhot.episodes.dataset import load_dataset, split_of
+from policies.learned import safe
 from policies.learned.cards import checkpoint_text
 
 SETTINGS = "settings.json"
@@ -398,10 +399,8 @@ class Trainer:
 
     def load_checkpoint(self) -> dict:
         """The run's checkpoint, as plain data checked against its digest (`policies.learned.safe.load`)."""
-        from policies.learned.safe import load
-
         fix = "start the run over with --fresh (or use another --out)"
-        return load(self.checkpoint, fix, map_location=self.settings.device, what="training checkpoint")
+        return safe.load(self.checkpoint, fix, map_location=self.settings.device, what="training checkpoint")
 
     def tensorboard(self):
         from torch.utils.tensorboard import SummaryWriter

@@ -32,6 +32,7 @@ from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
 from policies.learned.cards import code_text, plot_curves
+from policies.learned.safe import read_torch
 from policies.learned.training import base
 from policies.learned.training.base import Trainer, card_machine, jsonl, spread_episodes
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
@@ -292,7 +293,6 @@ class FlatTrainer(SB3Trainer):
         (``val_shipped_actions``, ``remeasured``: the command, machine and code); the run's own rows (its float32
         weights, the learning curve) keep the rule they were measured with. The weights are written back
         unchanged, tensor for tensor; only the card in the file changes."""
-        from policies.learned.safe import read_torch
         from policies.learned.store import load, resolve, save
 
         name = cls.name

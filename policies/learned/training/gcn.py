@@ -48,6 +48,7 @@ from mjhot.agents import env_info, episode_seed
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
 from policies.htp.agent import HTPAgent
+from policies.htp.config import HTPConfig
 from policies.htp.exploration import GCNScorer
 from policies.htp.fsm import Kind
 from policies.htp.graph import TopoGraph
@@ -264,8 +265,6 @@ class GCNTrainer(Trainer):
     def inputs(self) -> dict:
         """The datasets' content and the actor's HTP configuration, resolved (presets expanded); the checkpoints
         its modules load are recorded once it is built (`fit`)."""
-        from policies.htp.config import HTPConfig
-
         s = self.settings
         return {
             "dataset train": dataset_sha(s.dataset),

@@ -41,6 +41,7 @@ from tqdm.auto import tqdm
 
 from mjhot.geodesic import GeodesicField
 from planners.follower import FORWARD, TURN_LEFT, TURN_RIGHT
+from policies.learned.safe import read_npz, read_torch
 from policies.learned.training.base import invocation_code
 
 if TYPE_CHECKING:
@@ -329,8 +330,6 @@ def _save_round(folder: Path, i: int, data: dict) -> None:
 
 
 def _load_round(folder: Path, i: int) -> dict:
-    from policies.learned.safe import read_npz
-
     z = read_npz(folder / f"round_{i}.npz", "start the run over with --fresh")  # no pickled objects
     return {
         "expert": z["expert"],
@@ -344,8 +343,6 @@ def _load_round(folder: Path, i: int) -> dict:
 
 def load_round_policy(folder: Path, device: Any = "cpu") -> dict:
     """The policy's state dict after the last finished round (``policy.pt``), as plain data (weights only)."""
-    from policies.learned.safe import read_torch
-
     state = read_torch(Path(folder) / "policy.pt", "start the run over with --fresh", device, "round's policy")
     if not isinstance(state, dict):
         raise ValueError(f"{Path(folder) / 'policy.pt'} is no state dict: start the run over with --fresh")

@@ -35,6 +35,7 @@ from mjhot.episodes.dataset import split_of
 from policies.htp.closeness import calibrate
 from policies.learned.cards import code_text, plot_curves
 from policies.learned.frames import FrameSet, load_frames, network_input, shard_paths
+from policies.learned.safe import read_torch
 from policies.learned.training.base import (
     Trainer,
     bytes_sha,
@@ -421,7 +422,6 @@ class PerceptionTrainer(Trainer):
     # -- shipping -----------------------------------------------------------------------------------------
     def shippable(self, command: str) -> dict:
         """The run's ``model.pt`` (packed when its epochs finished), its card naming ``command``."""
-        from policies.learned.safe import read_torch
         from policies.learned.store import load
 
         src = self.out / "model.pt"
