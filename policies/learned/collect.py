@@ -60,6 +60,8 @@ from policies.learned.frames import (
     true_view,
     write_shard,
 )
+from policies.learned.safe import UnsafeFileError, read_npz
+from policies.learned.training.base import check_houses
 
 AGENTS = ("htp", "random")
 FRONTIER_MIN_CELLS = 5  # HTPConfig.frontier_min_size: the frontiers HTP itself would consider
@@ -237,6 +239,7 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
             f"dataset {ds.name!r} is of the test split: learned modules train and are checked on train and val "
             "houses only (e.g. --dataset train_mini, val_mini)"
         )
+    check_houses(ds, None, "mjhot collect")  # the frames' split is the dataset's: its houses must be of it
     n = len(ds.episodes) if settings.episodes is None else min(settings.episodes, len(ds.episodes))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -246,6 +249,8 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
         if path.exists():
             try:
                 same = read_meta(path).get("settings") == asdict(settings)
+            except UnsafeFileError:
+                raise
             except (OSError, ValueError, KeyError):
                 same = False
             if not same:
@@ -275,8 +280,8 @@ def collect(settings: CollectSettings, out: str | Path, workers: int = 1, progre
     bar.close()
     total = 0
     for i in range(n):
-        with np.load(out / shard_name(ds.episodes[i].episode_id)) as z:
-            total += int(z["step"].shape[0])
+        path = out / shard_name(ds.episodes[i].episode_id)
+        total += int(read_npz(path, "delete it and run `mjhot collect` again", ["step"])["step"].shape[0])
     manifest = {
         "schema_version": SCHEMA_VERSION,
         "dataset": ds.name,

@@ -6,8 +6,10 @@ A trainable module is a subclass of `Trainer` (listed by name in `policies.learn
 (`shippable`, `card_lines`). The base owns the rest, the same for every module:
 
 * the run folder (``--out``, default ``runs/train/NAME``): ``settings.json`` (a rerun resumes; a run with other
-  settings is refused unless ``--fresh``, which empties the folder first), the checkpoint (written through
-  the store's atomic `policies.learned.store.save`, or SB3's own file), ``runs.jsonl`` (each invocation's steps,
+  settings is refused unless ``--fresh``, which empties the folder first), ``inputs.json`` (what the settings
+  name, resolved to content: the digests of the datasets, frames and checkpoints the run reads, the resolved
+  config of a module it runs; a resume whose inputs differ is refused too, `Trainer.inputs`), the checkpoint
+  (plain data with a digest, written through `policies.learned.safe.save`), ``runs.jsonl`` (each invocation's steps,
   minutes, device and the code it started with, rewritten at every checkpoint), TensorBoard logs in ``tb/``;
 * seeding and torch's threads before the model is built (`seed`), ``--device`` (CUDA is checked), the time
   budget (``--max-minutes``: checkpoint and stop) and the progress bar;
@@ -29,7 +31,8 @@ import shlex
 import shutil
 import sys
 import time
-from collections.abc import Sequence
+import typing
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any, ClassVar
@@ -37,11 +40,14 @@ from typing import Any, ClassVar
 from tqdm import tqdm
 
 from mjhot.bench.common import code_version, machine_info
-from mjhot.episodes.dataset import load_dataset
+from mjhot.episodes.dataset import load_dataset, split_of
+from policies.learned import safe
 from policies.learned.cards import checkpoint_text
 
 SETTINGS = "settings.json"
 RUNS = "runs.jsonl"
+INPUTS = "inputs.json"
+START_OVER = "use another --out, or --fresh to start over"
 
 
 # -- a run's files ---------------------------------------------------------------------------------------
@@ -49,6 +55,24 @@ def jsonl(path: Path) -> list[dict]:
     if not path.exists():
         return []
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def bytes_sha(paths: list[Path]) -> str:
+    """The sha256 (16 hex) of the files ``paths``, names and bytes, in order: their content, wherever they are."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(f"{Path(path).name}\0{Path(path).stat().st_size}\0".encode())
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()[:16]
+
+
+def dataset_sha(name: str) -> str:
+    """The content of episode dataset ``name`` (a shipped name or a file), as `bytes_sha`."""
+    from mjhot.episodes.dataset import resolve_dataset_path
+
+    return bytes_sha([resolve_dataset_path(name)])
 
 
 def same_run(settings: Any, other: dict, resumable: tuple[str, ...]) -> bool:
@@ -109,12 +133,90 @@ def cores() -> int:
     return max(1, int(cap)) if cap.isdigit() else usable_cores()
 
 
+# -- settings and data a run is given ------------------------------------------------------------------------
+def check_types(settings: Any) -> None:
+    """Each field of a settings dataclass of the type it is declared (an int, a float (an int will do), a
+    string, a bool, a tuple of strings (a list will do), or None where the type allows it): else a one-line
+    error naming the setting, what it got and what it takes."""
+    hints = typing.get_type_hints(type(settings))
+    for f in fields(settings):
+        value, want = getattr(settings, f.name), hints[f.name]
+        options = typing.get_args(want) if typing.get_origin(want) in (typing.Union, type(int | None)) else (want,)
+        if not any(_is_a(value, t) for t in options):
+            takes = " or ".join(_type_words(t) for t in options)
+            flag = f"--{f.name.replace('_', '-')}"
+            raise ValueError(
+                f"setting {f.name} = {value!r} is a {type(value).__name__}; {f.name} takes {takes} "
+                f"({flag} on the command line, {f.name}= in Python or settings.json)"
+            )
+
+
+def _is_a(value: Any, t: Any) -> bool:
+    if t is type(None):
+        return value is None
+    if t is bool:
+        return isinstance(value, bool)
+    if t is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if t is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if t is str:
+        return isinstance(value, str)
+    if typing.get_origin(t) is tuple:
+        inner = typing.get_args(t)[0]
+        return isinstance(value, tuple | list) and all(_is_a(v, inner) for v in value)
+    return True  # a type these checks do not know: the settings' own __post_init__ says
+
+
+def _type_words(t: Any) -> str:
+    if typing.get_origin(t) is tuple:
+        inner = typing.get_args(t)[0]
+        return "a list of " + {int: "whole numbers", float: "numbers", str: "strings", bool: "bools"}.get(
+            inner, "values"
+        )
+    return {int: "a whole number", float: "a number", str: "a string", bool: "true or false"}.get(t, "None")
+
+
+def check_houses(ds, split: str | None, what: str) -> None:
+    """That every episode of dataset ``ds`` is in a house of the split the dataset claims (`split_of` of its
+    house seed: a test set relabelled ``"split": "train"`` is refused), and that split is ``split`` (None: train
+    or val; no trainer reads a test house); ``what`` reads it (for the errors)."""
+    wrong = [e for e in ds.episodes if split_of(e.house_seed) != ds.split]
+    if wrong:
+        e = wrong[0]
+        raise ValueError(
+            f"{ds.name} claims the {ds.split!r} split, but {len(wrong)} of its {len(ds.episodes)} episodes are in "
+            f"houses of another (episode {e.episode_id}: house seed {e.house_seed}, a {split_of(e.house_seed)} house): "
+            f"{what} reads {split or 'train and val'} houses only; use a dataset of them (`mjhot generate --split`)"
+        )
+    if ds.split not in ((split,) if split else ("train", "val")):
+        raise ValueError(
+            f"{ds.name} is a {ds.split}-split dataset: {what} reads {split or 'train and val'} houses only"
+        )
+
+
+def check_disjoint(train: Iterable[tuple[str, int]], val: Iterable[tuple[str, int]], what: str) -> None:
+    """That the houses (size, seed) a run trains on and those it validates on are apart."""
+    shared = sorted(set(train) & set(val), key=lambda h: (h[1], h[0]))
+    if shared:
+        named = ", ".join(f"{size} {seed}" for size, seed in shared[:3])
+        raise ValueError(
+            f"{what}: the train and val data share {len(shared)} house(s) ({named}): validate on houses the run "
+            "does not train on (a val-split dataset, or frames collected from one)"
+        )
+
+
+def houses_of(episodes: Iterable) -> set[tuple[str, int]]:
+    return {(e.house_size, e.house_seed) for e in episodes}
+
+
 def spread_episodes(dataset: str, n: int, per_house: int = 1) -> list:
     """The first ``per_house`` episodes of ``n`` houses of a val-split dataset spread evenly over its house
     list (which runs small to large: every size class is in the figure)."""
     ds = load_dataset(dataset)
     if ds.split != "val":
         raise ValueError(f"{dataset} is a {ds.split}-split dataset: val figures come from val houses")
+    check_houses(ds, "val", "a run's val figures")
     houses: dict[tuple[str, int], list] = {}
     for ep in ds.episodes:
         houses.setdefault((ep.house_size, ep.house_seed), [])
@@ -174,7 +276,12 @@ class Trainer:
         saved = Path(out) / SETTINGS
         if not saved.exists():
             raise FileNotFoundError(f"{out} holds no {cls.name} run ({SETTINGS}): train it first")
-        settings = cls.Settings(**json.loads(saved.read_text()))
+        known = {f.name for f in fields(cls.Settings)}
+        values = {k: v for k, v in json.loads(saved.read_text()).items() if k in known or k not in cls.RESUMABLE}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"{saved} holds settings this code does not know ({', '.join(unknown)}): retrain the run")
+        settings = cls.Settings(**values)
         return cls.trainer_of(settings)(settings, out)
 
     @classmethod
@@ -195,29 +302,69 @@ class Trainer:
         return self.fit()
 
     def open(self) -> None:
-        """The run folder: emptied with ``fresh``, refused when it holds a run with other settings, the
-        settings written; a CUDA device checked."""
+        """The run folder: emptied with ``fresh``, refused when it holds a run with other settings or other
+        inputs (`inputs`), the settings and inputs written; a CUDA device checked."""
         import torch
 
         self.out.mkdir(parents=True, exist_ok=True)
         saved = self.out / SETTINGS
+        resuming = False
         if self.fresh:
-            for name in (self.CHECKPOINT, RUNS, *self.RUN_FILES):
+            for name in (self.CHECKPOINT, RUNS, INPUTS, *self.RUN_FILES):
                 (self.out / name).unlink(missing_ok=True)
             for name in self.RUN_FOLDERS:
                 shutil.rmtree(self.out / name, ignore_errors=True)
         elif saved.exists() and any((self.out / n).exists() for n in (self.CHECKPOINT, *self.RESUME_FROM)):
+            resuming = True
             old = json.loads(saved.read_text())
             if not same_run(self.settings, old, self.RESUMABLE):
                 new = json.loads(json.dumps(asdict(self.settings)))
                 diff = {k: (old.get(k), v) for k, v in new.items() if old.get(k) != v and k not in self.RESUMABLE}
+                other = f"{self.out} holds a {self.name} run with other settings {diff} (old, new)"
+                raise ValueError(f"{other}: {START_OVER}")
+            if not (self.out / INPUTS).exists():
                 raise ValueError(
-                    f"{self.out} holds a {self.name} run with other settings {diff} (old, new): use another --out, "
-                    "or --fresh to start over"
+                    f"{self.out} holds a {self.name} run from before runs recorded their inputs ({INPUTS}): what it "
+                    f"trained on cannot be checked; {START_OVER}"
                 )
-        saved.write_text(json.dumps(asdict(self.settings), indent=2))
         if self.settings.device.startswith("cuda") and not torch.cuda.is_available():
             raise ValueError("--device cuda: torch sees no CUDA device here; use --device cpu")
+        if not resuming:
+            (self.out / INPUTS).unlink(missing_ok=True)
+        self.check_inputs(self.inputs())
+        saved.write_text(json.dumps(asdict(self.settings), indent=2))
+
+    def inputs(self) -> dict[str, Any]:
+        """What the run reads that its settings name but do not hold, resolved to content, by what it is
+        (e.g. ``"dataset train"``: the file's sha; ``"checkpoint init"``: the checkpoint's digest): recorded in
+        ``inputs.json`` when the run starts and compared when it resumes (`check_inputs`). None by default."""
+        return {}
+
+    def check_inputs(self, found: dict[str, Any]) -> None:
+        """Record ``found`` (`inputs`, or what the run loaded once set up, e.g. the checkpoints of the modules it
+        runs) in ``inputs.json``, refusing a resume whose inputs differ from what the run recorded, each
+        difference named."""
+        path = self.out / INPUTS
+        old = json.loads(path.read_text()) if path.exists() else {}
+        found = json.loads(json.dumps(found))
+        diff = [f"{k}: {old[k]} then, {v} now" for k, v in found.items() if k in old and old[k] != v]
+        if diff:
+            other = f"{self.out} holds a {self.name} run made with other inputs ({'; '.join(diff)})"
+            raise ValueError(f"{other}: {START_OVER}")
+        if any(k not in old for k in found):
+            path.write_text(json.dumps({**old, **found}, indent=2) + "\n")
+
+    def loaded_checkpoints(self, since: int = 0) -> dict[str, str]:
+        """The checkpoints this process loaded through the store since its ``since``-th load
+        (`policies.learned.store.LOADED`), as `check_inputs` records them: ``"checkpoint NAME"`` -> digest."""
+        from policies.learned.store import LOADED
+
+        out: dict[str, list[str]] = {}
+        for name, _, digest in LOADED[since:]:
+            out.setdefault(f"checkpoint {name}", [])
+            if digest not in out[f"checkpoint {name}"]:
+                out[f"checkpoint {name}"].append(digest)
+        return {k: ", ".join(sorted(v)) for k, v in out.items()}
 
     def seed(self) -> None:
         """Seed torch and set its threads (`threads`) before the model is built."""
@@ -250,10 +397,10 @@ class Trainer:
 
         save(self.checkpoint, state)
 
-    def load_checkpoint(self, weights_only: bool = True) -> dict:
-        import torch
-
-        return torch.load(self.checkpoint, map_location=self.settings.device, weights_only=weights_only)
+    def load_checkpoint(self) -> dict:
+        """The run's checkpoint, as plain data checked against its digest (`policies.learned.safe.load`)."""
+        fix = "start the run over with --fresh (or use another --out)"
+        return safe.load(self.checkpoint, fix, map_location=self.settings.device, what="training checkpoint")
 
     def tensorboard(self):
         from torch.utils.tensorboard import SummaryWriter

@@ -32,6 +32,8 @@ from mjhot.bench.common import code_version
 from mjhot.episodes.dataset import load_dataset
 from policies.learned.baselines.specs import baseline
 from policies.learned.cards import CURVE_BASELINES, code_text, plot_curves, refresh_baselines_curve
+from policies.learned.safe import read_torch
+from policies.learned.training import base
 from policies.learned.training.base import Trainer, card_machine, jsonl, spread_episodes
 from policies.learned.training.sb3 import EnvFactory, SB3Trainer, house_shards, shipped_actor
 from policies.learned.training.sb3 import make_model as sb3_model
@@ -64,6 +66,7 @@ class FlatTrainSettings:
     RESUMABLE = ("steps", "device", "checkpoint_every", "eval_every", "val_episodes")
 
     def __post_init__(self) -> None:
+        base.check_types(self)
         baseline(self.baseline)
         for name in ("steps", "val_episodes", "max_steps", "workers", "n_steps", "batch", "epochs", "lstm_hidden"):
             if int(getattr(self, name)) < 1:
@@ -96,6 +99,7 @@ def _dataset(name: str, split: str):
     ds = load_dataset(name)
     if ds.split != split:
         raise ValueError(f"{name} is a {ds.split}-split dataset; the flat baselines {split} on {split} houses only")
+    base.check_houses(ds, split, f"the flat baselines' {split} set")
     return ds
 
 
@@ -206,14 +210,36 @@ class FlatTrainer(SB3Trainer):
 
         return RecurrentPPO
 
+    def inputs(self) -> dict[str, Any]:
+        s = self.settings
+        return {"dataset train": base.dataset_sha(s.train), "dataset val": base.dataset_sha(s.val)}
+
     def prepare(self) -> None:
         self.val_eps = val_episodes(self.settings)
+        train = _dataset(self.settings.train, "train")
+        given = f"--train {train.name} --val {self.settings.val}"
+        base.check_disjoint(base.houses_of(train.episodes), base.houses_of(self.val_eps), given)
 
     def vec_env(self):
         return vec_env(self.settings)
 
     def new_model(self, env):
         return make_model(env, self.settings, tensorboard_log=str(self.tb_dir))
+
+    bare_model = new_model
+
+    def actor_spec(self, model) -> tuple[type, dict[str, Any]]:
+        from policies.learned.baselines.specs import OCCUPANCY
+        from policies.learned.networks.actors import FlatActor
+
+        space = model.observation_space
+        return FlatActor, {
+            "baseline": self.settings.baseline,
+            "k": int(space["goal_state"].shape[0]),
+            "resolution": int(space["robot/rgb"].shape[-1]) if "robot/rgb" in space.spaces else 0,
+            "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
+            "lstm_hidden": self.settings.lstm_hidden,
+        }
 
     def evaluate(self, model) -> dict:
         return evaluate_model(model, self.val_eps, self.settings)
@@ -226,21 +252,14 @@ class FlatTrainer(SB3Trainer):
         the run's val episodes (actions sampled, as the agent acts) for its card."""
         import torch
 
-        from policies.learned.baselines.specs import OCCUPANCY
-        from policies.learned.networks.actors import FlatActor, recurrent_step
+        from policies.learned.networks.actors import recurrent_step
         from policies.learned.store import pack
 
         out, run = self.out, self.settings
         model = self.finished_model()
         space = model.observation_space
-        kwargs = {
-            "baseline": run.baseline,
-            "k": int(space["goal_state"].shape[0]),
-            "resolution": int(space["robot/rgb"].shape[-1]) if "robot/rgb" in space.spaces else 0,
-            "cells": int(space[OCCUPANCY].shape[-1]) if OCCUPANCY in space.spaces else 64,
-            "lstm_hidden": run.lstm_hidden,
-        }
-        actor, shipped = shipped_actor(FlatActor, kwargs, model)
+        cls, kwargs = self.actor_spec(model)
+        actor, shipped = shipped_actor(cls, kwargs, model)
         val, curve = jsonl(out / "val.jsonl"), jsonl(out / "train.jsonl")
         val_eps = val_episodes(run)
         shipped_val = {"steps": int(model.num_timesteps), **evaluate_model(shipped, val_eps, run)}
@@ -274,8 +293,6 @@ class FlatTrainer(SB3Trainer):
         (``val_shipped_actions``, ``remeasured``: the command, machine and code); the run's own rows (its float32
         weights, the learning curve) keep the rule they were measured with. The weights are written back
         unchanged, tensor for tensor; only the card in the file changes."""
-        import torch
-
         from policies.learned.store import load, resolve, save
 
         name = cls.name
@@ -293,7 +310,7 @@ class FlatTrainer(SB3Trainer):
                 f"{path}'s card was measured on val houses {card['val_houses']}, {run.val} now gives {houses}: "
                 f"the val set changed since; retrain and export with `mjhot train {name} --export`"
             )
-        packed = torch.load(path, map_location="cpu", weights_only=True)
+        packed = read_torch(path, f"export it again with `mjhot train {name} --export`")  # checked by load above
         card.setdefault("val_actions", ARGMAX)  # the rule of the run's rows (absent on cards that predate it)
         card["val_shipped"] = {"steps": int(card["steps"]), **evaluate_model(actor, val_eps, run)}
         card["val_shipped_actions"] = SAMPLED

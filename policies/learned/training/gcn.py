@@ -48,12 +48,25 @@ from mjhot.agents import env_info, episode_seed
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
 from policies.htp.agent import HTPAgent
+from policies.htp.config import HTPConfig
 from policies.htp.exploration import GCNScorer
 from policies.htp.fsm import Kind
 from policies.htp.graph import TopoGraph
 from policies.learned.cards import code_text, plot_curves
 from policies.learned.frames import true_view
-from policies.learned.training.base import Trainer, card_machine, jsonl, minutes, runs_code, spread_episodes
+from policies.learned.training.base import (
+    Trainer,
+    card_machine,
+    check_disjoint,
+    check_houses,
+    check_types,
+    dataset_sha,
+    houses_of,
+    jsonl,
+    minutes,
+    runs_code,
+    spread_episodes,
+)
 
 # What HTP runs besides its scorer while the GCN learns: HTP-GCN's modules, or the colour agent's.
 COMPOSITIONS: dict[str, dict] = {"paper": {"preset": "gcn"}, "colour": {}}
@@ -92,6 +105,7 @@ class GCNTrainSettings:
     RESUMABLE = ("steps", "device", "val_episodes", "val_per_house")
 
     def __post_init__(self) -> None:
+        check_types(self)
         for name in ("steps", "episode_steps", "decide_every", "batch", "buffer", "target_every", "hidden"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
@@ -248,6 +262,16 @@ class GCNTrainer(Trainer):
     def threads(self) -> int:
         return 1  # the actor steps one env; its networks run a frame at a time
 
+    def inputs(self) -> dict:
+        """The datasets' content and the actor's HTP configuration, resolved (presets expanded); the checkpoints
+        its modules load are recorded once it is built (`fit`)."""
+        s = self.settings
+        return {
+            "dataset train": dataset_sha(s.dataset),
+            "dataset val": dataset_sha(s.val),
+            "htp config": HTPConfig.from_dict(s.agent_config()).to_dict(),
+        }
+
     def fit(self) -> dict:
         """Q-learning in HTP (module docstring), resumed from the checkpoint; the summary."""
         import torch
@@ -258,7 +282,16 @@ class GCNTrainer(Trainer):
         ds = load_dataset(settings.dataset)
         if ds.split == "test":
             raise ValueError(f"{settings.dataset} is a test-split dataset: train on train houses only")
+        check_houses(ds, "train", "the GCN's training")
+        if settings.val_episodes > 0:
+            val = load_dataset(settings.val)
+            check_houses(val, "val", "the GCN's val figures")
+            check_disjoint(houses_of(ds.episodes), houses_of(val.episodes), f"--dataset {ds.name} --val {val.name}")
+        from policies.learned.store import LOADED
+
+        since = len(LOADED)
         agent = HTPAgent(settings.agent_config(), seed=settings.seed)
+        self.check_inputs(self.loaded_checkpoints(since))  # the checkpoints of HTP's learned modules
         feature_dim = int(agent.encoder.dim)
         net_kwargs = _net_kwargs(settings, feature_dim, agent.config.directions)
         online = GCNQNet(**net_kwargs).to(settings.device)
