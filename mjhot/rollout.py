@@ -90,17 +90,23 @@ class Setting:
             [self.agent, self.agent_kwargs, self.config, self.camera, self.sensors], sort_keys=True, default=str
         )
 
+    def _without_reward(self) -> dict:
+        return {k: v for k, v in self.config.items() if k not in ("reward", "reward_shaping")}
+
     def behaviour_key(self) -> str:
         """`key` without the task's reward weights and shaping: no agent reads the reward while it is
         evaluated, so settings equal but for those act alike (one behaviour fingerprint serves them all)."""
-        config = {k: v for k, v in self.config.items() if k not in ("reward", "reward_shaping")}
         return json.dumps(
-            [self.agent, self.agent_kwargs, config, self.camera, self.sensors], sort_keys=True, default=str
+            [self.agent, self.agent_kwargs, self._without_reward(), self.camera, self.sensors],
+            sort_keys=True,
+            default=str,
         )
 
     def env_key(self) -> str:
-        """The part that decides the environment (agents with equal env keys can share one)."""
-        return json.dumps([self.config, self.camera, self.sensors], sort_keys=True, default=str)
+        """The part of the setting that decides what an agent meets in the environment: the task config but
+        its reward weights and shaping (they change the reward alone, which no agent reads while it is
+        evaluated), the camera and the sensors. Settings with equal env keys can share one environment."""
+        return json.dumps([self._without_reward(), self.camera, self.sensors], sort_keys=True, default=str)
 
 
 def make_env(setting: Setting, episodes: list):

@@ -107,9 +107,10 @@ def _copy_with(tmp_path: Path, path: Path, old: str, new: str) -> Path:
     return copy
 
 
-def _stale_blocks(copy: Path, agents: list[str]) -> set[str]:
+def _stale_blocks(copy: Path, agents: list[str], blocks: list[str] | None = None) -> set[str]:
     env = {**os.environ, "PYTHONPATH": str(copy), "MUJOCO_GL": "egl"}
     args = [sys.executable, "-m", "policies.report", "--check", "--agents", *agents]
+    args += ["--only", *blocks] if blocks else []
     done = subprocess.run(args, cwd=copy, env=env, capture_output=True, text=True, timeout=600)
     behaviour = [line for line in done.stderr.splitlines() if "now behaves differently" in line]
     return {line.split()[0].removeprefix("figures:") for line in behaviour}
@@ -127,13 +128,13 @@ def _blocks_with(agent: str) -> set[str]:
 
 
 def test_a_one_line_change_of_the_oracle_fails_exactly_its_blocks(tmp_path) -> None:
-    """On a copy of the tree whose oracle turns first, the oracle's blocks fail the check and those of an
-    agent checked beside it (NoMap) pass: replaying only those two agents keeps this test short (the slow
-    test below replays every agent)."""
+    """On a copy of the tree whose oracle turns first, the oracle's table fails the check and the failure
+    videos' block, made by HTP-NearestFrontier, passes: checking those two blocks with those two agents
+    keeps this test short (the slow test below checks every block with every agent)."""
     copy = _copy_with(tmp_path, ORACLE, ORACLE_LINE, ORACLE_CHANGED)
-    oracle = _blocks_with("oracle")
-    assert oracle and "results" in oracle and "a1" not in oracle and _blocks_with("nomap") - oracle
-    assert _stale_blocks(copy, ["oracle", "nomap"]) == oracle
+    assert "results" in _blocks_with("oracle") and "failures" not in _blocks_with("oracle")
+    assert "failures" in _blocks_with("htp-nearest")
+    assert _stale_blocks(copy, ["oracle", "htp-nearest"], ["results", "failures"]) == {"results"}
 
 
 @pytest.mark.slow
