@@ -72,8 +72,9 @@ def _rows(out):
 
 def test_killed_evaluation_resumes_exactly(tmp_path):
     out = tmp_path / "run"
-    # Flat visuals and 120-step episodes (the oracle times out): the bookkeeping is under test, not the agent.
-    short = ("--agent", "oracle", "--episodes", "3", "--max-steps", "120", "--visuals", "flat")
+    # Flat visuals and 120-step episodes (the oracle times out), no fingerprint (the resume guard by behaviour
+    # has its own test): the bookkeeping is under test, not the agent.
+    short = ("--agent", "oracle", "--episodes", "3", "--max-steps", "120", "--visuals", "flat", "--no-fingerprint")
     proc = _run(out, *short, "--workers", "1")
     results = out / "results.jsonl"
     deadline = time.time() + 120
@@ -177,7 +178,18 @@ def test_the_environment_settings_reach_the_agent(tmp_path):
     from mjhot.cli import main
 
     out = tmp_path / "htp"
-    args = ["evaluate", "--agent", "htp-nearest", "--episodes", "1", "--workers", "1", "--out", str(out)]
+    args = [
+        "evaluate",
+        "--agent",
+        "htp-nearest",
+        "--episodes",
+        "1",
+        "--workers",
+        "1",
+        "--no-fingerprint",
+        "--out",
+        str(out),
+    ]
     assert main([*args, "--max-steps", "150", "--width", "128", "--height", "128"]) == 0
     agent = ev._WORKER["worker"].agent
     env_info = ev._WORKER["worker"].env.task.env_info()

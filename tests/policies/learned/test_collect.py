@@ -9,6 +9,7 @@ from policies.learned.frames import MIN_VISIBLE_PX, load_frames
 from .conftest import SETTINGS
 
 
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_frames_have_consistent_labels(frames_dir) -> None:
     fs = load_frames(frames_dir)
     a = fs.arrays
@@ -26,6 +27,7 @@ def test_frames_have_consistent_labels(frames_dir) -> None:
     assert np.array_equal(a["step"], np.arange(0, 32, 2))
 
 
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_collect_resumes_and_refuses_other_settings(frames_dir) -> None:
     manifest = collect(SETTINGS, frames_dir, workers=1, progress=False)
     assert manifest["this_run"]["episodes"] == 0 and manifest["frames"] == 16

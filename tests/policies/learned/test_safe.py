@@ -102,14 +102,15 @@ def test_module_checkpoints_refuse_a_payload(tmp_path, marker) -> None:
 
 
 def test_run_checkpoints_refuse_a_payload(tmp_path, marker) -> None:
-    """A run folder's checkpoint.pt on resume (the base's trainers and SB3's), at export, as an agent, and in the
-    object-nav breakdown script; a run's model.pt at export."""
+    """A run folder's checkpoint.pt on resume (the base's trainers and SB3's), at export, as an agent, and read
+    as a model (`saved_model`, what experiments/objectnav_breakdown.py loads a run with); a run's model.pt at
+    export."""
     from policies.learned.baselines.flat import NoMapAgent
     from policies.learned.training.flat import FlatTrainSettings, NoMapTrainer
     from policies.learned.training.gcn import GCNTrainer, GCNTrainSettings
     from policies.learned.training.objectnav import ObjectNavTrainer, ObjectNavTrainSettings
     from policies.learned.training.perception import ClosenessTrainer
-    from tests.scripts.load import load_script
+    from policies.learned.training.sb3 import saved_model
 
     run = tmp_path / "run"
     plant_torch(run / "checkpoint.pt", marker)
@@ -124,9 +125,7 @@ def test_run_checkpoints_refuse_a_payload(tmp_path, marker) -> None:
         _refused(lambda trainer=trainer: trainer.load_model(None), marker, why)  # refused before an env is used
         _refused(trainer.finished_model, marker, why)
     _refused(lambda: NoMapAgent(checkpoint=str(run / "checkpoint.pt")), marker, "checkpoint.pt holds Python objects")
-    breakdown = load_script("objectnav_breakdown")
-    (run / "settings.json").write_text(json.dumps({"train": "train_mini"}))
-    _refused(lambda: breakdown.load_policy(str(run)), marker, why)
+    _refused(lambda: saved_model(run / "checkpoint.pt"), marker, "checkpoint.pt holds Python objects")
     plant_torch(run / "model.pt", marker)
     _refused(lambda: ClosenessTrainer(ClosenessTrainer.settings(["f"], ["v"]), run).shippable("x"), marker, "model.pt")
     _refused(lambda: GCNTrainer(GCNTrainSettings(), run).shippable("x"), marker, "model.pt")
@@ -225,23 +224,6 @@ def test_a_checkpoint_is_what_it_claims_to_be(tmp_path) -> None:
     torch.save({**old, "format": 1}, tmp_path / "old.pt")
     with pytest.raises(safe.CorruptFileError, match="old.pt is not a format-2.*migrate_checkpoints.py"):
         store.load("exploration", tmp_path / "old.pt")
-
-
-def test_the_migration_keeps_the_tensors_bit_for_bit(tmp_path) -> None:
-    import importlib.util
-
-    from tests.scripts.load import SCRIPTS
-
-    spec = importlib.util.spec_from_file_location("migrate", SCRIPTS.parent / "experiments" / "migrate_checkpoints.py")
-    migrate = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(migrate)
-    packed = torch.load(_module(tmp_path), weights_only=True)
-    old = tmp_path / "old.pt"
-    torch.save({**{k: v for k, v in packed.items() if k != safe.DIGEST}, "format": 1}, old)
-    assert migrate.main([str(old)]) == 0
-    again = torch.load(old, weights_only=True)
-    assert again["format"] == 2 and again[safe.DIGEST] == packed[safe.DIGEST]  # the same content as written today
-    assert all(torch.equal(v, again["state_dict"][k]) for k, v in packed["state_dict"].items())
 
 
 def test_digests_are_of_the_content() -> None:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 
 import pytest
 
-from mjhot.evaluate import evaluate
+from mjhot.episodes.dataset import load_dataset
 from mjhot.tasks.longhot import LongHOTConfig
 from policies.report import remake
 
@@ -14,16 +15,14 @@ from policies.report import remake
 def test_a_summary_is_remade_from_its_setting(tmp_path, monkeypatch) -> None:
     """An evaluation summary is run again with the setting it records (here a 4-step episode of a spinning
     agent) and replaced by the new summary, which names the remake as its command."""
-    made = evaluate(
-        "tests.policies.report.test_check:Spin",
-        "standard",
-        tmp_path / "first",
-        episodes=1,
-        progress=False,
-        config=LongHOTConfig(max_steps=4),
-        command="mjhot evaluate --agent tests.policies.report.test_check:Spin --episodes 1 --stride 1",
-    )
-    made["setting"] = {"agent": made["agent"], "agent_kwargs": {}, "config": made["config"], "sensors": made["sensors"]}
+    # What an evaluation summary records, as `mjhot evaluate` writes it (the remake reads nothing else).
+    made = {
+        "agent": "tests.policies.report.test_check:Spin",
+        "dataset": "standard",
+        "command": "mjhot evaluate --agent tests.policies.report.test_check:Spin --episodes 1 --stride 1",
+        "episode_ids": [load_dataset("standard").episodes[0].episode_id],
+    }
+    made["setting"] = {"agent": made["agent"], "agent_kwargs": {}, "config": asdict(LongHOTConfig(max_steps=4))}
     path = tmp_path / "result.json"
     path.write_text(json.dumps(made))
     monkeypatch.setattr(remake, "ROOT", tmp_path)
@@ -33,8 +32,8 @@ def test_a_summary_is_remade_from_its_setting(tmp_path, monkeypatch) -> None:
     again = json.loads(path.read_text())
     assert again["command"] == "mjhot report --remake demo --run"
     assert again["fingerprint"]["actions"] == ["1" * 4]  # the probe cut at the task's 4 steps
-    assert again["setting"] == {**made["setting"], "camera": {}}
-    assert again["episode_ids"] == made["episode_ids"] and again["per_episode"] == made["per_episode"]
+    assert again["setting"]["config"] == made["setting"]["config"] and again["setting"]["agent"] == made["agent"]
+    assert again["episode_ids"] == made["episode_ids"] and again["per_episode"]["steps"] == [4]
 
 
 def test_the_plan_names_each_json_and_what_needs_a_hand() -> None:

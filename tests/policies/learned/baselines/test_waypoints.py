@@ -58,6 +58,7 @@ def test_a_step_drives_at_most_t_k_env_steps_and_acts_on_arrival() -> None:
         env.close()
 
 
+@pytest.mark.slow  # CI time: the flat trainers' command, resume and reload are checked by default in test_flat
 def test_training_from_the_command_and_the_agent_reloads(tmp_path) -> None:
     from policies.learned.networks.actors import recurrent_step
     from policies.learned.training import flat as ft

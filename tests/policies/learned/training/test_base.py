@@ -80,6 +80,7 @@ def test_a_resume_under_other_inputs_is_refused_naming_the_difference(tmp_path) 
         gcn.check_inputs({"checkpoint autoencoder": "0" * 64})
 
 
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_trainers_refuse_houses_of_another_split(tmp_path, train_frames, frames_dir) -> None:
     """A test dataset relabelled "split": "train" (or "val") is refused by every trainer that reads episodes,
     and by the collector; frames whose meta claims a split their house is not of, by the perception trainers."""
@@ -88,7 +89,9 @@ def test_trainers_refuse_houses_of_another_split(tmp_path, train_frames, frames_
     from policies.learned.training import objectnav as on
 
     relabelled = _copy(tmp_path, "standard", split="train")
-    why = "claims the 'train' split, but .* are in houses of another .*a test house"
+    # The dataset's own check on load (mjhot.episodes.dataset.check_split) fires before the trainers' (which
+    # also covers frame shards, whose meta no dataset load checks).
+    why = "split 'train', but .* is a test house|claims the 'train' split, but .* in houses of another .*a test house"
     with pytest.raises(ValueError, match=why):
         ft._dataset(relabelled, "train")
     with pytest.raises(ValueError, match=why):
@@ -100,7 +103,7 @@ def test_trainers_refuse_houses_of_another_split(tmp_path, train_frames, frames_
     with pytest.raises(ValueError, match=why):
         collect(CollectSettings(relabelled, 4, 2, 64, 0.0, 0, 1), tmp_path / "frames", progress=False)
     as_val = _copy(tmp_path, "standard", split="val")
-    with pytest.raises(ValueError, match="claims the 'val' split.*a test house"):
+    with pytest.raises(ValueError, match="split 'val', but .* is a test house|claims the 'val' split.*a test house"):
         on.val_episodes(ObjectNavTrainSettings(val=as_val))
     with pytest.raises(ValueError, match="is a val-split dataset.*reads train houses only"):
         on._episodes("val_mini", 1, 0, houses=1, split="train")

@@ -183,6 +183,7 @@ def test_an_env_that_cannot_be_built_is_an_error_at_construction():
     assert not set(multiprocessing.active_children()) - before  # no process left behind
 
 
+@pytest.mark.slow  # CI time: the steps' equality is checked by default (test_steps_as_the_same_envs_...)
 def test_objectnav_frames_are_the_same_for_envs_sharing_a_process_and_for_each_alone():
     from policies.learned.training import objectnav as on
     from policies.learned.training.sb3 import EnvFactory

@@ -42,6 +42,7 @@ def held_apart_loss(module: str, model, learnt, held) -> tuple[float, float]:
 
 # The auto-encoder (the slowest) trains and reloads in the export test of the default run too.
 @pytest.mark.parametrize("module", ["closeness", "exploration", pytest.param("autoencoder", marks=pytest.mark.slow)])
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_training_beats_a_constant_on_held_apart_frames_and_reloads(train_frames, frames_dir, tmp_path, module):
     """Trained on the even frames of two train episodes (validated on a val house's), the module predicts the
     odd frames, which it never saw, better than their mean label does: it learnt the images' labels, which a
@@ -72,6 +73,7 @@ def test_training_beats_a_constant_on_held_apart_frames_and_reloads(train_frames
     np.testing.assert_allclose(out, ref, atol=0.05 * (1 + np.abs(ref).max()))
 
 
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_a_rerun_resumes_and_a_longer_budget_continues(train_frames, frames_dir, tmp_path) -> None:
     data, val = (str(train_frames[0]),), (str(frames_dir),)
     s1 = TrainSettings("closeness", data, val, epochs=1, batch=8)
@@ -102,6 +104,7 @@ def test_bad_checkpoints_name_the_file_and_the_fix(tmp_path) -> None:
         store.checkpoint_path("resnet")
 
 
+@pytest.mark.xdist_group("frames")  # one worker collects the shared frames once
 def test_export_writes_the_checkpoint_and_its_card(train_frames, frames_dir, tmp_path) -> None:
     settings = AutoEncoderTrainer.settings((str(train_frames[0]),), (str(frames_dir),), epochs=2, batch=8)
     train(settings, tmp_path / "run")
