@@ -14,10 +14,22 @@ from mjhot.tasks.longhot import LongHOT
 from mjhot.tasks.roam import Roam
 
 
+class CompiledOnce(composer.Environment):
+    """composer's Environment, compiling the house once. composer compiles the task's MJCF when the
+    environment is built and, unless told to recompile every episode, again at the first reset, after the
+    ``initialize_episode_mjcf`` hooks that may change the model; mjhot's tasks and entities change no MJCF
+    between episodes (none has such a hook), so the first compile serves the first episode too: the same
+    model, one MJCF text and compile (about a second in a large house) fewer per environment."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._mjcf_never_compiled = False
+
+
 def make_environment(task: composer.Task, seed: int | np.random.RandomState = 0) -> composer.Environment:
     """A composer Environment over ``task``: the house compiles once, observations carry no buffer axis."""
     random_state = seed if isinstance(seed, np.random.RandomState) else np.random.RandomState(int(seed))
-    return composer.Environment(
+    return CompiledOnce(
         task,
         random_state=random_state,
         recompile_mjcf_every_episode=False,

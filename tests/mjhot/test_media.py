@@ -5,6 +5,7 @@ import functools
 import json
 
 import cv2
+import pytest
 
 from mjhot import media
 from mjhot.cli import main
@@ -28,6 +29,7 @@ def test_histogram_counts_every_episode_once(tmp_path) -> None:
     assert record["sets"]["large_harder"]["median_m"] > record["sets"]["standard"]["median_m"]
 
 
+@pytest.mark.slow  # CI time: mjhot media's paths and its errors are checked by default
 def test_the_world_pictures_and_their_record(tmp_path, monkeypatch) -> None:
     # HTP's view after 5 steps instead of 400: what is drawn is under test, not how far HTP gets.
     monkeypatch.setattr(media, "htp_frame", functools.partial(media.htp_frame, step=5))

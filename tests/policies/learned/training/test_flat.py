@@ -117,8 +117,10 @@ def _replay(model, vec_env, agents: list, steps: int) -> tuple[list[int], list[l
     return wanted, acted
 
 
-# OracleMap (Occ) is slow for CI time: NoMap covers the path by default, OracleMap (Occ+Obj) the privileged maps.
-@pytest.mark.parametrize("name", ["nomap", pytest.param("oraclemap-occ", marks=pytest.mark.slow)])
+# Slow for CI time: the command test above trains OracleMap (Occ+Obj), whose encoder holds NoMap's image branch,
+# by default, and the report's check plays every shipped baseline as an agent.
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["nomap", "oraclemap-occ"])
 def test_the_other_image_baselines_train_and_reload(tmp_path, name: str) -> None:
     """NoMap and OracleMap (Occ), each trained a rollout from its command: the weights move, and the saved
     checkpoint as its agent takes the trained model's most probable actions."""

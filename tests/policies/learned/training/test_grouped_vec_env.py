@@ -97,6 +97,7 @@ def test_groups_are_as_even_as_lock_step_wants():
         group_sizes(0, 2)
 
 
+@pytest.mark.slow  # CI time: test_sb3.py::test_several_envs_share_one_process_a_core runs the layout by default
 def test_steps_as_the_same_envs_in_process_and_one_a_process():
     ref, apart = DummyVecEnv(_fns(3)), SubprocVecEnv(_fns(3), start_method="spawn")
     grouped = GroupedSubprocVecEnv(_fns(3), processes=2)  # groups of 2 and 1
