@@ -60,6 +60,8 @@ class EnvInfo:
     specification of the current house, only where the environment is privileged (None otherwise).
     ``sensors`` names the robot's noise preset (``"paper"``: noiseless depth, moves and odometry, as in the
     paper; ``"noisy"``; see `mjhot.robot.noise`), so an agent can tell which world it acts in.
+    ``goal_range`` is the episode's level's geodesic goal range in metres (Table 1: every object, the container
+    and the start lie this far from the goal), where the task has levels and its next episode's is known.
     """
 
     max_steps: int
@@ -74,6 +76,7 @@ class EnvInfo:
     visuals: str | None = None
     house: HouseSpec | None = None
     sensors: str = "paper"
+    goal_range: tuple[float, float] | None = None
 
     def action(self, name: str) -> int:
         """The index of the action called ``name``."""

@@ -342,6 +342,7 @@ def _plugin_commands() -> dict:
 
 _PLUGIN_HELP = {
     "calibrate": "fit HTP's colour thresholds on train frames, check them on val frames (--behaviour: T_p too)",
+    "diagnose": "where an HTP run's failed episodes spend their steps, and the first cause of each failure",
     "collect": "frames with perception labels from exploring agents in train/val houses (for learned modules)",
     "train": "train one of HTP's learned modules from collected frames (resumes from its checkpoint)",
     "report": "write the README's and docs/results.md's tables from their JSONs, or --check that they are current",

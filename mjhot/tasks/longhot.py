@@ -16,6 +16,7 @@ from dm_control.composer.observation import observable
 from dm_env import specs
 
 from mjhot.episodes.episode import Episode, check_scene
+from mjhot.episodes.levels import get_level
 from mjhot.grid import OCCUPIED
 from mjhot.house import House
 from mjhot.house.appearance import DEFAULT_VISUALS, check_visuals
@@ -143,7 +144,17 @@ class LongHOT(HouseTask):
         return self._scene.positions(physics)
 
     def rules(self) -> dict:
-        return {"pick_radius": self.config.pick_radius, "capacity": self.config.capacity, "reach": self.config.reach}
+        return {
+            "pick_radius": self.config.pick_radius,
+            "capacity": self.config.capacity,
+            "reach": self.config.reach,
+            "goal_range": self._goal_range(),
+        }
+
+    def _goal_range(self) -> tuple[float, float] | None:
+        """The goal range of the next episode's level (the one set, else the level all episodes share)."""
+        levels = {self._next_episode.level} if self._next_episode is not None else {e.level for e in self._episodes}
+        return get_level(levels.pop()).goal_range if len(levels) == 1 else None
 
     def _make_observables(self) -> None:
         plain = {

@@ -127,8 +127,9 @@ class HTPAgent(AgentBase):
         camera_changed = self.info is None or self.info.camera != info.camera
         super().configure(info)
         self.controller.set_moves(info.forward_m, info.turn_deg)
-        if self.requires_privileged:
-            self.scorer.configure(info)
+        configure = getattr(self.scorer, "configure", None)
+        if configure is not None:  # a scorer that takes what the environment fixes (the oracle, the task prior)
+            configure(info)
         self.full_turn = max(1, round(360.0 / info.turn_deg))  # turns in a full circle
         if camera_changed or self.map is None:
             self.map = EgoMap(info.camera, size_m=self.config.map_size_m, max_depth=self.config.max_depth)

@@ -25,6 +25,7 @@ from policies.htp.exploration import (
     OracleScorer,
     RandomScorer,
     RegionPriorScorer,
+    TaskPriorScorer,
 )
 from policies.htp.memory import GraphMemory, ViewMemory
 from policies.htp.objectnav import PPOObjectNav, ServoObjectNav
@@ -46,6 +47,7 @@ SCORERS: dict[str, Callable[..., Any]] = {
     "random": RandomScorer,
     "oracle": OracleScorer,  # privileged: an upper bound for the slot, not an agent of the benchmark
     "region_prior": RegionPriorScorer,  # the datasets' sampling rule as a prior (no privileged input)
+    "task_prior": TaskPriorScorer,  # the same with the level's radii, kept to hard: the non-learned reference
 }
 OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav, "ppo": PPOObjectNav}
 MEMORY: dict[str, Callable[..., Any]] = {"graph": GraphMemory, "view": ViewMemory}

@@ -24,6 +24,9 @@ every step. Scorers:
     from the frontier to the nearest object still to be found.
 ``RegionPriorScorer`` (a probe, off in every preset): the nearest frontier within the region the datasets
     place the objects in, around the discovered goal or else the start.
+``TaskPriorScorer`` (``task_prior``): the region prior with the level's radii from the environment, kept to
+    hard (the nearest frontier within the goal range of the start, then of the goal once it is found): the
+    non-learned reference for learned exploration.
 ``RandomScorer`` (appendix A.1's random exploration scores): uniform random scores per node-direction,
     drawn afresh every step by default (``redraw_every=0``: once per episode).
 """
@@ -347,33 +350,49 @@ class RegionPriorScorer(_OnNearestFrontier):
     """The nearest frontier inside the region the episode's objects can lie in, as the dataset samples them:
     every object, the container and the start lie within ``reach_m`` (geodesic) of the goal, so with the
     goal discovered (``reads_knowledge``; where its best view was) a frontier loses ``weight`` per metre
-    it lies beyond ``reach_m`` of it, and before that per metre beyond 2 ``reach_m`` of the start. No
-    privileged input: the prior a scorer trained on the benchmark's episodes could learn."""
+    it lies beyond ``reach_m`` of it, and before that per metre beyond ``start_reach_m`` (default 2
+    ``reach_m``) of the start. No privileged input: the prior a scorer trained on the benchmark's episodes
+    could learn."""
 
     name = "region_prior"
     reads_knowledge = True
 
-    def __init__(self, reach_m: float = 15.0, weight: float = 10.0, seed: int = 0) -> None:
+    def __init__(
+        self, reach_m: float = 15.0, weight: float = 10.0, start_reach_m: float | None = None, seed: int = 0
+    ) -> None:
         super().__init__(seed)
-        if not reach_m > 0 or not weight >= 0:
-            raise ValueError(f"reach_m must be > 0 and weight >= 0 (metres, score per metre); got {reach_m}, {weight}")
-        self.reach_m, self.weight = float(reach_m), float(weight)
+        self.weight = float(weight)
+        self.set_reach(reach_m, start_reach_m)
+        if not weight >= 0:
+            raise ValueError(f"weight must be >= 0 (score per metre beyond the region); got {weight}")
         self._start: np.ndarray | None = None
+
+    def set_reach(self, reach_m: float, start_reach_m: float | None = None) -> None:
+        """The region's radii in metres: ``reach_m`` around the goal, ``start_reach_m`` around the start."""
+        start_reach_m = 2.0 * reach_m if start_reach_m is None else start_reach_m
+        if not (reach_m > 0 and start_reach_m > 0):
+            raise ValueError(f"reach_m and start_reach_m must be > 0 (metres); got {reach_m}, {start_reach_m}")
+        self.reach_m, self.start_reach_m = float(reach_m), float(start_reach_m)
 
     def reset(self) -> None:
         super().reset()
         self._start = None
 
-    def scores(self, ctx: StepContext) -> np.ndarray:
+    def region(self, ctx: StepContext) -> tuple[np.ndarray, float]:
+        """The centre and radius of the region the sought objects lie in, as far as the agent knows."""
         if self._start is None:
             self._start = ctx.pose[:2].copy()
-        near = self.nearest.scores(ctx)
         g = ctx.graph
-        anchor, limit = self._start, 2.0 * self.reach_m
         if ctx.known is not None and ctx.known[ctx.goal]:
             i, j, _ = g.best_closeness(ctx.goal)
             seen = g.sightings[i, j, ctx.goal]
-            anchor, limit = (seen if np.isfinite(seen).all() else g.node_xy[i]), self.reach_m
+            return (seen if np.isfinite(seen).all() else g.node_xy[i]), self.reach_m
+        return self._start, self.start_reach_m
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        anchor, limit = self.region(ctx)
+        near = self.nearest.scores(ctx)
+        g = ctx.graph
         idx = np.argwhere(np.isfinite(near))
         if idx.size == 0:
             return near
@@ -381,6 +400,37 @@ class RegionPriorScorer(_OnNearestFrontier):
         out = near.copy()
         out[idx[:, 0], idx[:, 1]] -= self.weight * np.maximum(far, 0.0)
         return out
+
+
+class TaskPriorScorer(RegionPriorScorer):
+    """The task's own geometry as a rule: the nearest frontier within the level's goal range (its upper
+    bound, `EnvInfo.goal_range`: 15 m on default, 20 m hard, 30 m harder) of the start until the goal is
+    discovered, then of the goal. A frontier outside loses ``weight`` per metre beyond (default 1,000: the
+    region first, the nearest frontier outside it only when none is left inside). Every object and the
+    container lie within the goal range of the goal, and so does the start; the straight-line distance the
+    rule measures is never longer than that geodesic one, so the region holds them all. No privileged input:
+    the reference a learned exploration scorer must beat."""
+
+    name = "task_prior"
+
+    def __init__(self, weight: float = 1000.0, seed: int = 0) -> None:
+        super().__init__(reach_m=15.0, weight=weight, start_reach_m=15.0, seed=seed)
+        self._configured = False
+
+    def configure(self, info: EnvInfo) -> None:
+        if info.goal_range is None:
+            raise ValueError(
+                "the task_prior scorer needs the level's goal range (EnvInfo.goal_range), and this environment "
+                "does not give one: its episodes mix levels, or it is not a Long-HOT task; choose another scorer"
+            )
+        reach = float(info.goal_range[1])
+        self.set_reach(reach, reach)
+        self._configured = True
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        if not self._configured:
+            raise ValueError("the task_prior scorer takes its radii from the environment: configure it with EnvInfo")
+        return super().scores(ctx)
 
 
 class RandomScorer(Module):

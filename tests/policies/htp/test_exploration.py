@@ -10,7 +10,7 @@ from planners.egomap import EgoMap
 from policies.htp.exploration import NearestFrontierScorer, RandomScorer
 from policies.htp.graph import TopoGraph
 from policies.htp.modules import StepContext
-from tests.policies.htp.contexts import make_ctx
+from tests.policies.htp.contexts import longhot_info, make_ctx
 
 K = 4
 
@@ -171,3 +171,42 @@ def test_the_region_prior_keeps_to_the_frontiers_the_objects_can_lie_beyond() ->
     scorer.reset()
     with pytest.raises(ValueError, match="reach_m"):
         RegionPriorScorer(reach_m=0.0)
+
+
+def test_the_task_prior_takes_its_radius_from_the_level_and_keeps_to_it() -> None:
+    """The level's goal range (its upper bound) around the start until the goal is discovered, then around the
+    goal; a frontier outside the region is chosen only when none is left inside."""
+    import dataclasses
+
+    import pytest
+
+    from policies.htp.exploration import TaskPriorScorer
+
+    g = TopoGraph(num_objects=K + 2, feature_dim=1)
+    g.localise((0.0, 0.0, 0.0), 0)
+    g.frontier_mask[0, 0] = g.frontier_mask[0, 6] = True
+    g.representative[0, 0] = (4.0, 0.0)  # 1 m beyond 3 m of the start
+    g.representative[0, 6] = (-2.5, 0.0)  # inside
+    scorer = TaskPriorScorer()
+    near = np.where(g.frontier_mask, -1.0, -np.inf)
+    near[0, 0] = -0.5  # the nearer one lies outside
+    scorer.nearest.scores = lambda ctx: near
+    ctx = make_ctx(g, np.zeros(3), 0)
+    ctx.known = np.zeros(K + 2, dtype=bool)
+    with pytest.raises(ValueError, match="configure"):
+        scorer.scores(ctx)
+    with pytest.raises(ValueError, match="goal range"):
+        scorer.configure(dataclasses.replace(longhot_info(), goal_range=None))
+    scorer.configure(dataclasses.replace(longhot_info(), goal_range=(2.0, 3.0)))
+    s = scorer.scores(ctx)
+    assert np.unravel_index(int(np.argmax(s)), s.shape) == (0, 6)
+    assert s[0, 0] == pytest.approx(-0.5 - 1000.0 * 1.0)
+    g.closeness[0, 3, K + 1] = 0.9  # the goal, discovered, seen at (5, 0): now the far frontier is inside
+    g.sightings[0, 3, K + 1] = (5.0, 0.0)
+    ctx.known[K + 1] = True
+    s = scorer.scores(ctx)
+    assert np.unravel_index(int(np.argmax(s)), s.shape) == (0, 0) and s[0, 6] == pytest.approx(-1.0 - 1000.0 * 4.5)
+    g.frontier_mask[0, 0] = False  # only outside frontiers left: the nearest of them
+    near[0, 0] = -np.inf
+    assert np.unravel_index(int(np.argmax(scorer.scores(ctx))), s.shape) == (0, 6)
+    assert longhot_info().goal_range == (2.0, 15.0)  # the standard set is of the default level

@@ -176,6 +176,7 @@ def test_a_process_that_dies_is_an_error_naming_its_envs_and_close_still_ends():
     assert not any(p.is_alive() for p in grouped.processes)
 
 
+@pytest.mark.slow  # CI time: a dying process's error is checked by default (the test above)
 def test_an_env_that_cannot_be_built_is_an_error_at_construction():
     before = set(multiprocessing.active_children())
     with pytest.raises(RuntimeError, match="cannot be built") as caught:
@@ -184,7 +185,7 @@ def test_an_env_that_cannot_be_built_is_an_error_at_construction():
     assert not set(multiprocessing.active_children()) - before  # no process left behind
 
 
-@pytest.mark.slow  # CI time: the steps' equality is checked by default (test_steps_as_the_same_envs_...)
+@pytest.mark.slow  # CI time: test_sb3.py::test_several_envs_share_one_process_a_core trains on this layout by default
 def test_objectnav_frames_are_the_same_for_envs_sharing_a_process_and_for_each_alone():
     from policies.learned.training import objectnav as on
     from policies.learned.training.sb3 import EnvFactory
