@@ -26,6 +26,7 @@ import numpy as np
 from mjhot.props import CONTAINER_RGB, CONTAINER_SHAPE, GOAL_RGB, GOAL_SHAPE, TARGET_PALETTE, TARGET_SHAPE
 from mjhot.robot import CameraConfig
 from mjhot.robot.body import CAMERA_FORWARD
+from policies.learned.frames import CLOSENESS_RANGE_M
 
 
 @dataclass(frozen=True)
@@ -148,8 +149,6 @@ class ColourSegmenter:
         return out
 
 
-# The paper's closeness label max(1 - d / 5, 0): objects farther than this (m), or out of view, score 0.
-CLOSENESS_RANGE_M = 5.0
 
 
 def closeness_of(distance: float, scale: float = CLOSENESS_RANGE_M) -> float:

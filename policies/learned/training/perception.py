@@ -281,6 +281,9 @@ class PerceptionTrainer(Trainer):
         }
 
     # -- the loop -----------------------------------------------------------------------------------------
+    def check_frames(self, frames: FrameSet, folders: tuple[str, ...]) -> None:
+        """Refuse frames this module cannot learn from (named by ``folders``); all are welcome by default."""
+
     def fit(self) -> dict:
         """Epochs over the train frames, the val figures after each, a checkpoint after each and on time-out."""
         import torch
@@ -291,6 +294,8 @@ class PerceptionTrainer(Trainer):
         val_set = load_frames(settings.val, keys)
         check_frame_houses(train_set, settings.data)
         check_frame_houses(val_set, settings.val)
+        for frames, folders in ((train_set, settings.data), (val_set, settings.val)):
+            self.check_frames(frames, folders)
         given = f"--data {' '.join(settings.data)} --val {' '.join(settings.val)}"
         check_disjoint(_houses(train_set), _houses(val_set), given)
         if (train_set.k, train_set.resolution) != (val_set.k, val_set.resolution):
@@ -619,6 +624,13 @@ class ExplorationTrainer(PerceptionTrainer):
 
     def network_kwargs(self, frames: FrameSet) -> dict:
         return {"resolution": frames.resolution}  # ExplorationCNN's
+
+    def check_frames(self, frames: FrameSet, folders: tuple[str, ...]) -> None:
+        if any(m.get("explore_labels") is False for m in frames.metas):
+            raise ValueError(
+                f"{' '.join(folders)} holds pose-sampled frames, which carry no exploration labels (a lone pose has "
+                "no map of its own): train the exploration CNN on frames of `mjhot collect --mode episodes`"
+            )
 
     def loss(self, model, x, labels, torch):
         y = labels["explore"].float()

@@ -15,6 +15,7 @@ def test_frames_have_consistent_labels(frames_dir) -> None:
     a = fs.arrays
     assert len(fs) == 16 and fs.resolution == 64 and fs.k == 4
     assert fs.metas[0]["split"] == "val" and fs.metas[0]["agent"] == "htp"
+    assert fs.metas[0]["mode"] == "episodes" and fs.metas[0]["explore_labels"] is True and fs.metas[0]["frames"] == 16
     c, d, px = a["closeness"], a["distance"], a["visible_px"]
     seen = (px >= MIN_VISIBLE_PX) & (d < 5.0)
     np.testing.assert_allclose(c[seen], 1 - d[seen] / 5, rtol=1e-5)
