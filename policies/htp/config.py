@@ -23,6 +23,7 @@ from policies.htp.exploration import (
     GCNScorer,
     NearestFrontierScorer,
     OracleScorer,
+    PotentialScorer,
     RandomScorer,
     RegionPriorScorer,
     TaskPriorScorer,
@@ -48,6 +49,7 @@ SCORERS: dict[str, Callable[..., Any]] = {
     "oracle": OracleScorer,  # privileged: an upper bound for the slot, not an agent of the benchmark
     "region_prior": RegionPriorScorer,  # the datasets' sampling rule as a prior (no privileged input)
     "task_prior": TaskPriorScorer,  # the same with the level's radii, kept to hard: the non-learned reference
+    "potential": PotentialScorer,  # learned from exploration simulated on maps (mjhot train potential)
 }
 OBJECT_NAV: dict[str, Callable[..., Any]] = {"servo": ServoObjectNav, "ppo": PPOObjectNav}
 MEMORY: dict[str, Callable[..., Any]] = {"graph": GraphMemory, "view": ViewMemory}

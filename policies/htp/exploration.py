@@ -45,6 +45,7 @@ from mjhot.robot import RADIUS
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
 from policies.learned.infer import FrameModel
+from policies.learned.potential import SIZE, Frame, map_input
 from policies.privileged import GroundTruthHouse
 
 if TYPE_CHECKING:
@@ -277,6 +278,134 @@ class GCNScorer(DistanceWeightedScorer):
             out[self.last_choice] += self.commit
         i, j = np.unravel_index(int(np.argmax(out)), out.shape)
         self.last_choice = (int(i), int(j))
+        return out
+
+
+class PotentialScorer(DistanceWeightedScorer):
+    """The potential scorer (``potential``; `policies.learned.potential`, card docs/models/potential.md): the
+    potential network reads what the agent knows as egocentric map channels (its map and frontiers, its
+    position, the start, where the goal and the objects still to be moved were seen, the share of the sought
+    objects never seen, the level's goal range from the environment) and predicts an object and an area
+    potential at every cell. A frontier's score is ``object_weight`` times the object potential at its
+    representative frontier (the best of the 3 x 3 cells around it) plus ``area_weight`` times the area
+    potential, less ``distance_weight`` per metre of the nearest-frontier path distance; the choice last made
+    keeps a ``commit`` bonus. The network runs every ``every`` steps (its maps change slowly), and on a step
+    whose frontiers changed. Trained on exploration simulated on maps alone (`mjhot train potential`)."""
+
+    name = "potential"
+    reads_knowledge = True
+
+    def __init__(
+        self,
+        checkpoint: str | None = None,
+        object_weight: float = 1.0,
+        area_weight: float = 0.25,
+        distance_weight: float = 0.02,
+        commit: float = 0.05,
+        every: int = 5,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(distance_weight, seed)
+        import torch
+
+        from policies.learned.store import load
+
+        torch.set_num_threads(1)
+        self.net, self.card = load("potential", checkpoint)
+        self._torch = torch
+        if not (object_weight >= 0 and area_weight >= 0 and commit >= 0 and every >= 1):
+            raise ValueError(
+                "object_weight, area_weight and commit must be >= 0 and every >= 1; "
+                f"got {object_weight}, {area_weight}, {commit}, {every}"
+            )
+        self.object_weight, self.area_weight = float(object_weight), float(area_weight)
+        self.commit, self.every = float(commit), int(every)
+        self._goal_range: float | None = None
+        self.reset()
+
+    def configure(self, info: EnvInfo) -> None:
+        if info.goal_range is None:
+            raise ValueError(
+                "the potential scorer reads the level's goal range (EnvInfo.goal_range), and this environment "
+                "gives none: its episodes mix levels, or it is not a Long-HOT task; choose another scorer"
+            )
+        self._goal_range = float(info.goal_range[1])
+
+    def reset(self) -> None:
+        super().reset()
+        self._start: np.ndarray | None = None
+        self._pred: np.ndarray | None = None
+        self._sampler = None
+        self._at = -(10**9)
+        self._frontiers: int = -1
+        self._last_choice: np.ndarray | None = None
+
+    def _sought(self, ctx: StepContext) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, float]:
+        """The objects still to be found or moved, as the agent knows them: which ones, where the goal was seen,
+        where the seen ones (not the goal) were, and the share never seen."""
+        k, g = ctx.k, ctx.graph
+        held = np.asarray(ctx.hand[: k + 1]) > 0.5
+        delivered = np.asarray(ctx.delivered) > 0.5
+        sought = np.concatenate([~held[:k] & ~delivered, [not held[k] and not delivered.all()], [True]])
+        known = np.asarray(ctx.known if ctx.known is not None else np.zeros(k + 2), dtype=bool)
+
+        def where(obj: int) -> np.ndarray | None:
+            i, j, score = g.best_closeness(obj)
+            if score <= 0:
+                return None
+            seen = g.sightings[i, j, obj]
+            return seen if np.isfinite(seen).all() else g.node_xy[i]
+
+        goal = where(k + 1) if known[k + 1] else None
+        seen = [where(o) for o in np.flatnonzero(sought[: k + 1] & known[: k + 1])]
+        seen_xy = np.array([p for p in seen if p is not None], dtype=np.float64).reshape(-1, 2)
+        share = float((sought & ~known).sum()) / max(int(sought.sum()), 1)
+        return sought, goal, seen_xy, share
+
+    def _predict(self, ctx: StepContext) -> None:
+        assert self._start is not None and self._goal_range is not None
+        m = ctx.map
+        box = m.box_around(np.array([ctx.pose[:2]]), 1.0)
+        frontier = m.layers(RADIUS)[0][box[0] : box[2], box[1] : box[3]]
+        _, goal, seen_xy, share = self._sought(ctx)
+        frame = Frame(float(self._start[0]), float(self._start[1]), float(self._start[2]))
+        x, self._sampler = map_input(
+            m.window(box), frontier, ctx.pose[:2], self._start[:2], goal, seen_xy, share, self._goal_range, frame
+        )
+        with self._torch.no_grad():
+            self._pred = self.net(self._torch.as_tensor(x[None])).numpy()[0]
+        self._at = ctx.t
+
+    def scores(self, ctx: StepContext) -> np.ndarray:
+        if self._goal_range is None:
+            raise ValueError("the potential scorer takes the level's goal range from the environment: configure it")
+        g = ctx.graph
+        out = np.full((g.num_nodes, g.d), -np.inf)
+        idx = np.argwhere(g.frontier_mask)
+        if self._start is None:
+            self._start = np.asarray(ctx.pose, dtype=np.float64).copy()
+        if idx.size == 0:
+            return out
+        if ctx.t - self._at >= self.every or len(idx) != self._frontiers or self._pred is None:
+            self._predict(ctx)
+            self._frontiers = len(idx)
+        assert self._pred is not None and self._sampler is not None
+        near = self.nearest.scores(ctx)
+        frame = Frame(float(self._start[0]), float(self._start[1]), float(self._start[2]))
+        reps = g.representative[idx[:, 0], idx[:, 1]]
+        cells = self._sampler.cell_of(frame.from_world(reps))
+        pad = np.pad(self._pred, ((0, 0), (1, 1), (1, 1)))
+        for (i, j), (r, c), rep in zip(idx, cells, reps, strict=True):
+            if 0 <= r < SIZE and 0 <= c < SIZE:
+                obj, area = pad[:, r : r + 3, c : c + 3].reshape(2, -1).max(axis=1)
+            else:
+                obj, area = 0.0, 0.0  # beyond the crop: nothing known of it
+            score = self.object_weight * float(obj) + self.area_weight * float(area) + self.distance_weight * near[i, j]
+            if self._last_choice is not None and float(np.hypot(*(rep - self._last_choice))) < 0.75:
+                score += self.commit
+            out[i, j] = score
+        i, j = np.unravel_index(int(np.argmax(out)), out.shape)
+        self._last_choice = g.representative[i, j].copy()
         return out
 
 

@@ -22,6 +22,7 @@ from policies.learned import safe
 from policies.learned.networks.actors import FlatActor, ObjectNavActor
 from policies.learned.networks.gcn import GCNQNet
 from policies.learned.networks.perception import AutoEncoder, ClosenessCNN, ExplorationCNN
+from policies.learned.networks.potential import PotentialNet
 
 FORMAT = 2  # 2: the file records a digest of its content (1: none)
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
@@ -31,6 +32,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
     "autoencoder": AutoEncoder,
     "objectnav": ObjectNavActor,
     "gcn": GCNQNet,
+    "potential": PotentialNet,
     # The flat baselines (issue 13): one class, the baseline named in its constructor arguments.
     "nomap": FlatActor,
     "oraclemap-occ": FlatActor,

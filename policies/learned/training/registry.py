@@ -21,6 +21,7 @@ from policies.learned.training.flat import (
 from policies.learned.training.gcn import GCNTrainer
 from policies.learned.training.objectnav import ObjectNavTrainer
 from policies.learned.training.perception import AutoEncoderTrainer, ClosenessTrainer, ExplorationTrainer
+from policies.learned.training.potential import PotentialTrainer
 
 TRAINERS: dict[str, type[Trainer]] = {
     t.name: t
@@ -30,6 +31,7 @@ TRAINERS: dict[str, type[Trainer]] = {
         AutoEncoderTrainer,
         ObjectNavTrainer,
         GCNTrainer,
+        PotentialTrainer,
         NoMapTrainer,
         OracleMapOccTrainer,
         OracleMapOccObjTrainer,

@@ -210,3 +210,53 @@ def test_the_task_prior_takes_its_radius_from_the_level_and_keeps_to_it() -> Non
     near[0, 0] = -np.inf
     assert np.unravel_index(int(np.argmax(scorer.scores(ctx))), s.shape) == (0, 6)
     assert longhot_info().goal_range == (2.0, 15.0)  # the standard set is of the default level
+
+
+def test_the_potential_scorer_ranks_frontiers_by_the_networks_potentials(tmp_path) -> None:
+    """The network's object potential at a frontier's cell (plus the area's, less the distance) is its score;
+    the level's goal range must reach it from the environment."""
+    import dataclasses
+
+    import pytest
+    import torch
+
+    from planners.egomap import EgoMap
+    from policies.htp.exploration import PotentialScorer
+    from policies.learned.networks.potential import PotentialNet
+    from policies.learned.potential import CHANNELS, SIZE
+    from policies.learned.store import pack, save
+
+    net = PotentialNet(len(CHANNELS), 4, 2)
+    path = tmp_path / "potential.pt"
+    save(path, pack("potential", net, {"in_channels": len(CHANNELS), "width": 4, "outputs": 2}, {"command": "t"}))
+    scorer = PotentialScorer(checkpoint=str(path), area_weight=0.0, distance_weight=0.0, commit=0.0)
+    seen: list[np.ndarray] = []
+
+    def fake(x):  # object potential rising to the east (+x: the start's heading), recording the input
+        seen.append(x.numpy())
+        out = torch.zeros((1, 2, SIZE, SIZE))
+        out[0, 0] = torch.linspace(0.0, 1.0, SIZE)[None, :]
+        return out
+
+    scorer.net = fake
+    amap = EgoMap(longhot_info().camera)
+    amap.reset((0.0, 0.0))
+    g = TopoGraph(num_objects=K + 2, feature_dim=1)
+    g.localise((0.0, 0.0, 0.0), 0)
+    g.frontier_mask[0, 0] = g.frontier_mask[0, 6] = True
+    g.representative[0, 0] = (4.0, 0.0)  # east
+    g.representative[0, 6] = (-4.0, 0.0)  # west
+    ctx = make_ctx(g, np.zeros(3), 0, amap=amap)
+    ctx.known = np.zeros(K + 2, dtype=bool)
+    with pytest.raises(ValueError, match="goal range"):
+        scorer.scores(ctx)
+    scorer.configure(dataclasses.replace(longhot_info(), goal_range=(2.0, 15.0)))
+    s = scorer.scores(ctx)
+    assert np.unravel_index(int(np.argmax(s)), s.shape) == (0, 0) and np.isneginf(s[0, 1:6]).all()
+    assert s[0, 0] == pytest.approx(0.5 + 10 / (SIZE - 1), abs=0.02) and s[0, 6] < 0.5
+    assert seen and seen[0].shape == (1, len(CHANNELS), SIZE, SIZE) and seen[0][0, 9].max() == pytest.approx(0.5)
+    scorer.reset()  # a new episode starts facing west: the crop turns with the start, east is now worse
+    ctx = make_ctx(g, np.array([0.0, 0.0, np.pi]), 1, amap=amap)
+    ctx.known = np.zeros(K + 2, dtype=bool)
+    s = scorer.scores(ctx)
+    assert np.unravel_index(int(np.argmax(s)), s.shape) == (0, 6)
