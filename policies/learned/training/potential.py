@@ -59,9 +59,9 @@ K = 4
 class PotentialTrainSettings:
     houses: int = 2000  # train houses (the data phase)
     val_houses: int = 40
-    every: int = 10  # moves between samples
+    every: int = 20  # moves between samples (4 m of driving: consecutive samples differ)
     max_moves: int = 1500
-    epochs: int = 4
+    epochs: int = 3
     batch: int = 16
     lr: float = 1e-3
     width: int = 16
