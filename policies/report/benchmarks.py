@@ -335,4 +335,4 @@ def pointnav_block(data: dict) -> str:
 
 
 def media_block(data: dict) -> str:
-    return f"Images made by {made(data, 'python scripts/readme_media.py')}."
+    return f"Images made by {made(data, 'mjhot media world')}."
