@@ -13,9 +13,14 @@ end as the recorded row did) while a `StepLedger` watches it:
   (the segmentation render, `policies.learned.frames.true_view`, closeness above HTP's ``discover_threshold``),
   the first step HTP's memory counted it discovered, picked, delivered.
 
-A failed episode then gets its first cause, in the order the task needs them: ``not seen`` (an object it
-still needed never came into view within the discovery distance: exploration), ``seen, not registered``
-(in view, but the closeness module never made it discovered: perception), ``registered, not transported``
+  For each registration, how far from the object's true position the memory placed it (``misplaced_m``, at the
+  first step it counted the object discovered: the best view's sighting, else its node).
+
+A failed episode then gets its first cause, in the order the task needs them: ``not found`` (an object it
+still needed neither came into view within the discovery distance nor was counted discovered: exploration),
+``misplaced`` (never in view within that distance, and counted discovered only more than `MISPLACED_M` from
+where it is: a closeness estimate from afar or a phantom of the closeness module), ``seen, not registered``
+(in view, but the closeness module never made it discovered: perception), ``found, not transported``
 (discovered, yet not picked or not delivered: pick-drop, object navigation or the time left).
 ``RUN/diagnosis.json`` holds the rows and the summary (with the run's setting and provenance), and the
 summary is printed.
@@ -46,7 +51,8 @@ from policies.htp.modules import DROP, FORWARD, PICKUP
 from policies.learned.frames import true_view
 
 PHASES = ("scan", "explore", "revisit", "approach", "act")
-CAUSES = ("not seen", "seen, not registered", "registered, not transported")
+CAUSES = ("not found", "misplaced", "seen, not registered", "found, not transported")
+MISPLACED_M = 2.0  # a registration this far from the object's true position is a wrong one
 WEDGED_M = 0.02  # a FORWARD that collided and moved less than this is a wedged step
 RETURN_M = 0.75  # a frontier goal this close to an earlier one (left in between) is a return to it
 
@@ -68,6 +74,7 @@ class StepLedger(Observer):
         self.returns = 0
         self.travelled = 0.0
         self.first: dict[str, list[int | None]] = {}
+        self.misplaced_m: list[float | None] = []
         self._pose: np.ndarray | None = None
         self._held = 0
         self._t = 0
@@ -78,6 +85,7 @@ class StepLedger(Observer):
     def start(self, time_step) -> None:
         k = int(np.asarray(time_step.observation["goal_state"]).shape[0])
         self.first = {key: [None] * (k + 2) for key in ("seen", "registered", "picked", "delivered")}
+        self.misplaced_m = [None] * (k + 2)
         self._pose = self._true_pose()
         self._see(k)
 
@@ -116,8 +124,28 @@ class StepLedger(Observer):
                 self.returns += 1
             self.goals.append(goal.copy())
         if agent.ctx is not None:
-            known = agent.memory.discovered(agent.ctx, agent.config.discover_threshold)[0]
-            self._note("registered", np.asarray(known, dtype=bool))
+            known = np.asarray(agent.memory.discovered(agent.ctx, agent.config.discover_threshold)[0], dtype=bool)
+            new = [o for o in np.flatnonzero(known) if self.first["registered"][o] is None]
+            self._note("registered", known)
+            if new:
+                truth = np.asarray(self.env.task.prop_positions(self.env.physics))[:, :2]
+                for o in new:
+                    guess = self._where(int(o))
+                    if guess is not None:
+                        self.misplaced_m[o] = round(float(np.hypot(*(guess - truth[o]))), 2)
+
+    def _where(self, obj: int) -> np.ndarray | None:
+        """Where the agent's graph places ``obj`` (its best view's sighting, else that view's node), None if
+        it holds none (the memory of the "w/o graph" ablation). The agent's map frame is the house's while the
+        sensors are noiseless (odometry starts at the true start pose)."""
+        g = self.agent.graph
+        if g is None or not hasattr(g, "best_closeness"):
+            return None
+        i, j, score = g.best_closeness(obj)
+        if score <= 0:
+            return None
+        seen = g.sightings[i, j, obj]
+        return seen if np.isfinite(seen).all() else g.node_xy[i]
 
     def after_step(self, env, action: int, time_step) -> None:
         self._t += 1
@@ -148,12 +176,15 @@ class StepLedger(Observer):
             needed += [k, k + 1]
         cause = None
         if not metrics["success"]:
-            if any(self.first["seen"][o] is None for o in needed):
+            seen, registered, off = self.first["seen"], self.first["registered"], self.misplaced_m
+            if any(seen[o] is None and registered[o] is None for o in needed):
                 cause = CAUSES[0]
-            elif any(self.first["registered"][o] is None for o in needed):
+            elif any(seen[o] is None and off[o] is not None and off[o] > MISPLACED_M for o in needed):
                 cause = CAUSES[1]
-            else:
+            elif any(registered[o] is None for o in needed):
                 cause = CAUSES[2]
+            else:
+                cause = CAUSES[3]
         return {
             "success": bool(metrics["success"]),
             "steps": int(metrics["steps"]),
@@ -165,6 +196,7 @@ class StepLedger(Observer):
             "frontier_returns": self.returns,
             "travelled_m": round(self.travelled, 2),
             "first": self.first,
+            "misplaced_m": self.misplaced_m,
             "cause": cause,
         }
 

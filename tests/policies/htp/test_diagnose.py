@@ -38,30 +38,38 @@ def test_a_solved_episode_is_accounted_for_step_by_step() -> None:
         assert None not in (first["seen"][obj], first["registered"][obj], first["picked"][obj])
         assert first["registered"][obj] <= first["picked"][obj] < first["delivered"][obj] <= steps
         assert first["seen"][obj] <= first["picked"][obj]
+        if first["registered"][obj] >= first["seen"][obj]:  # registered once in view: where it is
+            assert row["misplaced_m"][obj] is not None and row["misplaced_m"][obj] < 1.5
+    # Registered before any close view (this episode's target 2, taken for a distractor of its hue 8.6 m away):
+    assert any(first["registered"][o] < first["seen"][o] and row["misplaced_m"][o] > 2.0 for o in range(episode.k))
 
 
-def _ledger(seen, registered, delivered) -> StepLedger:
+def _ledger(seen, registered, delivered, off=(0.5, 0.5, 0.5, 0.5)) -> StepLedger:
     ledger = StepLedger(agent=None, env=None)
     ledger.first = {"seen": seen, "registered": registered, "picked": [None] * 4, "delivered": delivered}
+    ledger.misplaced_m = [o if r is not None else None for o, r in zip(off, registered, strict=True)]
     return ledger
 
 
 @pytest.mark.parametrize(
-    ("seen", "registered", "cause"),
+    ("seen", "registered", "off", "cause"),
     [
-        ([1, None, 3, 4], [2, None, 4, 5], CAUSES[0]),  # target 1 never in view
-        ([1, 2, 3, 4], [2, None, 4, 5], CAUSES[1]),  # in view, never discovered
-        ([1, 2, 3, 4], [2, 3, 4, 5], CAUSES[2]),  # discovered, not delivered
+        ([1, None, 3, 4], [2, None, 4, 5], 0.5, CAUSES[0]),  # target 1 never in view nor discovered
+        ([1, None, 3, 4], [2, 3, 4, 5], 3.0, CAUSES[1]),  # discovered from afar, 3 m from where it is
+        ([1, 2, 3, 4], [2, None, 4, 5], 0.5, CAUSES[2]),  # in view, never discovered
+        ([1, 2, 3, 4], [2, 3, 4, 5], 0.5, CAUSES[3]),  # discovered, not delivered
+        ([1, None, 3, 4], [2, 3, 4, 5], 0.5, CAUSES[3]),  # discovered from afar at the right place
+        ([1, 2, 3, 4], [2, 3, 4, 5], 3.0, CAUSES[3]),  # misplaced at first, but seen up close
     ],
 )
-def test_a_failure_gets_the_first_cause_the_task_met(seen, registered, cause) -> None:
+def test_a_failure_gets_the_first_cause_the_task_met(seen, registered, off, cause) -> None:
     # K = 2: targets 0 and 1, the container (2) and the goal (3); target 0 delivered, target 1 not.
-    row = _ledger(seen, registered, [9, None, None, None]).row({"success": False, "steps": 10})
+    row = _ledger(seen, registered, [9, None, None, None], (0.5, off, 0.5, 0.5)).row({"success": False, "steps": 10})
     assert row["cause"] == cause
     # What an object delivered already did not need does not count: target 1 delivered too, only the
     # episode's end is missing (the time ran out on the way back, say).
     late = _ledger([1, 2, 3, 4], [2, 3, 4, 5], [9, 9, None, None]).row({"success": False, "steps": 10})
-    assert late["cause"] == CAUSES[2]
+    assert late["cause"] == CAUSES[3]
     assert _ledger(seen, registered, [9, None, None, None]).row({"success": True, "steps": 10})["cause"] is None
 
 
