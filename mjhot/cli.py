@@ -304,6 +304,8 @@ def _plugin_benchmark(name: str, options: dict | None = None) -> dict:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from mjhot.bench.common import print_json
+
     os.environ.setdefault("MUJOCO_GL", "egl")
     if args.agent and args.what in ("world", "task"):
         raise ValueError(f"benchmark {args.what!r} takes no --agent")
@@ -321,11 +323,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     else:
         result = _plugin_benchmark(args.what, {"agents": args.agent} if args.agent else None)
     result["command"] = shlex.join(["mjhot", *args.argv])
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
+    print_json(result, args.out)
     return 0
 
 

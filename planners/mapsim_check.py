@@ -27,18 +27,16 @@ two rasterisations may put an obstacle's edge in neighbouring cells); ``disagree
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shlex
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
-from mjhot.bench.common import code_version, machine_info, utc_now
+from mjhot.bench.common import code_version, machine_info, print_json, utc_now
 from mjhot.env import make_environment
 from mjhot.episodes.dataset import SPLITS, house_seed
 from mjhot.episodes.distractors import sample_distractors
@@ -314,11 +312,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     command = shlex.join(["python", "-m", "planners.mapsim_check", *(sys.argv[1:] if argv is None else argv)])
     result = run_mapsim_check(args.houses, args.steps, args.size, args.split, args.seed, command)
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
+    print_json(result, args.out)
     return 0
 
 

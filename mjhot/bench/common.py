@@ -29,6 +29,17 @@ def median_ms(samples: list[float]) -> float:
     return round(float(np.median(samples)) * 1e3, 3)
 
 
+def print_json(result: dict, out: str | Path | None = None) -> None:
+    """Print a benchmark's ``result`` as indented JSON, and write the same text to ``out`` where given."""
+    import json
+
+    text = json.dumps(result, indent=2)
+    print(text)
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(text + "\n")
+
+
 def utc_now() -> str:
     """The time to the second, UTC, ISO 8601."""
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")

@@ -55,7 +55,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mjhot.agents import env_info, episode_seed, make_agent
-from mjhot.bench.common import code_version, machine_info
+from mjhot.bench.common import code_version, machine_info, print_json
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
 from mjhot.parallel import process_pool
@@ -314,11 +314,7 @@ def main(argv: list[str] | None = None) -> int:
             **run_benchmark(args.dataset, args.houses or 3, args.bench_frames, args.seed),
             "command": shlex.join(["mjhot", "collect", *argv]),
         }
-        text = json.dumps(result, indent=2)
-        print(text)
-        if args.bench_out:
-            Path(args.bench_out).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.bench_out).write_text(text + "\n")
+        print_json(result, args.bench_out)
         return 0
     if args.mode == "episodes":
         o = _mode_options(args, EPISODE_OPTIONS, POSE_OPTIONS, "episodes")
