@@ -15,6 +15,7 @@ from mjhot.tasks.longhot import LongHOTConfig
 from policies.htp.diagnose import CAUSES, PHASES, StepLedger, summarise
 
 
+@pytest.mark.slow  # CI time: the command's test below plays an episode through the ledger by default
 def test_a_solved_episode_is_accounted_for_step_by_step() -> None:
     worker = EpisodeWorker("standard", Setting("htp", config={"visuals": "flat"}))
     try:
