@@ -69,6 +69,12 @@ def _with_ci(values: list[float], houses: list[str]) -> dict:
     return {"mean": round(float(np.mean(values)), 2), "ci95": [round(lo, 2), round(hi, 2)]}
 
 
+def _stride(run: Path) -> int | None:
+    """The ``--stride`` a run was evaluated with (its run.json; None where it records none)."""
+    manifest = run / "run.json"
+    return json.loads(manifest.read_text()).get("stride") if manifest.exists() else None
+
+
 def compare(runs: list[Path], labels: list[str] | None = None) -> dict:
     """The comparison of ``runs`` (folders of ``mjhot evaluate``) as a JSON-able dict.
 
@@ -112,8 +118,10 @@ def compare(runs: list[Path], labels: list[str] | None = None) -> dict:
             for x, y in zip(ra, rb, strict=True)
         )
         pairs.append({"a": la, "b": lb, **paired(per_episode[la], per_episode[lb], houses), "identical": same})
+    strides = {_stride(Path(r)) for r in runs}
     return {
         "dataset": first.get("dataset"),
+        **({"stride": strides.pop()} if len(strides) == 1 and None not in strides else {}),
         "runs": [str(r) for r in runs],
         "rows": rows,
         "pairs": pairs,
