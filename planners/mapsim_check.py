@@ -43,6 +43,7 @@ from mjhot.episodes.distractors import sample_distractors
 from mjhot.episodes.levels import get_level
 from mjhot.episodes.sampling import sample_episode
 from mjhot.geodesic import GeodesicCache
+from mjhot.geometry import wrap_angle
 from mjhot.grid import FREE, OCCUPIED, UNKNOWN
 from mjhot.house import House, generate_house
 from mjhot.house.solids import GROUP_PROPS
@@ -87,7 +88,7 @@ class FrontierDriver:
         if not self.moves:
             self._plan(pose)
         if not self.moves:  # nowhere to go: look around
-            return np.array([pose[0], pose[1], _wrap(pose[2] + TURN)])
+            return np.array([pose[0], pose[1], wrap_angle(pose[2] + TURN)])
         return np.array(self.moves.pop(0))
 
     def _plan(self, pose: np.ndarray) -> None:
@@ -109,11 +110,7 @@ class FrontierDriver:
 
     def scan(self, pose: np.ndarray) -> None:
         """A full turn on the spot (12 moves), as HTP starts an episode."""
-        self.moves = [(float(pose[0]), float(pose[1]), _wrap(float(pose[2]) + TURN * (i + 1))) for i in range(12)]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
+        self.moves = [(float(pose[0]), float(pose[1]), wrap_angle(float(pose[2]) + TURN * (i + 1))) for i in range(12)]
 
 
 def _moves_along(points: np.ndarray, yaw: float) -> list[tuple[float, float, float]]:
@@ -124,11 +121,11 @@ def _moves_along(points: np.ndarray, yaw: float) -> list[tuple[float, float, flo
     forwards = 0
     for p in points[1:]:
         want = math.atan2(p[1] - y, p[0] - x)
-        err = _wrap(want - yaw)
+        err = wrap_angle(want - yaw)
         while abs(err) > TURN / 2:
-            yaw = _wrap(yaw + math.copysign(TURN, err))
+            yaw = wrap_angle(yaw + math.copysign(TURN, err))
             moves.append((x, y, yaw))
-            err = _wrap(want - yaw)
+            err = wrap_angle(want - yaw)
         x, y = float(p[0]), float(p[1])
         moves.append((x, y, yaw))
         forwards += 1

@@ -139,13 +139,10 @@ class StepLedger(Observer):
         it holds none (the memory of the "w/o graph" ablation). The agent's map frame is the house's while the
         sensors are noiseless (odometry starts at the true start pose)."""
         g = self.agent.graph
-        if g is None or not hasattr(g, "best_closeness"):
+        if g is None:
             return None
-        i, j, score = g.best_closeness(obj)
-        if score <= 0:
-            return None
-        seen = g.sightings[i, j, obj]
-        return seen if np.isfinite(seen).all() else g.node_xy[i]
+        xy, score = g.seen_at(obj)
+        return xy if score > 0 else None
 
     def after_step(self, env, action: int, time_step) -> None:
         self._t += 1

@@ -333,16 +333,16 @@ class PotentialScorer(DistanceWeightedScorer):
 
     def reset(self) -> None:
         super().reset()
-        self._start: np.ndarray | None = None
+        self._start: Frame | None = None  # the episode's first pose: the crop's frame, as the simulator's
         self._pred: np.ndarray | None = None
         self._sampler = None
         self._at = -(10**9)
         self._frontiers: int = -1
         self._last_choice: np.ndarray | None = None
 
-    def _sought(self, ctx: StepContext) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, float]:
-        """The objects still to be found or moved, as the agent knows them: which ones, where the goal was seen,
-        where the seen ones (not the goal) were, and the share never seen."""
+    def _sought(self, ctx: StepContext) -> tuple[np.ndarray | None, np.ndarray, float]:
+        """The objects still to be found or moved, as the agent knows them: where the goal was seen, where the
+        seen ones (not the goal) were, and the share of them never seen."""
         k, g = ctx.k, ctx.graph
         held = np.asarray(ctx.hand[: k + 1]) > 0.5
         delivered = np.asarray(ctx.delivered) > 0.5
@@ -350,27 +350,24 @@ class PotentialScorer(DistanceWeightedScorer):
         known = np.asarray(ctx.known if ctx.known is not None else np.zeros(k + 2), dtype=bool)
 
         def where(obj: int) -> np.ndarray | None:
-            i, j, score = g.best_closeness(obj)
-            if score <= 0:
-                return None
-            seen = g.sightings[i, j, obj]
-            return seen if np.isfinite(seen).all() else g.node_xy[i]
+            xy, score = g.seen_at(obj)
+            return xy if score > 0 else None
 
         goal = where(k + 1) if known[k + 1] else None
         seen = [where(o) for o in np.flatnonzero(sought[: k + 1] & known[: k + 1])]
         seen_xy = np.array([p for p in seen if p is not None], dtype=np.float64).reshape(-1, 2)
         share = float((sought & ~known).sum()) / max(int(sought.sum()), 1)
-        return sought, goal, seen_xy, share
+        return goal, seen_xy, share
 
     def _predict(self, ctx: StepContext) -> None:
         assert self._start is not None and self._goal_range is not None
         m = ctx.map
         box = m.box_around(np.array([ctx.pose[:2]]), 1.0)
         frontier = m.layers(RADIUS)[0][box[0] : box[2], box[1] : box[3]]
-        _, goal, seen_xy, share = self._sought(ctx)
-        frame = Frame(float(self._start[0]), float(self._start[1]), float(self._start[2]))
+        goal, seen_xy, share = self._sought(ctx)
+        start = np.array([self._start.x, self._start.y])
         x, self._sampler = map_input(
-            m.window(box), frontier, ctx.pose[:2], self._start[:2], goal, seen_xy, share, self._goal_range, frame
+            m.window(box), frontier, ctx.pose[:2], start, goal, seen_xy, share, self._goal_range, self._start
         )
         with self._torch.no_grad():
             self._pred = self.net(self._torch.as_tensor(x[None])).numpy()[0]
@@ -383,7 +380,7 @@ class PotentialScorer(DistanceWeightedScorer):
         out = np.full((g.num_nodes, g.d), -np.inf)
         idx = np.argwhere(g.frontier_mask)
         if self._start is None:
-            self._start = np.asarray(ctx.pose, dtype=np.float64).copy()
+            self._start = Frame(float(ctx.pose[0]), float(ctx.pose[1]), float(ctx.pose[2]))
         if idx.size == 0:
             return out
         if ctx.t - self._at >= self.every or len(idx) != self._frontiers or self._pred is None:
@@ -391,9 +388,8 @@ class PotentialScorer(DistanceWeightedScorer):
             self._frontiers = len(idx)
         assert self._pred is not None and self._sampler is not None
         near = self.nearest.scores(ctx)
-        frame = Frame(float(self._start[0]), float(self._start[1]), float(self._start[2]))
         reps = g.representative[idx[:, 0], idx[:, 1]]
-        cells = self._sampler.cell_of(frame.from_world(reps))
+        cells = self._sampler.cell_of(self._start.from_world(reps))
         pad = np.pad(self._pred, ((0, 0), (1, 1), (1, 1)))
         for (i, j), (r, c), rep in zip(idx, cells, reps, strict=True):
             if 0 <= r < SIZE and 0 <= c < SIZE:
@@ -513,9 +509,9 @@ class RegionPriorScorer(_OnNearestFrontier):
             self._start = ctx.pose[:2].copy()
         g = ctx.graph
         if ctx.known is not None and ctx.known[ctx.goal]:
-            i, j, _ = g.best_closeness(ctx.goal)
-            seen = g.sightings[i, j, ctx.goal]
-            return (seen if np.isfinite(seen).all() else g.node_xy[i]), self.reach_m
+            seen, _ = g.seen_at(ctx.goal)
+            if seen is not None:
+                return seen, self.reach_m
         return self._start, self.start_reach_m
 
     def scores(self, ctx: StepContext) -> np.ndarray:

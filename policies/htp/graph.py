@@ -191,6 +191,15 @@ class TopoGraph:
         i, j = divmod(k, self.d)
         return i, j, float(flat[i, j])
 
+    def seen_at(self, obj: int) -> tuple[np.ndarray | None, float]:
+        """Where the graph places object ``obj`` and its best closeness: the sighting of its best view, else that
+        view's node (None with no nodes)."""
+        i, j, score = self.best_closeness(obj)
+        if i < 0:
+            return None, score
+        seen = self.sightings[i, j, obj]
+        return (seen if np.isfinite(seen).all() else self.node_xy[i]), score
+
     def forget(self, obj: int, node: int | None = None, direction: int | None = None) -> None:
         """Clear closeness for ``obj`` everywhere, at one node, or at one node-direction."""
         if node is None:

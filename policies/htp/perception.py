@@ -149,8 +149,6 @@ class ColourSegmenter:
         return out
 
 
-
-
 def closeness_of(distance: float, scale: float = CLOSENESS_RANGE_M) -> float:
     """The paper's closeness label max(1 - d / scale, 0), scale 5 m."""
     return max(1.0 - distance / scale, 0.0)

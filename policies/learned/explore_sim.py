@@ -32,6 +32,7 @@ import skfmm
 
 from mjhot.episodes.episode import Episode
 from mjhot.episodes.levels import get_level
+from mjhot.geometry import bearing, wrap_angle
 from mjhot.grid import OCCUPIED, UNKNOWN
 from mjhot.house import House
 from mjhot.robot import RADIUS, CameraConfig
@@ -43,6 +44,7 @@ from policies.learned.potential import (
     labels,
     map_input,
     object_distance,
+    pool,
     pooled_layers,
 )
 
@@ -108,6 +110,7 @@ class MapEpisode:
         self.moves = 0
         self._occupied = np.asarray(grid.data) == OCCUPIED
         self.banned: list[np.ndarray] = []
+        self._distance_to_sought: tuple[tuple, np.ndarray] | None = None
 
     # -- the world ------------------------------------------------------------------------------------------
     def _cell(self, xy: np.ndarray) -> tuple[int, int]:
@@ -136,8 +139,7 @@ class MapEpisode:
         d = float(np.hypot(*(xy - cam)))
         if d > SEEN_M:
             return False
-        ang = math.atan2(xy[1] - cam[1], xy[0] - cam[0]) - yaw
-        if abs((ang + math.pi) % (2 * math.pi) - math.pi) > math.radians(self.camera.fovy) / 2:
+        if abs(bearing((cam[0], cam[1], yaw), xy)) > math.radians(self.camera.fovy) / 2:
             return False
         n = max(2, int(d / (0.5 * self.house.grid.resolution)))
         t = np.linspace(0.0, max(d - 0.2, 0.0), n)  # up to the prop's near side
@@ -210,13 +212,9 @@ class MapEpisode:
                     best = min(best, float(field[rr, cc]))
         return best
 
-    def _bearing(self, xy: np.ndarray) -> float:
-        ang = math.atan2(xy[1] - self.pose[1], xy[0] - self.pose[0]) - self.pose[2]
-        return (ang + math.pi) % (2 * math.pi) - math.pi
-
     # -- moving -----------------------------------------------------------------------------------------------
     def turn(self, angle: float) -> None:
-        self.pose[2] = (self.pose[2] + angle + math.pi) % (2 * math.pi) - math.pi
+        self.pose[2] = wrap_angle(self.pose[2] + angle)
         self.observe()
 
     def step_towards(self, field_to_target: np.ndarray) -> bool:
@@ -234,10 +232,10 @@ class MapEpisode:
             return False
         xy = self._xy(to)
         heading = math.atan2(xy[1] - self.pose[1], xy[0] - self.pose[0])
-        turn = (heading - self.pose[2] + math.pi) % (2 * math.pi) - math.pi
+        turn = wrap_angle(heading - self.pose[2])
         while abs(turn) > math.radians(45):  # HTP turns 30 degrees a step, seeing as it turns
             self.turn(math.copysign(math.radians(30), turn))
-            turn = (heading - self.pose[2] + math.pi) % (2 * math.pi) - math.pi
+            turn = wrap_angle(heading - self.pose[2])
         self.pose[:2], self.pose[2] = xy, heading
         self.moves += 1
         self.observe()
@@ -267,7 +265,10 @@ class MapEpisode:
         )
         # The labels on the move cells, in the house's frame, sampled into the same crop.
         known = self._known_on_walk()
-        dist = object_distance(self.walk, self.walk_origin, self.walk_res, self.sought())
+        key = tuple(self.seen)
+        if self._distance_to_sought is None or self._distance_to_sought[0] != key:  # changes only when one is seen
+            self._distance_to_sought = (key, object_distance(self.walk, self.walk_origin, self.walk_res, self.sought()))
+        dist = self._distance_to_sought[1]
         obj, area = labels(dist, self.walk, known, self.walk_res)
         sampler = CropSampler(self.walk_origin, self.walk_res, self.frame.from_world(self.pose[:2]), self.frame)
         y = np.stack([sampler.sample(obj, binary=False), sampler.sample(area, binary=False)])
@@ -283,11 +284,8 @@ class MapEpisode:
         data = np.asarray(grid.data)[max(r0, 0) : r0 + h, max(c0, 0) : c0 + w]
         known = np.zeros((h, w), dtype=bool)
         known[max(-r0, 0) : max(-r0, 0) + data.shape[0], max(-c0, 0) : max(-c0, 0) + data.shape[1]] = data != UNKNOWN
-        k = STEP_CELLS
         hp, wp = self.walk.shape
-        pad = np.zeros((hp * k, wp * k), dtype=bool)
-        pad[: min(h, hp * k), : min(w, wp * k)] = known[: hp * k, : wp * k]
-        return pad.reshape(hp, k, wp, k).any(axis=(1, 3))
+        return pool(known, STEP_CELLS)[:hp, :wp]
 
     def play(self, every: int, max_moves: int) -> Iterator[Sample]:
         """Explore (module docstring), yielding a sample every ``every`` moves (and after the initial scan)."""
@@ -318,6 +316,6 @@ class MapEpisode:
                 self.banned.append(target)
             if moved == 0:
                 stuck += 1
-                self.turn(math.copysign(math.radians(30), self._bearing(target)))  # look at what it hides
+                self.turn(math.copysign(math.radians(30), bearing(self.pose, target)))  # look at what it hides
             else:
                 stuck = 0

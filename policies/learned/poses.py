@@ -38,6 +38,7 @@ from mjhot.agents import env_info, episode_seed
 from mjhot.bench.common import code_version
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import EpisodeDataset, load_dataset
+from mjhot.geometry import bearing, wrap_angle
 from mjhot.house.spec import SIZE_CLASSES
 from mjhot.parallel import process_pool
 from mjhot.robot.body import RADIUS
@@ -136,7 +137,7 @@ class PoseSampler:
             d = math.hypot(ox - pose.x, oy - pose.y)
             if d >= CLOSENESS_RANGE_M or d < 1e-6:
                 continue
-            off = abs((math.atan2(oy - pose.y, ox - pose.x) - pose.yaw + math.pi) % (2 * math.pi) - math.pi)
+            off = abs(bearing((pose.x, pose.y, pose.yaw), (ox, oy)))
             if off > self._half_fov + math.asin(min(1.0, self._shapes[i][0] / d)):
                 continue
             if sees_object(self._physics, self._eye, (pose.x, pose.y), (ox, oy), self._shapes[i]):
@@ -164,7 +165,7 @@ class PoseSampler:
                 x, y = self._jitter(rng, self.cells[cell])
                 if sees_object(self._physics, self._eye, (x, y), (ox, oy), self._shapes[obj]):
                     yaw = math.atan2(oy - y, ox - x) + rng.uniform(-self._spread, self._spread)
-                    yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
+                    yaw = wrap_angle(yaw)
                     return Pose(float(x), float(y), float(yaw), int(obj))
         return None
 

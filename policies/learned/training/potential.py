@@ -228,14 +228,16 @@ class PotentialTrainer(Trainer):
         bar = self.progress_bar(s.epochs, epoch)
         while epoch < s.epochs and not self.out_of_time():
             rng = np.random.default_rng(np.random.SeedSequence([s.seed, epoch]))
-            order = rng.permutation(len(self.shards("train")))
             paths = self.shards("train")
+            order = rng.permutation(len(paths))
+            samples = 0
             net.train()
             losses = []
             for g in range(0, len(order), 8):  # eight houses at a time in memory
                 parts = [read_house_shard(paths[i]) for i in order[g : g + 8]]
                 x = np.concatenate([p[0] for p in parts])
                 y = np.concatenate([p[1] for p in parts])
+                samples += len(x)
                 for b in np.array_split(rng.permutation(len(x)), max(1, len(x) // s.batch)):
                     xb = torch.as_tensor(x[b], device=device)
                     yb = torch.as_tensor(y[b], device=device)
@@ -247,7 +249,7 @@ class PotentialTrainer(Trainer):
                     losses.append(float(loss))
             epoch += 1
             figures = self.validate(net, vx, vy, device, torch)
-            row = {"epoch": epoch, "loss": round(float(np.mean(losses)), 5), "val": figures}
+            row = {"epoch": epoch, "loss": round(float(np.mean(losses)), 5), "train_samples": samples, "val": figures}
             with open(self.out / "train.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
             tb.add_scalar("loss/train", row["loss"], epoch)
@@ -282,11 +284,10 @@ class PotentialTrainer(Trainer):
             raise ValueError(f"{self.out} holds no finished potential run: run `mjhot train potential` first")
         net = PotentialNet(len(CHANNELS), s.width, len(OUTPUTS))
         net.load_state_dict(self.load_checkpoint()["net"])
-        samples = sum(int(read_house_shard(p)[0].shape[0]) for p in self.shards("train"))
         card = {
             "command": command,
             "settings": asdict(s),
-            "data": {"train_houses": s.houses, "val_houses": s.val_houses, "train_samples": samples},
+            "data": {"train_houses": s.houses, "val_houses": s.val_houses, "train_samples": rows[-1]["train_samples"]},
             "curve": rows,
             "val": rows[-1]["val"],
             "minutes": minutes(self.out),
@@ -310,7 +311,7 @@ class PotentialTrainer(Trainer):
         v = card["val"]["choice"]
         d = card["data"]
         return [
-            *self.card_header("The potential network (`scorer=\"potential\"`)", card, checkpoint),
+            *self.card_header('The potential network (`scorer="potential"`)', card, checkpoint),
             f"- Data: {d['train_houses']} train houses explored on maps, {d['train_samples']} samples; "
             f"val: {d['val_houses']} val houses",
             f"- Trained: {len(rows)} epochs, {card['minutes']} min; {code_text(card['code'])}",
