@@ -8,7 +8,7 @@ finite-state controller (`fsm`) and the pick-drop module (`pickdrop`). `render` 
 No module reads a privileged observation.
 """
 
-from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent, HTPNearestFrontier, HTPNearestPaper
+from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent, HTPNearestFrontier, HTPNearestPaper, HTPPotential
 from policies.htp.config import PRESETS, HTPConfig
 from policies.htp.fsm import Kind, Knowledge, SubTask, decide
 from policies.htp.graph import TopoGraph, direction_bin
@@ -17,6 +17,7 @@ from policies.htp.modules import HTPModule, StepContext
 __all__ = [
     "HTPCNN",
     "HTPGCN",
+    "HTPPotential",
     "PRESETS",
     "HTPAgent",
     "HTPConfig",

@@ -418,3 +418,11 @@ class HTPGCN(_PresetVariant):
     says otherwise."""
 
     NAME, PRESET, SCORER = "htp-gcn", "gcn", "gcn"
+
+
+class HTPPotential(_PresetVariant):
+    """HTP-Potential, the registered ``htp-potential``: the ``potential`` preset (the potential scorer, learned
+    from exploration simulated on maps, with the learned closeness F_O and the PPO object navigation, from the
+    shipped checkpoints) unless a configuration says otherwise."""
+
+    NAME, PRESET, SCORER = "htp-potential", "potential", "potential"

@@ -232,6 +232,14 @@ PRESETS: dict[str, dict[str, Any]] = {
         "object_nav": "ppo",
         "memory": {"name": "graph", "retry_after": 300},
     },
+    # HTP-Potential (issue 39): the potential scorer (checkpoint potential, learned from exploration simulated
+    # on maps) with the paper composition's learned closeness F_O and PPO object navigation.
+    "potential": {
+        "closeness": "cnn",
+        "scorer": "potential",
+        "object_nav": "ppo",
+        "memory": {"name": "graph", "retry_after": 300},
+    },
     "no_graph": {"memory": "view"},
     "random_closeness": {"closeness": "random"},
     "random_exploration": {"scorer": "random"},

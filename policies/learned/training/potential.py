@@ -246,7 +246,7 @@ class PotentialTrainer(Trainer):
                     opt.zero_grad()
                     loss.backward()
                     opt.step()
-                    losses.append(float(loss))
+                    losses.append(float(loss.detach()))
             epoch += 1
             figures = self.validate(net, vx, vy, device, torch)
             row = {"epoch": epoch, "loss": round(float(np.mean(losses)), 5), "train_samples": samples, "val": figures}

@@ -6,10 +6,12 @@ import pytest
 
 from mjhot.env import make_longhot_env
 from mjhot.episodes.dataset import load_dataset
-from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent
+from policies.htp.agent import HTPCNN, HTPGCN, HTPAgent, HTPPotential
 from policies.learned import store
 from policies.learned.networks.gcn import GCNQNet
 from policies.learned.networks.perception import AutoEncoder, ClosenessCNN, ExplorationCNN
+from policies.learned.networks.potential import PotentialNet
+from policies.learned.potential import CHANNELS
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +28,7 @@ def untrained(tmp_path_factory) -> dict:
         "autoencoder": (AutoEncoder(), {"latent": 32, "size": 64}),
         "closeness_k2": (ClosenessCNN(2, 64), {"k": 2, "resolution": 64}),
         "gcn": (GCNQNet(32, 12, 16), {"feature_dim": 32, "directions": 12, "hidden": 16}),
+        "potential": (PotentialNet(len(CHANNELS), 4, 2), {"in_channels": len(CHANNELS), "width": 4, "outputs": 2}),
     }
     paths = {}
     for key, (model, kwargs) in made.items():
@@ -107,6 +110,29 @@ def test_htp_gcn_is_the_paper_composition_with_the_gcn_scorer(untrained) -> None
         env.close()
     with pytest.raises(ValueError, match="htp-gcn is HTP with the gcn scorer"):
         HTPGCN({**config, "scorer": "nearest_frontier"})
+
+
+def test_htp_potential_is_the_paper_composition_with_the_potential_scorer(untrained) -> None:
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    config = {
+        "closeness": {"name": "cnn", "checkpoint": untrained["closeness"]},
+        "scorer": {"name": "potential", "checkpoint": untrained["potential"]},
+    }
+    try:
+        agent = HTPPotential(config)
+        names = [type(m).__name__ for m in (agent.closeness_source, agent.scorer, agent.object_nav)]
+        assert names == ["CNNCloseness", "PotentialScorer", "PPOObjectNav"]
+        agent.configure(env.task.env_info())  # the goal range reaches the scorer from the environment
+        ts = env.reset()
+        for _ in range(12):
+            ts = env.step(agent(ts))
+        g = agent.graph
+        assert np.isfinite(g.exploration[g.frontier_mask]).all() and np.isneginf(g.exploration[~g.frontier_mask]).all()
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="htp-potential is HTP with the potential scorer"):
+        HTPPotential({**config, "scorer": "nearest_frontier"})
 
 
 def test_a_closeness_cnn_for_another_k_is_refused(untrained) -> None:
