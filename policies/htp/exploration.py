@@ -45,7 +45,7 @@ from mjhot.robot import RADIUS
 from policies.htp.frontiers import FrontierTracker
 from policies.htp.modules import TURN_LEFT, TURN_RIGHT, Module, StepContext
 from policies.learned.infer import FrameModel
-from policies.learned.potential import SIZE, Frame, map_input
+from policies.learned.potential import OBJECT_SCALE_M, SIZE, Frame, map_input
 from policies.privileged import GroundTruthHouse
 
 if TYPE_CHECKING:
@@ -289,7 +289,9 @@ class PotentialScorer(DistanceWeightedScorer):
     potential at every cell. A frontier's score is ``object_weight`` times the object potential at its
     representative frontier (the best of the 3 x 3 cells around it) plus ``area_weight`` times the area
     potential, less ``distance_weight`` per metre of the nearest-frontier path distance; the choice last made
-    keeps a ``commit`` bonus. The network runs every ``every`` steps (its maps change slowly), and on a step
+    keeps a ``commit`` bonus. The object potential falls by 1 / `OBJECT_SCALE_M` a metre from the nearest object
+    still sought, so the default distance weight, the same per metre, makes the score the estimated path to it
+    through the frontier (the agent's way there and the frontier's on), as PONI's frontier choice. The network runs every ``every`` steps (its maps change slowly), and on a step
     whose frontiers changed. Trained on exploration simulated on maps alone (`mjhot train potential`)."""
 
     name = "potential"
@@ -300,7 +302,7 @@ class PotentialScorer(DistanceWeightedScorer):
         checkpoint: str | None = None,
         object_weight: float = 1.0,
         area_weight: float = 0.25,
-        distance_weight: float = 0.02,
+        distance_weight: float = 1.0 / OBJECT_SCALE_M,
         commit: float = 0.05,
         every: int = 5,
         seed: int = 0,

@@ -298,6 +298,17 @@ class FrameStream:
     def __len__(self) -> int:
         return sum(int(m["frames"]) for m in self.metas)
 
+    @property
+    def k(self) -> int:
+        return int(self.metas[0]["k"])
+
+    @property
+    def resolution(self) -> int:
+        """The frames' side in pixels (the first shard's images; `_checked` holds every other shard to it)."""
+        images = [key for key in ("rgb", "depth", "mask") if key in self.keys] or ["rgb"]
+        shard = read_shard(self.paths[0], images[:1])
+        return int(shard.arrays[images[0]].shape[1])
+
     def _checked(self, shard: Shard) -> Shard:
         images = [a for k, a in shard.arrays.items() if k in ("rgb", "depth", "mask")]
         this = (images[0].shape[1] if images else None, int(shard.meta["k"]))

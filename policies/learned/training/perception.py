@@ -10,6 +10,9 @@ resumes from ``checkpoint.pt``, also with a larger ``--epochs``; ``--fresh`` sta
 ``model.pt`` into the package (what ``closeness="cnn"`` etc. load) and writes its card to
 ``docs/models/<module>.md``.
 
+The train frames stream shard by shard (`FrameStream`: a pose-sampled collection larger than memory trains),
+their frames shuffled `SHUFFLE_SHARDS` shards at a time in a random shard order; the val frames are held.
+
 CPU defaults (2 cores) finish within an hour: see each module's ``EPOCHS`` below and docs/models/. For a GPU,
 ``--device cuda --batch 256`` and more frames (`mjhot collect --frames 200000`) is the full-scale setting.
 
@@ -34,7 +37,7 @@ from mjhot.bench.common import machine_info
 from mjhot.episodes.dataset import split_of
 from policies.htp.closeness import calibrate
 from policies.learned.cards import code_text, plot_curves
-from policies.learned.frames import FrameSet, load_frames, network_input, shard_paths
+from policies.learned.frames import FrameSet, FrameStream, load_frames, network_input, shard_paths
 from policies.learned.safe import read_torch
 from policies.learned.training.base import (
     Trainer,
@@ -49,6 +52,10 @@ from policies.learned.training.base import (
 from policies.learned.training.calibration import DISCOVER_THRESHOLD, PICK_THRESHOLD, fit_calibration
 
 AE_TARGET_WEIGHT = 2.0  # lambda of appendix B.3's weighted MSE, on object pixels
+Frames = FrameSet | FrameStream  # frames held (val) or streamed (train): both give metas, k and the resolution
+# Shards whose frames are shuffled together (`FrameStream.batches`): about 4,000 pose-sampled frames (330 MB at
+# 128 px), in a random shard order each epoch.
+SHUFFLE_SHARDS = 16
 
 
 @dataclass(frozen=True)
@@ -81,11 +88,15 @@ class TrainSettings:
 
 
 def _batch(frames: FrameSet, idx: np.ndarray, flip: np.ndarray | None, torch):
-    """Inputs and labels of frames ``idx`` as tensors, the ``flip`` ones mirrored left-right (closeness is
-    unchanged, the exploration sectors swap sides, the mask mirrors)."""
-    a = frames.arrays
-    x = torch.from_numpy(network_input(a["rgb"][idx], a["depth"][idx]))
-    labels = {k: torch.from_numpy(np.ascontiguousarray(a[k][idx])) for k in a if k not in ("rgb", "depth")}
+    """Inputs and labels of frames ``idx`` of ``frames`` as tensors (`_tensors`)."""
+    return _tensors({k: v[idx] for k, v in frames.arrays.items()}, flip, torch)
+
+
+def _tensors(a: dict[str, np.ndarray], flip: np.ndarray | None, torch):
+    """Inputs and labels of the frames ``a`` (arrays by key) as tensors, the ``flip`` ones mirrored left-right
+    (closeness is unchanged, the exploration sectors swap sides, the mask mirrors)."""
+    x = torch.from_numpy(network_input(a["rgb"], a["depth"]))
+    labels = {k: torch.from_numpy(np.ascontiguousarray(a[k])) for k in a if k not in ("rgb", "depth")}
     if flip is not None and flip.any():
         f = torch.from_numpy(flip)
         x[f] = x[f].flip(-1)
@@ -141,7 +152,7 @@ def _lr_at(settings: TrainSettings, step: int, total: int) -> float:
     return settings.lr * 0.5 * (1.0 + math.cos(math.pi * min(step / max(total, 1), 1.0)))
 
 
-def _data_card(frames: FrameSet, folders: tuple[str, ...]) -> dict:
+def _data_card(frames: Frames, folders: tuple[str, ...]) -> dict:
     houses = sorted({(m["house"]["size"], m["house"]["seed"]) for m in frames.metas})
     return {
         "folders": list(folders),
@@ -158,11 +169,11 @@ def _data_card(frames: FrameSet, folders: tuple[str, ...]) -> dict:
     }
 
 
-def _houses(frames: FrameSet) -> set[tuple[str, int]]:
+def _houses(frames: Frames) -> set[tuple[str, int]]:
     return {(m["house"]["size"], int(m["house"]["seed"])) for m in frames.metas}
 
 
-def check_frame_houses(frames: FrameSet, folders: tuple[str, ...]) -> None:
+def check_frame_houses(frames: Frames, folders: tuple[str, ...]) -> None:
     """That every shard's episode is in a house of the split its meta claims (`split_of` of the house seed),
     and that split is train or val: learned modules never train or are checked on test houses."""
     for m in frames.metas:
@@ -253,14 +264,14 @@ class PerceptionTrainer(Trainer):
     TITLE: ClassVar[str] = ""
 
     # -- the module ---------------------------------------------------------------------------------------
-    def build_model(self, frames: FrameSet):
+    def build_model(self, frames: Frames):
         """The fresh network for ``frames`` (the store's class of the module) and its constructor arguments."""
         from policies.learned.store import MODEL_CLASSES
 
         kwargs = self.network_kwargs(frames)
         return MODEL_CLASSES[self.name](**kwargs), kwargs
 
-    def network_kwargs(self, frames: FrameSet) -> dict:
+    def network_kwargs(self, frames: Frames) -> dict:
         raise NotImplementedError
 
     def loss(self, model, x, labels, torch):
@@ -281,7 +292,7 @@ class PerceptionTrainer(Trainer):
         }
 
     # -- the loop -----------------------------------------------------------------------------------------
-    def check_frames(self, frames: FrameSet, folders: tuple[str, ...]) -> None:
+    def check_frames(self, frames: Frames, folders: tuple[str, ...]) -> None:
         """Refuse frames this module cannot learn from (named by ``folders``); all are welcome by default."""
 
     def fit(self) -> dict:
@@ -290,7 +301,9 @@ class PerceptionTrainer(Trainer):
 
         settings = self.settings
         keys = ("rgb", "depth", *self.KEYS)
-        train_set = load_frames(settings.data, keys)
+        # The train frames stream (a data set larger than memory trains: pose-sampled collections are); the
+        # val frames, a few thousand, are held.
+        train_set = FrameStream(settings.data, keys)
         val_set = load_frames(settings.val, keys)
         check_frame_houses(train_set, settings.data)
         check_frame_houses(val_set, settings.val)
@@ -340,14 +353,12 @@ class PerceptionTrainer(Trainer):
         while epoch < settings.epochs:
             model.train()
             t_epoch = time.perf_counter()
-            order = rng.permutation(len(train_set))
-            flips = rng.random(len(train_set)) < 0.5
             # Resuming mid-epoch is not needed: a checkpoint is written at epoch ends (and on time-out, after
             # which the interrupted epoch restarts).
             losses = []
-            for b in range(per_epoch):
-                idx = np.sort(order[b * settings.batch : (b + 1) * settings.batch])
-                x, labels = _batch(train_set, idx, flips[idx], torch)
+            for arrays in train_set.batches(settings.batch, rng, buffer=SHUFFLE_SHARDS):
+                flips = rng.random(len(arrays["rgb"])) < 0.5
+                x, labels = _tensors(arrays, flips, torch)
                 x = x.to(settings.device)
                 labels = {k: v.to(settings.device) for k, v in labels.items()}
                 for g in opt.param_groups:
@@ -537,7 +548,7 @@ class ClosenessTrainer(PerceptionTrainer):
     EPOCHS = 10
     TITLE = 'F_O, the object-closeness CNN (`closeness="cnn"`)'
 
-    def network_kwargs(self, frames: FrameSet) -> dict:
+    def network_kwargs(self, frames: Frames) -> dict:
         return {"k": frames.k, "resolution": frames.resolution}  # ClosenessCNN's
 
     def loss(self, model, x, labels, torch):
@@ -622,10 +633,10 @@ class ExplorationTrainer(PerceptionTrainer):
     EPOCHS = 8
     TITLE = 'The exploration CNN (`scorer="cnn"`)'
 
-    def network_kwargs(self, frames: FrameSet) -> dict:
+    def network_kwargs(self, frames: Frames) -> dict:
         return {"resolution": frames.resolution}  # ExplorationCNN's
 
-    def check_frames(self, frames: FrameSet, folders: tuple[str, ...]) -> None:
+    def check_frames(self, frames: Frames, folders: tuple[str, ...]) -> None:
         if any(m.get("explore_labels") is False for m in frames.metas):
             raise ValueError(
                 f"{' '.join(folders)} holds pose-sampled frames, which carry no exploration labels (a lone pose has "
@@ -677,7 +688,7 @@ class AutoEncoderTrainer(PerceptionTrainer):
     TITLE = 'F_A, the auto-encoder whose latent is the node feature (`encoder="autoencoder"`)'
     RECONSTRUCTIONS = "autoencoder_reconstructions.png"
 
-    def network_kwargs(self, frames: FrameSet) -> dict:
+    def network_kwargs(self, frames: Frames) -> dict:
         return {"latent": 32, "size": 64}  # AutoEncoder's
 
     def loss(self, model, x, labels, torch):

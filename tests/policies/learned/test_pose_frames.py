@@ -151,6 +151,8 @@ def test_a_stream_yields_every_frame_once_in_bounded_memory(tmp_path) -> None:
     shard_bytes = sum(v.nbytes for v in _arrays(per, 0).values())
     stream = FrameStream(tmp_path)
     assert len(stream) == n * per and len(stream.metas) == n
+    loaded = load_frames(tmp_path)
+    assert (stream.k, stream.resolution) == (loaded.k, loaded.resolution)  # what a trainer builds its network for
     tracemalloc.start()
     try:
         seen = np.concatenate([s.arrays["step"] for s in stream])
