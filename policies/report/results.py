@@ -21,7 +21,7 @@ COLUMNS = TABLE_COLUMNS
 SET_ORDER = ("standard", "large_default", "large_hard", "large_harder")
 
 
-AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-nearest-paper": 2, "htp-cnn": 3, "htp-gcn": 4}
+AGENT_ORDER = {"oracle": 0, "htp-nearest": 1, "htp-nearest-paper": 2, "htp-cnn": 3, "htp-gcn": 4, "htp-potential": 5}
 
 
 # The paper's learned baselines, in the order of its Table 2.
@@ -38,6 +38,7 @@ HTP_NAMES = {
     "htp-nearest-paper": "HTP-NearestFrontier (paper)",
     "htp-cnn": "HTP-CNN",
     "htp-gcn": "HTP-GCN",
+    "htp-potential": "HTP-Potential",
     "htp-oracle-scorer": "HTP with the oracle scorer (privileged)",  # the label of its paired runs
 }
 

@@ -14,7 +14,10 @@ not fit in memory), Adam at ``lr``, the mean squared error of both potentials ov
 the val samples with two frontier cells or more, the true object potential at the cell the network ranks first,
 as a share of the best one there (1: it always picks the frontier nearest to what is still sought), beside the
 same share for the frontier cell nearest the agent (the nearest frontier's pick, straight-line) and for a
-uniformly random frontier cell.
+uniformly random frontier cell; and the **path** quality, the scorer's rule judged as HTP uses it: the shortest
+way to an object still sought through any frontier cell (straight to it, then the true way on) as a share of
+the way through the cell the network's potential less its distance picks (1: the best), beside the same for
+the nearest and a random cell.
 
 The run folder (default ``runs/train/potential``): ``settings.json``, ``inputs.json``, ``data/``,
 ``checkpoint.pt`` (network, optimiser, epoch; after every epoch and on time-out), ``train.jsonl`` (per epoch),
@@ -43,7 +46,7 @@ from mjhot.house.spec import GENERATOR_VERSION
 from mjhot.parallel import process_pool
 from policies.learned.cards import code_text, plot_curves
 from policies.learned.explore_sim import POLICIES, MapEpisode
-from policies.learned.potential import CHANNELS, OUTPUTS, SIZE
+from policies.learned.potential import CELL_M, CHANNELS, OBJECT_SCALE_M, OUTPUTS, SIZE
 from policies.learned.safe import read_npz
 from policies.learned.training.base import Trainer, card_machine, check_types, jsonl, minutes, runs_code
 
@@ -135,8 +138,13 @@ def read_house_shard(path: Path) -> tuple[np.ndarray, np.ndarray, dict]:
 
 
 def choice_quality(pred: np.ndarray, y: np.ndarray, x: np.ndarray, rng: np.random.Generator) -> dict:
-    """The val choice quality (module docstring) of predictions ``pred`` (n, 2, S, S) against labels ``y``."""
+    """The val choice quality (module docstring) of predictions ``pred`` (n, 2, S, S) against labels ``y``, and
+    the same for the **path**: the frontier cell that minimises the straight way to it plus the true way on to
+    the nearest object sought (``OBJECT_SCALE_M`` (1 - object potential)), the shortest such path as a share of
+    that of the cell picked by the network's potential less the straight distance at the same rate (what the
+    scorer does), by the nearest cell, and by a random one."""
     model, nearest, random_ = [], [], []
+    path_model, path_nearest, path_random = [], [], []
     centre = SIZE // 2
     for p, t, inp in zip(pred, y, x, strict=True):
         cells = np.argwhere(inp[2] > 0)
@@ -146,11 +154,25 @@ def choice_quality(pred: np.ndarray, y: np.ndarray, x: np.ndarray, rng: np.rando
         best = float(truth.max())
         if best <= 0:
             continue
-        model.append(truth[int(np.argmax(p[0][cells[:, 0], cells[:, 1]]))] / best)
-        nearest.append(truth[int(np.argmin(np.hypot(*(cells - centre).T)))] / best)
-        random_.append(truth[int(rng.integers(len(cells)))] / best)
+        away = np.hypot(*(cells - centre).T) * CELL_M
+        guess = p[0][cells[:, 0], cells[:, 1]]
+        pick, near, anyone = int(np.argmax(guess)), int(np.argmin(away)), int(rng.integers(len(cells)))
+        model.append(truth[pick] / best)
+        nearest.append(truth[near] / best)
+        random_.append(truth[anyone] / best)
+        cost = away + OBJECT_SCALE_M * (1.0 - truth)
+        shortest = float(cost.min())
+        path_model.append(shortest / cost[int(np.argmax(guess - away / OBJECT_SCALE_M))])
+        path_nearest.append(shortest / cost[near])
+        path_random.append(shortest / cost[anyone])
     r = lambda v: round(float(np.mean(v)), 4) if v else None  # noqa: E731
-    return {"samples": len(model), "network": r(model), "nearest": r(nearest), "random": r(random_)}
+    return {
+        "samples": len(model),
+        "network": r(model),
+        "nearest": r(nearest),
+        "random": r(random_),
+        "path": {"network": r(path_model), "nearest": r(path_nearest), "random": r(path_random)},
+    }
 
 
 class PotentialTrainer(Trainer):
@@ -320,6 +342,14 @@ class PotentialTrainer(Trainer):
             "|---|---|---|---|---|",
             f"| object potential at the pick / the best | {v['network']} | {v['nearest']} | {v['random']} "
             f"| {v['samples']} |",
+            *(
+                [
+                    f"| shortest path to an object through a frontier / the pick's (the scorer's rule) "
+                    f"| {v['path']['network']} | {v['path']['nearest']} | {v['path']['random']} | {v['samples']} |"
+                ]
+                if "path" in v
+                else []
+            ),
             "",
             f"![val curves]({curve.name})",
         ]
