@@ -48,6 +48,7 @@ class RGBDCamera:
         self.width, self.height = int(width), int(height)
         self._model_ptr: object | None = None
         self._key: tuple | None = None
+        self._scene_key: tuple | None = None  # the state the scene was last prepared for
         self._frame: RGBD | None = None
         self.renders = 0  # passes actually rendered (cache misses), for benchmarks and tests
         # Room culling (`mjhot.render.culling.RoomCulling`): the task sets it for its house; None draws all.
@@ -74,6 +75,7 @@ class RGBDCamera:
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._model_ptr = model
         self._key = None
+        self._scene_key: tuple | None = None
 
     def _render_on_gl_thread(self, context: mujoco.MjrContext, rgb: np.ndarray, depth: np.ndarray) -> None:
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
@@ -93,15 +95,19 @@ class RGBDCamera:
             )
             self.culling.render_culled(model, hide, lambda: self._update_scene(model, data))
 
+    def _state_key(self, data: mujoco.MjData) -> tuple:
+        return (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), self.culling is None)  # props: mocap
+
     def render(self, physics) -> RGBD:
         """The current frame; rendered at most once per physics state (both observables share it)."""
         model, data = physics.model.ptr, physics.data.ptr
         if model is not self._model_ptr:
             self._bind(physics)
-        key = (data.time, data.qpos.tobytes(), data.mocap_pos.tobytes(), self.culling is None)  # props: mocap
+        key = self._state_key(data)
         if key == self._key and self._frame is not None:
             return self._frame
         self._prepare_scene(model, data)
+        self._scene_key = key
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)
         raw = np.empty((self.height, self.width), dtype=np.float32)
         with physics.contexts.gl.make_current() as ctx:
@@ -111,6 +117,31 @@ class RGBDCamera:
         self._key = key
         self.renders += 1
         return self._frame
+
+    def could_show(self, physics, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """(n,) bool: whether each sphere (``centres`` (n, 3) in the world, ``radii`` (n,) m) reaches into this
+        camera's view frustum (its field of view, in front of it and within the far plane). A sphere it says no to
+        has no pixel in any render of the current state, so a caller may skip a pass that could only show such.
+
+        :param physics: the physics whose camera pose is read (after its last forward pass).
+        :param centres: the spheres' centres; ``radii`` their radii (a bound of what they stand for).
+        """
+        model, data = physics.model.ptr, physics.data.ptr
+        if model is not self._model_ptr:
+            self._bind(physics)
+        cam = self._camera.fixedcamid
+        rot = np.asarray(data.cam_xmat[cam], dtype=np.float64).reshape(3, 3)
+        local = (np.asarray(centres, dtype=np.float64) - np.asarray(data.cam_xpos[cam])) @ rot  # x right, y up, -z ahead
+        x, y, ahead = local[:, 0], local[:, 1], -local[:, 2]
+        r = np.asarray(radii, dtype=np.float64)
+        half_y = np.radians(float(model.cam_fovy[cam])) / 2
+        half_x = np.arctan(np.tan(half_y) * self.width / self.height)
+        far = float(model.vis.map.zfar * model.stat.extent)
+        out = (ahead + r < 0) | (ahead - r > far)
+        for offset, half in ((x, half_x), (y, half_y)):  # signed distances to the side planes, outward positive
+            out |= offset * np.cos(half) - ahead * np.sin(half) > r
+            out |= -offset * np.cos(half) - ahead * np.sin(half) > r
+        return ~out
 
     def _segment_on_gl_thread(self, context: mujoco.MjrContext, rgb: np.ndarray) -> None:
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
@@ -125,7 +156,10 @@ class RGBDCamera:
         model, data = physics.model.ptr, physics.data.ptr
         if model is not self._model_ptr:
             self._bind(physics)
-        self._prepare_scene(model, data)
+        key = self._state_key(data)
+        if key != self._scene_key:  # the scene `render` made of this state serves as it is
+            self._prepare_scene(model, data)
+            self._scene_key = key
         scene = self._scene
         seg, idcolor = mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR
         rgb = np.empty((self.height, self.width, 3), dtype=np.uint8)

@@ -52,6 +52,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from mjhot.tasks.scene import object_shape
 from policies.learned.safe import CorruptFileError, read_npz
 
 # The paper's closeness label max(1 - d / 5, 0) (section 4.1): objects farther than this (m), or out of view,
@@ -397,14 +398,19 @@ class TrueView:
 def true_view(task, physics, k: int) -> TrueView:
     """The segmentation render of the robot's camera in a Long-HOT ``task``: which objects it shows (at least
     `MIN_VISIBLE_PX` pixels, not held) and their closeness labels (section 4.1: max(1 - d / 5, 0) within 5 m)."""
-    seg = task.robot.camera.segment(physics)
-    mask = np.full(seg.shape, -1, dtype=np.int8)
-    for i, g in enumerate(task.prop_geom_ids(physics)):
-        mask[seg == g] = i
-    visible = np.bincount(mask[mask >= 0].ravel(), minlength=k + 2)
-    pose = np.asarray(task.robot.true_pose(physics), dtype=np.float64)
+    camera = task.robot.camera
     where = task.prop_positions(physics)
     shown = where[:, 2] > -1.0  # held props wait below the floor
+    mask = np.full((camera.height, camera.width), -1, dtype=np.int8)
+    # The segmentation pass only where an object's bounding sphere reaches into the view: a frame of none
+    # has an empty mask without it (the same labels, a render fewer).
+    bounds = np.array([math.hypot(*object_shape(i, k)) for i in range(k + 2)])
+    if (shown & camera.could_show(physics, where, bounds)).any():
+        seg = camera.segment(physics)
+        for i, g in enumerate(task.prop_geom_ids(physics)):
+            mask[seg == g] = i
+    visible = np.bincount(mask[mask >= 0].ravel(), minlength=k + 2)
+    pose = np.asarray(task.robot.true_pose(physics), dtype=np.float64)
     dist = np.hypot(where[:, 0] - pose[0], where[:, 1] - pose[1])
     closeness = np.where(
         shown & (visible >= MIN_VISIBLE_PX) & (dist < CLOSENESS_RANGE_M), 1.0 - dist / CLOSENESS_RANGE_M, 0.0

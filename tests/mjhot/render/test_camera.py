@@ -112,3 +112,35 @@ def test_segmentation_names_the_props_in_view_culled_or_not():
         assert not np.array_equal(cam.render(physics).rgb, before)  # the target is in the frame now
     finally:
         env.close()
+
+
+def test_a_prop_said_to_be_out_of_view_has_no_pixel():
+    """`could_show` is a bound: over poses all round a house, every prop with a segmentation pixel is one it
+    says may show, and it rules out most (pose, prop) pairs, so the labels' segmentation pass can be skipped."""
+    import math
+
+    from mjhot.env import make_longhot_env
+    from mjhot.episodes.dataset import load_dataset
+    from mjhot.tasks.scene import object_shape
+
+    ep = load_dataset("val_mini").episodes[0]
+    env = make_longhot_env(episodes=[ep])
+    try:
+        env.reset()
+        task, physics = env.task, env.physics
+        cam, ids, k = task.robot.camera, task.prop_geom_ids(physics), ep.k
+        bounds = np.array([math.hypot(*object_shape(i, k)) for i in range(k + 2)])
+        rng = np.random.default_rng(0)
+        said, shown = [], []
+        for _ in range(40):
+            x, y = task.house.sample_reachable(rng)[0]
+            task.robot.place(physics, float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            physics.forward()
+            seg = cam.segment(physics)
+            said.append(cam.could_show(physics, task.prop_positions(physics), bounds))
+            shown.append(np.array([(seg == g).any() for g in ids]))
+        said, shown = np.array(said), np.array(shown)
+        assert shown.any() and not (shown & ~said).any()
+        assert (~said).mean() > 0.5
+    finally:
+        env.close()
