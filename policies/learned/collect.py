@@ -25,7 +25,7 @@ sets it (props, distractors), and robot poses are drawn on reachable cells, ever
 rendered once and labelled as above, except the exploration labels (a lone pose has no map: 0, with
 ``explore_frontier`` False and ``explore_labels`` False in the meta). The house compiles once for all its
 poses; ``--sensors noisy`` gives the frames the noisy depth. Shards of at most ``--chunk`` frames, each seeded
-from the house, the episode, the chunk and ``--seed``. About 5x the frames per (CPU) hour of the episode
+from the house, the episode, the chunk and ``--seed``. About 5x the frames per CPU hour of the episode
 mode at 300 frames a house on a 2-core machine (docs/bench/collect.json, remade by `mjhot collect --bench`).
 
 A rerun into the same folder skips the shards there with the same settings, so nothing is lost on a crash; the
