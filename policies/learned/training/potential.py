@@ -175,12 +175,33 @@ def choice_quality(pred: np.ndarray, y: np.ndarray, x: np.ndarray, rng: np.rando
     }
 
 
+def _inference_ms(net, repeats: int = 20) -> float:
+    """Median CPU milliseconds of one map through ``net`` (one thread, batch 1, what the scorer runs)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        x = torch.zeros(1, len(CHANNELS), SIZE, SIZE)
+        x[0, 2, SIZE // 2, :] = 1.0  # a frontier row and the agent, as a map has them
+        x[0, 3, SIZE // 2 - 1 : SIZE // 2 + 2, SIZE // 2 - 1 : SIZE // 2 + 2] = 1.0
+        times = []
+        with torch.no_grad():
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                net(x)
+                times.append(time.perf_counter() - t0)
+        return round(float(np.median(times) * 1e3), 2)
+    finally:
+        torch.set_num_threads(threads)
+
+
 class PotentialTrainer(Trainer):
     name = "potential"
     description = "the potential network (HTP's scorer='potential'), from exploration simulated on maps"
     Settings = PotentialTrainSettings
     RESUMABLE = ("device", "workers", "epochs")
-    RECORD_KEYS = ("command", "data", "parameters", "minutes", "val")
+    RECORD_KEYS = ("command", "data", "parameters", "epochs", "steps", "minutes", "cpu_inference_ms", "val")
     RUN_FILES = ("train.jsonl",)
     RUN_FOLDERS = ("data", "tb")
     UNIT = "epoch"
@@ -243,12 +264,15 @@ class PotentialTrainer(Trainer):
             opt.load_state_dict(state["opt"])
             epoch = int(state["epoch"])
         start = epoch
+        rows = jsonl(self.out / "train.jsonl")
+        steps = int(rows[-1].get("steps", 0)) if rows else 0
         val = [read_house_shard(p) for p in self.shards("val")]
         vx = np.concatenate([v[0] for v in val])
         vy = np.concatenate([v[1] for v in val])
         tb = self.tensorboard()
         bar = self.progress_bar(s.epochs, epoch)
         while epoch < s.epochs and not self.out_of_time():
+            t_epoch = time.perf_counter()
             rng = np.random.default_rng(np.random.SeedSequence([s.seed, epoch]))
             paths = self.shards("train")
             order = rng.permutation(len(paths))
@@ -268,10 +292,18 @@ class PotentialTrainer(Trainer):
                     opt.zero_grad()
                     loss.backward()
                     opt.step()
+                    steps += 1
                     losses.append(float(loss.detach()))
             epoch += 1
             figures = self.validate(net, vx, vy, device, torch)
-            row = {"epoch": epoch, "loss": round(float(np.mean(losses)), 5), "train_samples": samples, "val": figures}
+            row = {
+                "epoch": epoch,
+                "loss": round(float(np.mean(losses)), 5),
+                "train_samples": samples,
+                "steps": steps,  # optimiser steps so far
+                "minutes": round((time.perf_counter() - t_epoch) / 60.0, 2),
+                "val": figures,
+            }
             with open(self.out / "train.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
             tb.add_scalar("loss/train", row["loss"], epoch)
@@ -306,13 +338,17 @@ class PotentialTrainer(Trainer):
             raise ValueError(f"{self.out} holds no finished potential run: run `mjhot train potential` first")
         net = PotentialNet(len(CHANNELS), s.width, len(OUTPUTS))
         net.load_state_dict(self.load_checkpoint()["net"])
+        net.eval()
         card = {
             "command": command,
             "settings": asdict(s),
             "data": {"train_houses": s.houses, "val_houses": s.val_houses, "train_samples": rows[-1]["train_samples"]},
             "curve": rows,
             "val": rows[-1]["val"],
+            "epochs": rows[-1]["epoch"],
+            "steps": int(rows[-1].get("steps", 0)),
             "minutes": minutes(self.out),
+            "cpu_inference_ms": _inference_ms(net),
             "parameters": int(sum(q.numel() for q in net.parameters())),
             "machine": card_machine(),
             "code": runs_code(jsonl(self.out / "runs.jsonl")),
@@ -336,7 +372,10 @@ class PotentialTrainer(Trainer):
             *self.card_header('The potential network (`scorer="potential"`)', card, checkpoint),
             f"- Data: {d['train_houses']} train houses explored on maps, {d['train_samples']} samples; "
             f"val: {d['val_houses']} val houses",
-            f"- Trained: {len(rows)} epochs, {card['minutes']} min; {code_text(card['code'])}",
+            f"- Trained: {len(rows)} epochs, {card.get('steps', 0):,} steps of batch {card['settings']['batch']}, "
+            f"{card['minutes']} min; {code_text(card['code'])}",
+            f"- CPU inference: {card.get('cpu_inference_ms')} ms a map (one thread, batch 1); the scorer runs it every "
+            "few steps",
             "",
             "| on val samples | choice quality (network) | nearest frontier | random frontier | samples |",
             "|---|---|---|---|---|",
