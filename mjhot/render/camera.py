@@ -131,7 +131,8 @@ class RGBDCamera:
             self._bind(physics)
         cam = self._camera.fixedcamid
         rot = np.asarray(data.cam_xmat[cam], dtype=np.float64).reshape(3, 3)
-        local = (np.asarray(centres, dtype=np.float64) - np.asarray(data.cam_xpos[cam])) @ rot  # x right, y up, -z ahead
+        # The centres in the camera's frame: x right, y up, -z ahead.
+        local = (np.asarray(centres, dtype=np.float64) - np.asarray(data.cam_xpos[cam])) @ rot
         x, y, ahead = local[:, 0], local[:, 1], -local[:, 2]
         r = np.asarray(radii, dtype=np.float64)
         half_y = np.radians(float(model.cam_fovy[cam])) / 2

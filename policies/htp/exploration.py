@@ -291,8 +291,9 @@ class PotentialScorer(DistanceWeightedScorer):
     potential, less ``distance_weight`` per metre of the nearest-frontier path distance; the choice last made
     keeps a ``commit`` bonus. The object potential falls by 1 / `OBJECT_SCALE_M` a metre from the nearest object
     still sought, so the default distance weight, the same per metre, makes the score the estimated path to it
-    through the frontier (the agent's way there and the frontier's on), as PONI's frontier choice. The network runs every ``every`` steps (its maps change slowly), and on a step
-    whose frontiers changed. Trained on exploration simulated on maps alone (`mjhot train potential`)."""
+    through the frontier (the agent's way there and the frontier's on), as PONI's frontier choice. The network
+    runs every ``every`` steps (its maps change slowly), and on a step whose frontiers changed. Trained on
+    exploration simulated on maps alone (`mjhot train potential`)."""
 
     name = "potential"
     reads_knowledge = True

@@ -261,7 +261,7 @@ def models_block(_: dict) -> str:
         "| module | val quality (val houses, distractors present) | trained on | budget | size, CPU time |",
         "|---|---|---|---|---|",
     ]
-    for name in ("closeness", "exploration", "autoencoder", OBJECT_NAV, "gcn", *BASELINE_NAMES):
+    for name in ("closeness", "exploration", "autoencoder", OBJECT_NAV, "gcn", "potential", *BASELINE_NAMES):
         d = found.get(name)
         if d is None:
             continue
@@ -286,6 +286,19 @@ def models_block(_: dict) -> str:
                 f"{g['episodes']} val episodes ({nf['all_found']}) within {v['episode_steps']} steps | "
                 f"{d['episodes']} episodes of {s['dataset']} | {d['steps']:,} env steps (Q-learning), "
                 f"{d['minutes']} min | {d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
+            )
+            continue
+        if name == "potential":
+            c, data = v["choice"], d["data"]
+            path = c.get("path") or {}
+            lines.append(
+                f"| [{name}](docs/models/{name}.md) | the shortest way to an object through a frontier as a share of "
+                f"the way through its pick {path.get('network')} (nearest frontier {path.get('nearest')}, random "
+                f"{path.get('random')}); object potential at its pick / the best {c['network']} (nearest "
+                f"{c['nearest']}) on {c['samples']:,} maps of {data['val_houses']} val houses | "
+                f"{data['train_samples']:,} maps from {data['train_houses']:,} train houses explored on maps | "
+                f"{d['epochs']} epochs, {d['steps']:,} steps, {d['minutes']} min | "
+                f"{d['checkpoint_bytes'] / 1e6:.1f} MB, {d['cpu_inference_ms']} ms |"
             )
             continue
         if name.startswith("objectnav"):
@@ -318,11 +331,17 @@ def models_block(_: dict) -> str:
             )
             continue
         if name == "closeness":
-            c, m = v.get("cnn_calibrated", v["cnn"]), v["colour_module"]
+            where = v.get("held_out", v)  # judged on the val houses its calibration was not fitted on, where it was
+            c, m = where.get("cnn_calibrated", where["cnn"]), where["colour_module"]
             quality = (
                 f"MAE in view {c['mae_in_view']:.3f} (colour module {m['mae_in_view']:.3f}); F1 of d < 1.45 m "
                 f"{c['pick']['f1']:.3f} (colour {m['pick']['f1']:.3f}); F1 of found {c['found']['f1']:.3f} "
                 f"(colour {m['found']['f1']:.3f})"
+                + (
+                    f", on the {len(where['houses'])} val houses held out from its calibration"
+                    if "held_out" in v
+                    else ""
+                )
             )
         elif name == "exploration":
             quality = f"Pearson r {v['pearson']} (sectors with a frontier {v['pearson_with_frontier']}); MAE {v['mae']}"

@@ -538,6 +538,30 @@ class PerceptionTrainer(Trainer):
         return TrainSettings(cls.name, tuple(data), tuple(val), cls.EPOCHS if epochs is None else epochs, **kwargs)
 
 
+def _frame_houses(frames: FrameSet) -> np.ndarray:
+    """(N,) each frame's house as "size/seed" (its shard's meta, shards in the order their frames are)."""
+    return np.concatenate(
+        [np.full(int(m["frames"]), f"{m['house']['size']}/{m['house']['seed']}", dtype=object) for m in frames.metas]
+    )
+
+
+def _metas_of(frames: FrameSet, chosen: np.ndarray) -> list[dict]:
+    houses = set(_frame_houses(frames)[chosen])
+    return [m for m in frames.metas if f"{m['house']['size']}/{m['house']['seed']}" in houses]
+
+
+def val_halves(frames: FrameSet) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two (N,) masks that split the val frames by house: every other house (in sorted order) to the first
+    half, where thresholds are fitted, the rest to the second, where they are judged; None for frames of one
+    house."""
+    houses = _frame_houses(frames)
+    names = sorted(set(houses), key=lambda h: (h.split("/")[0], int(h.split("/")[1])))
+    if len(names) < 2:
+        return None
+    first = np.isin(houses, names[0::2])
+    return first, ~first
+
+
 class ClosenessTrainer(PerceptionTrainer):
     """F_O: a closeness score per target colour, the container and the goal (`ClosenessCNN`), its raw scores
     calibrated onto HTP's thresholds on val (`policies.learned.training.calibration`)."""
@@ -570,12 +594,32 @@ class ClosenessTrainer(PerceptionTrainer):
         }
 
     def finish_card(self, model, frames: FrameSet, card: dict, torch) -> None:
+        # The calibration is fitted on one half of the val houses and judged on the other (held out), beside the
+        # raw scores and the colour module on those same frames; the checkpoint ships the calibration so fitted.
         pred = _predict(model, frames, "cpu", torch)
-        card["calibration"] = fit_calibration(pred, frames.arrays["closeness"])
+        truth = frames.arrays["closeness"]
+        halves = val_halves(frames)
+        if halves is None:  # one val house: fitted and judged on the same frames (the card says so)
+            card["calibration"] = fit_calibration(pred, truth)
+            card["val"] = {
+                **card["val"],
+                "cnn_calibrated": closeness_quality(calibrate(pred, card["calibration"]), truth),
+                "calibration": card["calibration"],
+            }
+            return
+        fit, held = halves
+        card["calibration"] = fit_calibration(pred[fit], truth[fit])
         card["val"] = {
             **card["val"],
-            "cnn_calibrated": closeness_quality(calibrate(pred, card["calibration"]), frames.arrays["closeness"]),
             "calibration": card["calibration"],
+            "held_out": {
+                "frames": int(held.sum()),
+                "fit_frames": int(fit.sum()),
+                "houses": sorted({f"{m['house']['size']}/{m['house']['seed']}" for m in _metas_of(frames, held)}),
+                "cnn": closeness_quality(pred[held], truth[held]),
+                "cnn_calibrated": closeness_quality(calibrate(pred[held], card["calibration"]), truth[held]),
+                "colour_module": closeness_quality(frames.arrays["colour_closeness"][held], truth[held]),
+            },
         }
 
     def curve_series(self, curve: list[dict]) -> dict[str, list[float]]:
@@ -607,12 +651,38 @@ class ClosenessTrainer(PerceptionTrainer):
             f"(frame, object) pairs closer than it and {val['cnn']['found']['positives']} in view within 4.5 m, "
             f"of {val['frames']} frames with distractors present."
         )
+        if "held_out" in val:
+            h = val["held_out"]
+            rows += [
+                "",
+                f"Held out from the calibration: the {len(h['houses'])} val houses it was not fitted on "
+                f"({h['frames']} frames; fitted on the other {h['fit_frames']}):",
+                "",
+                "| on held-out val frames | MAE (all) | MAE (in view) | P / R / F1 at F_O^th | P / R / F1 of found |",
+                "|---|---|---|---|---|",
+            ]
+            for who, key in (
+                ("closeness CNN (raw scores)", "cnn"),
+                ("closeness CNN, calibrated", "cnn_calibrated"),
+                ("colour module (HTP's default)", "colour_module"),
+            ):
+                q = h[key]
+                p, f = q["pick"], q["found"]
+                rows.append(
+                    f"| {who} | {q['mae']:.4f} | {q['mae_in_view']:.4f} | {p['precision']:.3f} / {p['recall']:.3f} / "
+                    f"{p['f1']:.3f} | {f['precision']:.3f} / {f['recall']:.3f} / {f['f1']:.3f} |"
+                )
         if "calibration" in val:
             cal = val["calibration"]
+            fitted = (
+                "fitted by F1 on half the val houses"
+                if "held_out" in val
+                else "fitted on these val frames by F1, so the calibrated row is optimistic; the test sets are the "
+                "check"
+            )
             rows.append("")
             rows.append(
-                f"Calibration (fitted on these val frames by F1, so the calibrated row is optimistic; the test sets "
-                f"are the check): raw scores {cal['thresholds']} map onto HTP's thresholds {cal['targets']}, "
+                f"Calibration ({fitted}): raw scores {cal['thresholds']} map onto HTP's thresholds {cal['targets']}, "
                 "linearly in between."
             )
         return rows

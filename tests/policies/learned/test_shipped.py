@@ -17,7 +17,13 @@ def test_shipped_checkpoint_loads_with_its_card(name) -> None:
     assert not model.training
     # PPO steps, or DAgger rounds alone (the object-nav policy's recipe)
     assert card["command"].startswith(f"mjhot train {name}") and (card["steps"] > 0 or card.get("imitation"))
-    if name not in store.PERCEPTION:  # trained by RL on episodes of a train set, checked on a val set
+    if name == "potential":  # trained on train houses explored on maps, checked on val houses
+        from policies.learned.training.potential import PotentialTrainSettings
+
+        data, settings = card["data"], card["settings"]
+        assert data["train_houses"] == settings["houses"] >= PotentialTrainSettings().houses
+        assert data["train_samples"] > 0 and card["val"]["choice"]["samples"] > 0
+    elif name not in store.PERCEPTION:  # trained by RL on episodes of a train set, checked on a val set
         from mjhot.episodes.dataset import load_dataset
 
         settings = card["settings"]

@@ -116,3 +116,25 @@ def test_export_writes_the_checkpoint_and_its_card(train_frames, frames_dir, tmp
     assert "mjhot train autoencoder" in text and "reconstruction MSE" in text and "48 frames" in text
     for png in ("ae_curve.png", "autoencoder_reconstructions.png"):  # the curve beside its card, as named
         assert (tmp_path / "docs" / png).stat().st_size > 1000
+
+
+def test_val_houses_split_in_two_for_the_calibration_and_its_judgement() -> None:
+    """Every other val house fits the thresholds, the others judge them; no house is in both halves; frames of
+    one house cannot be split (the calibration is then fitted and judged on them, and the card says so)."""
+    from policies.learned.frames import FrameSet
+
+    metas = [
+        {"house": {"size": size, "seed": seed}, "frames": n}
+        for size, seed, n in [
+            ("small", 1000002, 3),
+            ("large", 1000010, 2),
+            ("small", 1000000, 4),
+            ("small", 1000002, 1),
+        ]
+    ]
+    frames = FrameSet({"step": np.arange(10)}, metas)
+    fit, held = pm.val_halves(frames)
+    houses = pm._frame_houses(frames)
+    assert set(houses[fit]) == {"large/1000010", "small/1000002"} and set(houses[held]) == {"small/1000000"}
+    assert fit.sum() + held.sum() == 10 and not (fit & held).any()
+    assert pm.val_halves(FrameSet({"step": np.arange(4)}, metas[2:3])) is None
