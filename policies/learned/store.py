@@ -42,7 +42,7 @@ MODEL_CLASSES: dict[str, type[nn.Module]] = {
 # The modules whose checkpoints ship in the package today.
 PERCEPTION = ("closeness", "exploration", "autoencoder")
 BASELINES_SHIPPED = ("nomap", "oraclemap-occ", "oraclemap-occobj", "oraclemap-waypoints")
-SHIPPED = (*PERCEPTION, "objectnav", "gcn", *BASELINES_SHIPPED)
+SHIPPED = (*PERCEPTION, "objectnav", "gcn", "potential", *BASELINES_SHIPPED)
 # The file stem of a module's default checkpoint where it is not the module's name: the object-nav policy
 # is trained on in-view starts, HTP's hand-over (docs/models/objectnav_inview.md), and its file says so.
 DEFAULT_STEMS: dict[str, str] = {"objectnav": "objectnav_inview"}
