@@ -83,6 +83,7 @@ BLOCKS: tuple[Block, ...] = (
     _paired("paired-oracle-large", "paired_oracle_large_default.json"),
     _paired("paired-task-prior-large", "paired_task_prior_large_default.json"),
     _paired("paired-task-prior", "paired_task_prior_standard.json"),
+    _paired("val-potential-large", "val/val_large_potential.json"),
     Block("ablations", RESULTS, "results", res._ablation_sources, _many(res.ablations_block)),
     Block("k-sweep", RESULTS, "results", _file(K_SWEEP), _one(res.k_sweep_block, K_SWEEP)),
     Block("baselines", RESULTS, "results", res._baseline_selection, _many(res.baselines_block)),

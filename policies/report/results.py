@@ -423,8 +423,9 @@ def paired_block(data: dict) -> str:
     (`mjhot compare`)."""
     names = {r["agent"]: HTP_NAMES.get(r["agent"], r["agent"]) for r in data["rows"]}
     lines = [
-        f"Made by {made(data)}: one episode in {data['stride']} of `{data['dataset']}`, "
-        f"{len(data['episode_ids'])} episodes, the same for every agent"
+        f"Made by {made(data)}: "
+        + (f"one episode in {data['stride']} of " if data.get("stride", 1) > 1 else "every episode of ")
+        + f"`{data['dataset']}`, {len(data['episode_ids'])} episodes, the same for every agent"
         + (
             ", their episodes run by an earlier invocation of the same code (a resumed evaluation refuses other code)"
             if data.get("resumed")
