@@ -201,7 +201,7 @@ class PotentialTrainer(Trainer):
     description = "the potential network (HTP's scorer='potential'), from exploration simulated on maps"
     Settings = PotentialTrainSettings
     RESUMABLE = ("device", "workers", "epochs")
-    RECORD_KEYS = ("command", "data", "parameters", "epochs", "steps", "minutes", "cpu_inference_ms", "val")
+    RECORD_KEYS = ("command", "settings", "data", "parameters", "epochs", "steps", "minutes", "cpu_inference_ms", "val")
     RUN_FILES = ("train.jsonl",)
     RUN_FOLDERS = ("data", "tb")
     UNIT = "epoch"

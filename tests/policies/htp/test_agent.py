@@ -61,7 +61,7 @@ def test_module_options_presets_and_json_files(tmp_path) -> None:
     agent = HTPAgent(scorer={"name": "nearest_frontier", "commit": 2.5}, t_p=17)
     assert agent.scorer.commit == 2.5 and agent.pickdrop.t_p == 17
     ablations = {"no_graph", "random_closeness", "random_exploration", "random_object_nav"}
-    assert set(PRESETS) == {"nearest_frontier", "cnn", "nearest_paper", "gcn", *ablations}
+    assert set(PRESETS) == {"nearest_frontier", "cnn", "nearest_paper", "gcn", "potential", *ablations}
     path = tmp_path / "htp.json"
     path.write_text(json.dumps({"preset": "random_exploration", "l_th": 3.0}))
     agent = HTPAgent.from_config(path)
