@@ -283,6 +283,7 @@ class FrameStream:
         self.paths = [p for folder in _folders(folders) for p in shard_paths(folder)]
         self._metas: list[dict] | None = None
         self._shape: tuple | None = None
+        self._resolution: int | None = None
 
     @property
     def metas(self) -> list[dict]:
@@ -305,10 +306,12 @@ class FrameStream:
 
     @property
     def resolution(self) -> int:
-        """The frames' side in pixels (the first shard's images; `_checked` holds every other shard to it)."""
-        images = [key for key in ("rgb", "depth", "mask") if key in self.keys] or ["rgb"]
-        shard = read_shard(self.paths[0], images[:1])
-        return int(shard.arrays[images[0]].shape[1])
+        """The frames' side in pixels (the first shard's images, read once; `_checked` holds every other shard
+        to it)."""
+        if self._resolution is None:
+            images = [key for key in ("rgb", "depth", "mask") if key in self.keys] or ["rgb"]
+            self._resolution = int(read_shard(self.paths[0], images[:1]).arrays[images[0]].shape[1])
+        return self._resolution
 
     def _checked(self, shard: Shard) -> Shard:
         images = [a for k, a in shard.arrays.items() if k in ("rgb", "depth", "mask")]

@@ -29,6 +29,7 @@ import json
 import os
 import shlex
 import shutil
+import statistics
 import sys
 import time
 import typing
@@ -112,6 +113,25 @@ def card_machine() -> dict:
     """The machine a card's export ran on, without `code_version`'s keys: a card's code is its run's
     (`runs_code`), not the export's."""
     return {k: v for k, v in machine_info().items() if k not in code_version()}
+
+
+def inference_ms(model, x, repeats: int = 30) -> float:
+    """Median CPU milliseconds of ``model`` on the input ``x`` (one torch thread, no gradients): a card's
+    inference cost, the thread count restored after."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        times = []
+        with torch.no_grad():
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                model(x)
+                times.append(time.perf_counter() - t0)
+        return round(statistics.median(times) * 1e3, 2)
+    finally:
+        torch.set_num_threads(threads)
 
 
 def minutes(out: Path) -> float:

@@ -46,6 +46,7 @@ from policies.learned.training.base import (
     check_disjoint,
     check_types,
     file_sha,
+    inference_ms,
     jsonl,
     runs_code,
 )
@@ -191,21 +192,10 @@ def check_frame_houses(frames: Frames, folders: tuple[str, ...]) -> None:
             )
 
 
-def _inference_ms(model, frames: FrameSet, torch, repeats: int = 30) -> float:
+def _inference_ms(model, frames: FrameSet, torch) -> float:
     """Median CPU milliseconds of one frame through the model (one thread, batch 1)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        x, _ = _batch(frames, np.array([0]), None, torch)
-        times = []
-        with torch.no_grad():
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                model(x)
-                times.append(time.perf_counter() - t0)
-        return round(float(np.median(times) * 1e3), 2)
-    finally:
-        torch.set_num_threads(threads)
+    x, _ = _batch(frames, np.array([0]), None, torch)
+    return inference_ms(model, x)
 
 
 def _reconstructions(model, frames: FrameSet, path: Path, torch, n: int = 8) -> None:

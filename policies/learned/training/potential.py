@@ -48,7 +48,15 @@ from policies.learned.cards import code_text, plot_curves
 from policies.learned.explore_sim import POLICIES, MapEpisode
 from policies.learned.potential import CELL_M, CHANNELS, OBJECT_SCALE_M, OUTPUTS, SIZE
 from policies.learned.safe import read_npz
-from policies.learned.training.base import Trainer, card_machine, check_types, jsonl, minutes, runs_code
+from policies.learned.training.base import (
+    Trainer,
+    card_machine,
+    check_types,
+    inference_ms,
+    jsonl,
+    minutes,
+    runs_code,
+)
 
 SIZES = ("large", "medium", "large", "small")
 LEVELS = ("default", "default", "default", "hard", "harder")
@@ -175,25 +183,14 @@ def choice_quality(pred: np.ndarray, y: np.ndarray, x: np.ndarray, rng: np.rando
     }
 
 
-def _inference_ms(net, repeats: int = 20) -> float:
+def _inference_ms(net) -> float:
     """Median CPU milliseconds of one map through ``net`` (one thread, batch 1, what the scorer runs)."""
     import torch
 
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        x = torch.zeros(1, len(CHANNELS), SIZE, SIZE)
-        x[0, 2, SIZE // 2, :] = 1.0  # a frontier row and the agent, as a map has them
-        x[0, 3, SIZE // 2 - 1 : SIZE // 2 + 2, SIZE // 2 - 1 : SIZE // 2 + 2] = 1.0
-        times = []
-        with torch.no_grad():
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                net(x)
-                times.append(time.perf_counter() - t0)
-        return round(float(np.median(times) * 1e3), 2)
-    finally:
-        torch.set_num_threads(threads)
+    x = torch.zeros(1, len(CHANNELS), SIZE, SIZE)
+    x[0, 2, SIZE // 2, :] = 1.0  # a frontier row and the agent, as a map has them
+    x[0, 3, SIZE // 2 - 1 : SIZE // 2 + 2, SIZE // 2 - 1 : SIZE // 2 + 2] = 1.0
+    return inference_ms(net, x)
 
 
 class PotentialTrainer(Trainer):

@@ -92,6 +92,16 @@ def test_the_encoder_runs_for_a_scorer_that_reads_the_features(untrained) -> Non
         env.close()
 
 
+def _scores_frontiers_only(agent, env) -> None:
+    """Configured by the environment, ``agent`` runs 12 steps and scores every frontier and nothing else."""
+    agent.configure(env.task.env_info())
+    ts = env.reset()
+    for _ in range(12):
+        ts = env.step(agent(ts))
+    g = agent.graph
+    assert np.isfinite(g.exploration[g.frontier_mask]).all() and np.isneginf(g.exploration[~g.frontier_mask]).all()
+
+
 def test_htp_gcn_is_the_paper_composition_with_the_gcn_scorer(untrained) -> None:
     ep = load_dataset("val_mini").episodes[0]
     env = make_longhot_env(episodes=[ep])
@@ -100,12 +110,7 @@ def test_htp_gcn_is_the_paper_composition_with_the_gcn_scorer(untrained) -> None
         agent = HTPGCN(config)
         names = [type(m).__name__ for m in (agent.encoder, agent.closeness_source, agent.scorer, agent.object_nav)]
         assert names == ["AutoEncoderEncoder", "CNNCloseness", "GCNScorer", "PPOObjectNav"]
-        agent.configure(env.task.env_info())
-        ts = env.reset()
-        for _ in range(12):
-            ts = env.step(agent(ts))
-        g = agent.graph
-        assert np.isfinite(g.exploration[g.frontier_mask]).all() and np.isneginf(g.exploration[~g.frontier_mask]).all()
+        _scores_frontiers_only(agent, env)
     finally:
         env.close()
     with pytest.raises(ValueError, match="htp-gcn is HTP with the gcn scorer"):
@@ -123,12 +128,7 @@ def test_htp_potential_is_the_paper_composition_with_the_potential_scorer(untrai
         agent = HTPPotential(config)
         names = [type(m).__name__ for m in (agent.closeness_source, agent.scorer, agent.object_nav)]
         assert names == ["CNNCloseness", "PotentialScorer", "PPOObjectNav"]
-        agent.configure(env.task.env_info())  # the goal range reaches the scorer from the environment
-        ts = env.reset()
-        for _ in range(12):
-            ts = env.step(agent(ts))
-        g = agent.graph
-        assert np.isfinite(g.exploration[g.frontier_mask]).all() and np.isneginf(g.exploration[~g.frontier_mask]).all()
+        _scores_frontiers_only(agent, env)  # the goal range reaches the scorer from the environment
     finally:
         env.close()
     with pytest.raises(ValueError, match="htp-potential is HTP with the potential scorer"):
